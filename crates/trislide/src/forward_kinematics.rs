@@ -1,0 +1,162 @@
+//! Forward kinematics by the paper's Newton method (SPEC.md "Forward kinematics"; paper eqs.
+//! 14-23).
+
+use crate::error::{Error, Result};
+use crate::geometry::Platform;
+use crate::jacobian::{condition_number, jacobian_of_legs};
+use crate::kinematics::{Placement, legs_at};
+use crate::math::{Real, Vector3, Vector6, rotation_from_vector};
+use crate::pose::{JointVector, Pose};
+
+/// Settings of the Newton iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkOptions {
+    /// Most Newton steps before [`Error::NotConverged`].
+    pub max_iterations: usize,
+    /// Converged when every joint value of the pose found is within this of the target,
+    /// metres. (When rounding stops the residual from falling further, a residual below
+    /// [`FkOptions::roundoff_floor`] that no longer halves per step is accepted too.)
+    pub tolerance: Real,
+    /// The largest residual (metres) accepted as converged when it stagnates at rounding level.
+    pub roundoff_floor: Real,
+}
+
+impl Default for FkOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 50,
+            tolerance: 1e-14,
+            roundoff_floor: 1e-10,
+        }
+    }
+}
+
+/// A converged forward-kinematics solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForwardKinematics {
+    /// The home-relative pose, metres and radians.
+    pub pose: Pose,
+    /// The platform frame's placement in `{B}`.
+    pub placement: Placement,
+    /// Newton steps taken.
+    pub iterations: usize,
+    /// Largest joint error `max |q(pose)_k - q_k|` at the solution, metres.
+    pub residual: Real,
+}
+
+/// Forward kinematics from the home pose as the first guess.
+///
+/// # Errors
+/// As [`forward_kinematics`].
+///
+/// # Example
+/// ```
+/// use trislide::{Platform, Pose, forward_kinematics_from_home, joint_vector};
+/// let machine = Platform::paper_optimum();
+/// let pose = Pose::from_mm_deg([20.0, -10.0, 30.0, 5.0, -3.0, 10.0]);
+/// let q = joint_vector(&machine, &pose).unwrap();
+/// let fk = forward_kinematics_from_home(&machine, &q).unwrap();
+/// assert!((fk.pose.x - pose.x).abs() < 1e-12);
+/// assert!((fk.pose.yaw - pose.yaw).abs() < 1e-12);
+/// ```
+pub fn forward_kinematics_from_home(
+    platform: &Platform,
+    joints: &JointVector,
+) -> Result<ForwardKinematics> {
+    forward_kinematics(platform, joints, &Pose::HOME)
+}
+
+/// Forward kinematics: the pose whose joint vector is `joints`, by Newton's method from
+/// `guess` with default [`FkOptions`].
+///
+/// # Errors
+/// As [`forward_kinematics_with`].
+pub fn forward_kinematics(
+    platform: &Platform,
+    joints: &JointVector,
+    guess: &Pose,
+) -> Result<ForwardKinematics> {
+    forward_kinematics_with(platform, joints, guess, &FkOptions::default())
+}
+
+/// Forward kinematics by Newton's method on the six constraints of paper eqs. 14-15.
+///
+/// The constraints are written `q(X) - q = 0`, where `q(X)` is the closed-form inverse
+/// kinematics of the placement `X = (T, R)`; their derivative is the Jacobian `J` of
+/// [`crate::jacobian`] (paper eq. 21 up to row scaling). Each step solves `J ΔX = -(q(X) - q)`
+/// (eq. 23) and updates `T ← T + Δv` and `R ← exp([Δω]×) R`: the orientation moves on the
+/// rotation group, never by adding to Euler angles.
+///
+/// # Errors
+/// - [`Error::InvalidInput`] when the joint vector or guess is not finite.
+/// - [`Error::Singular`] when the Jacobian at an iterate is singular (its condition number is
+///   given).
+/// - [`Error::NotConverged`] when the iteration runs out of steps or diverges, with the
+///   steps taken and the residual left.
+pub fn forward_kinematics_with(
+    platform: &Platform,
+    joints: &JointVector,
+    guess: &Pose,
+    options: &FkOptions,
+) -> Result<ForwardKinematics> {
+    if let Some(name) = joints.first_non_finite() {
+        return Err(Error::InvalidInput {
+            what: format!("joints.{name}"),
+            reason: "must be a finite number".into(),
+        });
+    }
+    if let Some(name) = guess.first_non_finite() {
+        return Err(Error::InvalidInput {
+            what: format!("guess.{name}"),
+            reason: "must be a finite number".into(),
+        });
+    }
+    let target = joints.to_vector();
+    let mut placement = Placement::from_pose(guess, platform.home_height());
+    let mut previous = Real::INFINITY;
+    let mut iterations = 0;
+    loop {
+        let legs = legs_at(platform, &placement);
+        let error = Vector6::new(
+            legs[0].slide - target[0],
+            legs[1].slide - target[1],
+            legs[2].slide - target[2],
+            legs[0].length - target[3],
+            legs[1].length - target[4],
+            legs[2].length - target[5],
+        );
+        let residual = error.amax();
+        let stagnated = residual <= options.roundoff_floor && residual > 0.5 * previous;
+        if residual <= options.tolerance || stagnated {
+            return Ok(ForwardKinematics {
+                pose: placement.to_pose(platform.home_height()),
+                placement,
+                iterations,
+                residual,
+            });
+        }
+        if iterations >= options.max_iterations || !residual.is_finite() || residual > 1e3 {
+            return Err(Error::NotConverged {
+                iterations,
+                residual,
+            });
+        }
+        let j = jacobian_of_legs(&legs);
+        let lu = j.lu();
+        let u = lu.u();
+        let diag = u.diagonal().abs();
+        if !(diag.min() > 1e-13 * diag.max()) {
+            return Err(Error::Singular {
+                condition: condition_number(&j),
+            });
+        }
+        let step = lu.solve(&(-error)).ok_or_else(|| Error::Singular {
+            condition: condition_number(&j),
+        })?;
+        placement.origin += Vector3::new(step[0], step[1], step[2]);
+        placement.rotation =
+            rotation_from_vector(&Vector3::new(step[3], step[4], step[5])) * placement.rotation;
+        previous = residual;
+        iterations += 1;
+    }
+}

@@ -1,0 +1,515 @@
+//! Inverse kinematics in closed form and reachability (SPEC.md "Inverse kinematics").
+
+use std::fmt;
+
+use crate::error::{Error, Result};
+use crate::geometry::Platform;
+use crate::math::{Matrix3, Real, Vector3};
+use crate::pose::{JointVector, Pose};
+
+/// Where the platform frame `{P}` is in `{B}`: origin `T` (metres) and rotation `R`.
+///
+/// This is the form the solvers work in; [`Pose`] is the home-relative form users speak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placement {
+    /// Platform origin `T` in `{B}`, metres.
+    pub origin: Vector3,
+    /// Rotation `R` from `{P}` to `{B}`.
+    pub rotation: Matrix3,
+}
+
+impl Placement {
+    /// The placement of a home-relative pose on a machine whose home height is `home_height`
+    /// (metres).
+    #[must_use]
+    pub fn from_pose(pose: &Pose, home_height: Real) -> Self {
+        Self {
+            origin: pose.origin(home_height),
+            rotation: pose.rotation(),
+        }
+    }
+
+    /// The home-relative pose of this placement (Euler angles by
+    /// [`crate::math::euler_from_rotation`]).
+    #[must_use]
+    pub fn to_pose(&self, home_height: Real) -> Pose {
+        let (roll, pitch, yaw) = crate::math::euler_from_rotation(&self.rotation);
+        Pose::new(
+            self.origin.x,
+            self.origin.y,
+            self.origin.z - home_height,
+            roll,
+            pitch,
+            yaw,
+        )
+    }
+}
+
+/// The state of one leg at a pose, in `{B}` (metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegState {
+    /// Carriage coordinate `d_i` along the slideway from its start, metres.
+    pub slide: Real,
+    /// Leg length `l_i = |P_i - b_i|`, metres.
+    pub length: Real,
+    /// Point `b_i = a_i + d_i u_i` where the leg's axis meets the revolute axis, in `{B}`.
+    pub carriage: Vector3,
+    /// Spherical joint centre `P_i = T + R p_i`, in `{B}`.
+    pub joint: Vector3,
+    /// Arm `m_i = R p_i` from the platform origin to the joint, in `{B}`.
+    pub arm: Vector3,
+    /// Unit leg axis `w_i = (P_i - b_i) / l_i` (the paper's `i_i`, eq. 7), in `{B}`.
+    pub axis: Vector3,
+    /// Slideway direction `u_i`, in `{B}` (the revolute joint's axis).
+    pub slideway: Vector3,
+    /// `cos θ_i` and `sin θ_i` of the leg tilt (see [`LegState::tilt`]).
+    tilt_cos_sin: (Real, Real),
+    /// Cosine of the angle between the leg axis and its spherical joint's cone axis.
+    cone_cos: Real,
+}
+
+impl LegState {
+    /// The leg's tilt θ_i about its slideway axis `u_i` (radians, right-handed about `u_i`):
+    /// 0 when the leg is upright, negative when it leans towards the base centre (as at home
+    /// on the symmetric machine), so that `w_i = cos θ_i v_i + sin θ_i n_i` with
+    /// `n_i = u_i × v_i`.
+    #[must_use]
+    pub fn tilt(&self) -> Real {
+        self.tilt_cos_sin.1.atan2(self.tilt_cos_sin.0)
+    }
+
+    /// The angle (radians) between the leg axis and the cone axis of its spherical joint (the
+    /// leg's direction at home, carried with the platform).
+    #[must_use]
+    pub fn cone_angle(&self) -> Real {
+        self.cone_cos.clamp(-1.0, 1.0).acos()
+    }
+
+    /// The leg frame of paper eqs. 7-10 as a rotation from the leg frame `{i}` to `{B}`: its
+    /// columns are `i_i = w_i` (along the leg), `j_i = -u_i` and `k_i = i_i × j_i`.
+    ///
+    /// The paper defines `j_i = i_i × (-k) / |i_i × (-k)|`, which is `-u_i` whenever the leg
+    /// leans towards the base centre (every reachable pose of the symmetric machine) but flips
+    /// sign as a leg passes upright and is undefined there; `-u_i` is the same frame without
+    /// the jump. (Eq. 10 prints the matrix transposed: its rows are the frame's axes.)
+    #[must_use]
+    pub fn frame(&self) -> Matrix3 {
+        let i = self.axis;
+        let j = -self.slideway;
+        let k = i.cross(&j);
+        Matrix3::from_columns(&[i, j, k])
+    }
+}
+
+/// The kinds of limit a pose can violate (SPEC.md "Inverse kinematics", reachability).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum LimitKind {
+    /// `d_i < 0`: the carriage is before the start of its slideway.
+    SlideMin,
+    /// `d_i > S_i`: the carriage is past the end of its slideway.
+    SlideMax,
+    /// `l_i < l_min`.
+    LegMin,
+    /// `l_i > l_max`.
+    LegMax,
+    /// A spherical joint is bent beyond its cone angle.
+    SphericalCone,
+    /// A leg tilts below the tilt range.
+    TiltMin,
+    /// A leg tilts above the tilt range.
+    TiltMax,
+    /// Two legs come closer than the minimum clearance.
+    Clearance,
+}
+
+impl LimitKind {
+    /// Whether the limit is one of the optional `[limits]` of a description.
+    #[must_use]
+    pub fn is_optional(self) -> bool {
+        matches!(
+            self,
+            Self::SphericalCone | Self::TiltMin | Self::TiltMax | Self::Clearance
+        )
+    }
+
+    /// Whether the limit is a slideway travel limit.
+    #[must_use]
+    pub fn is_slide(self) -> bool {
+        matches!(self, Self::SlideMin | Self::SlideMax)
+    }
+
+    /// Whether the limit's values are angles (radians) rather than lengths (metres).
+    #[must_use]
+    pub fn is_angle(self) -> bool {
+        matches!(self, Self::SphericalCone | Self::TiltMin | Self::TiltMax)
+    }
+
+    /// The platform-description key that sets this limit.
+    #[must_use]
+    pub fn description_key(self) -> &'static str {
+        match self {
+            Self::SlideMin | Self::SlideMax => "slide_range_mm",
+            Self::LegMin => "leg_min_length_mm",
+            Self::LegMax => "leg_stroke_mm",
+            Self::SphericalCone => "spherical_joint_cone_deg",
+            Self::TiltMin | Self::TiltMax => "leg_tilt_range_deg",
+            Self::Clearance => "leg_clearance_mm",
+        }
+    }
+}
+
+/// One violated limit: which, where, the value and the bound it crosses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// Which limit.
+    pub limit: LimitKind,
+    /// The leg (1-based) it concerns.
+    pub leg: usize,
+    /// For [`LimitKind::Clearance`], the other leg (1-based).
+    pub other_leg: Option<usize>,
+    /// The value reached: metres, or radians when [`LimitKind::is_angle`].
+    pub value: Real,
+    /// The bound crossed, in the same unit.
+    pub bound: Real,
+}
+
+impl Violation {
+    /// By how much the bound is crossed (positive), metres or radians.
+    #[must_use]
+    pub fn excess(&self) -> Real {
+        (self.value - self.bound).abs()
+    }
+
+    /// A short machine-readable name: `d1_min`, `l2_max`, `cone3`, `tilt1_min`,
+    /// `clearance12`, ...
+    #[must_use]
+    pub fn code(&self) -> String {
+        let i = self.leg;
+        match self.limit {
+            LimitKind::SlideMin => format!("d{i}_min"),
+            LimitKind::SlideMax => format!("d{i}_max"),
+            LimitKind::LegMin => format!("l{i}_min"),
+            LimitKind::LegMax => format!("l{i}_max"),
+            LimitKind::SphericalCone => format!("cone{i}"),
+            LimitKind::TiltMin => format!("tilt{i}_min"),
+            LimitKind::TiltMax => format!("tilt{i}_max"),
+            LimitKind::Clearance => format!("clearance{i}{}", self.other_leg.unwrap_or(0)),
+        }
+    }
+
+    /// The value, bound and excess in display units (mm or degrees), and the unit's name.
+    #[must_use]
+    pub fn in_display_units(&self) -> (Real, Real, Real, &'static str) {
+        if self.limit.is_angle() {
+            (
+                self.value.to_degrees(),
+                self.bound.to_degrees(),
+                self.excess().to_degrees(),
+                "deg",
+            )
+        } else {
+            (
+                self.value * 1000.0,
+                self.bound * 1000.0,
+                self.excess() * 1000.0,
+                "mm",
+            )
+        }
+    }
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (value, bound, excess, unit) = self.in_display_units();
+        let i = self.leg;
+        let (what, side) = match self.limit {
+            LimitKind::SlideMin => (format!("carriage {i} d{i}"), "below its minimum"),
+            LimitKind::SlideMax => (format!("carriage {i} d{i}"), "above its maximum"),
+            LimitKind::LegMin => (format!("leg {i} length l{i}"), "below its minimum"),
+            LimitKind::LegMax => (format!("leg {i} length l{i}"), "above its maximum"),
+            LimitKind::SphericalCone => {
+                (format!("spherical joint {i} angle"), "beyond its cone")
+            }
+            LimitKind::TiltMin => (format!("leg {i} tilt"), "below its minimum"),
+            LimitKind::TiltMax => (format!("leg {i} tilt"), "above its maximum"),
+            LimitKind::Clearance => (
+                format!(
+                    "distance between legs {i} and {}",
+                    self.other_leg.unwrap_or(0)
+                ),
+                "below the minimum clearance",
+            ),
+        };
+        write!(
+            f,
+            "{what} = {value:.3} {unit} is {side} {bound:.3} {unit} by {excess:.3} {unit}"
+        )
+    }
+}
+
+/// The full inverse kinematics of one pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InverseKinematics {
+    /// The joint vector `q = (d1, d2, d3, l1, l2, l3)`, metres.
+    pub joints: JointVector,
+    /// Each leg's state.
+    pub legs: [LegState; 3],
+    /// Every violated limit; empty when the pose is reachable.
+    pub violations: Vec<Violation>,
+    /// Each carriage's distance to the nearer end of its travel, metres (negative outside).
+    pub slide_margin: [Real; 3],
+    /// Each leg's distance to the nearer end of its length range, metres (negative outside).
+    pub leg_margin: [Real; 3],
+}
+
+impl InverseKinematics {
+    /// Whether every limit holds.
+    #[must_use]
+    pub fn is_reachable(&self) -> bool {
+        self.violations.is_empty()
+    }
+
+    /// `Ok(self)` when reachable, else [`Error::Unreachable`] with the violations.
+    ///
+    /// # Errors
+    /// [`Error::Unreachable`] when any limit is violated.
+    pub fn into_reachable(self) -> Result<Self> {
+        if self.violations.is_empty() {
+            Ok(self)
+        } else {
+            Err(Error::Unreachable {
+                violations: self.violations,
+            })
+        }
+    }
+}
+
+/// The legs of a platform at a placement: the closed form of SPEC.md.
+///
+/// `P_i = T + R p_i`, `d_i = (P_i - a_i)·u_i`, `b_i = a_i + d_i u_i`, `l_i = |P_i - b_i|`
+/// (paper eqs. 3-6; the leg stays orthogonal to its slideway). No checks: see
+/// [`inverse_kinematics`].
+#[must_use]
+pub fn legs_at(platform: &Platform, placement: &Placement) -> [LegState; 3] {
+    let slideways = platform.slideways();
+    let joints = platform.platform_joints();
+    let cones = platform.cone_axes();
+    std::array::from_fn(|i| {
+        let s = &slideways[i];
+        let arm = placement.rotation * joints[i];
+        let joint = placement.origin + arm;
+        let slide = (joint - s.start).dot(&s.direction);
+        let carriage = s.start + s.direction * slide;
+        let leg = joint - carriage;
+        let length = leg.norm();
+        let axis = if length > 0.0 { leg / length } else { s.upright };
+        let cone_axis = placement.rotation * cones[i];
+        LegState {
+            slide,
+            length,
+            carriage,
+            joint,
+            arm,
+            axis,
+            slideway: s.direction,
+            tilt_cos_sin: (axis.dot(&s.upright), axis.dot(&s.tilt_reference)),
+            cone_cos: axis.dot(&cone_axis),
+        }
+    })
+}
+
+/// The joint vector of a pose, and nothing else: the fastest path (no limits checked).
+///
+/// # Errors
+/// [`Error::InvalidInput`] when the pose has a non-finite component or the joint values
+/// overflow.
+pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
+    check_pose(pose)?;
+    let placement = Placement::from_pose(pose, platform.home_height());
+    let slideways = platform.slideways();
+    let joints = platform.platform_joints();
+    let mut q = JointVector::default();
+    for i in 0..3 {
+        let s = &slideways[i];
+        let p = placement.origin + placement.rotation * joints[i] - s.start;
+        let d = p.dot(&s.direction);
+        q.slide[i] = d;
+        q.leg[i] = (p - s.direction * d).norm();
+    }
+    check_joints(&q)?;
+    Ok(q)
+}
+
+fn check_pose(pose: &Pose) -> Result<()> {
+    match pose.first_non_finite() {
+        Some(name) => Err(Error::InvalidInput {
+            what: format!("pose.{name}"),
+            reason: "must be a finite number".into(),
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_joints(q: &JointVector) -> Result<()> {
+    if q.first_non_finite().is_some() {
+        Err(Error::InvalidInput {
+            what: "pose".into(),
+            reason: "is so far out that the joint values overflow".into(),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// Inverse kinematics of a home-relative pose in closed form, with every leg's state and the
+/// reachability of the pose (SPEC.md "Inverse kinematics"; paper eqs. 3-10).
+///
+/// An unreachable pose is not an error: its joint values are still computed and its
+/// `violations` list each limit crossed.
+///
+/// # Errors
+/// [`Error::InvalidInput`] when the pose has a non-finite component, or is so far out that the
+/// joint values overflow.
+///
+/// # Example
+/// ```
+/// use trislide::{Platform, Pose, inverse_kinematics};
+/// let machine = Platform::paper_optimum();
+/// let ik = inverse_kinematics(&machine, &Pose::HOME).unwrap();
+/// // At home every carriage is mid-travel and every leg sqrt(150² + 550²) mm long.
+/// assert!((ik.joints.slide[0] - 0.135).abs() < 1e-12);
+/// assert!((ik.joints.leg[0] - 0.150f64.hypot(0.550)).abs() < 1e-12);
+/// assert!(ik.is_reachable());
+/// ```
+pub fn inverse_kinematics(platform: &Platform, pose: &Pose) -> Result<InverseKinematics> {
+    check_pose(pose)?;
+    let placement = Placement::from_pose(pose, platform.home_height());
+    inverse_kinematics_at(platform, &placement)
+}
+
+/// [`inverse_kinematics`] for a placement `(T, R)` rather than a home-relative pose.
+///
+/// # Errors
+/// [`Error::InvalidInput`] when the placement is not finite or the joint values overflow.
+pub fn inverse_kinematics_at(
+    platform: &Platform,
+    placement: &Placement,
+) -> Result<InverseKinematics> {
+    if !placement.origin.iter().all(|v| v.is_finite())
+        || !placement.rotation.iter().all(|v| v.is_finite())
+    {
+        return Err(Error::InvalidInput {
+            what: "placement".into(),
+            reason: "must be finite".into(),
+        });
+    }
+    let legs = legs_at(platform, placement);
+    let joints = JointVector {
+        slide: legs.map(|l| l.slide),
+        leg: legs.map(|l| l.length),
+    };
+    check_joints(&joints)?;
+    let mut violations = Vec::new();
+    let [l_min, l_max] = platform.leg_length_range();
+    let mut slide_margin = [0.0; 3];
+    let mut leg_margin = [0.0; 3];
+    for (i, leg) in legs.iter().enumerate() {
+        let s_max = platform.slideways()[i].length;
+        slide_margin[i] = leg.slide.min(s_max - leg.slide);
+        leg_margin[i] = (leg.length - l_min).min(l_max - leg.length);
+        let mut check = |limit, value: Real, bound: Real, below: bool| {
+            if (below && value < bound) || (!below && value > bound) {
+                violations.push(Violation {
+                    limit,
+                    leg: i + 1,
+                    other_leg: None,
+                    value,
+                    bound,
+                });
+            }
+        };
+        check(LimitKind::SlideMin, leg.slide, 0.0, true);
+        check(LimitKind::SlideMax, leg.slide, s_max, false);
+        check(LimitKind::LegMin, leg.length, l_min, true);
+        check(LimitKind::LegMax, leg.length, l_max, false);
+        let limits = platform.limits();
+        if let Some(cone) = limits.spherical_joint_cone {
+            check(LimitKind::SphericalCone, leg.cone_angle(), cone, false);
+        }
+        if let Some([lo, hi]) = limits.leg_tilt_range {
+            let tilt = leg.tilt();
+            check(LimitKind::TiltMin, tilt, lo, true);
+            check(LimitKind::TiltMax, tilt, hi, false);
+        }
+    }
+    if let Some(clearance) = platform.limits().leg_clearance {
+        for (i, j) in [(0, 1), (1, 2), (0, 2)] {
+            let distance = segment_distance(
+                legs[i].carriage,
+                legs[i].joint,
+                legs[j].carriage,
+                legs[j].joint,
+            );
+            if distance < clearance {
+                violations.push(Violation {
+                    limit: LimitKind::Clearance,
+                    leg: i + 1,
+                    other_leg: Some(j + 1),
+                    value: distance,
+                    bound: clearance,
+                });
+            }
+        }
+    }
+    Ok(InverseKinematics {
+        joints,
+        legs,
+        violations,
+        slide_margin,
+        leg_margin,
+    })
+}
+
+/// The shortest distance between segments `[p0, p1]` and `[q0, q1]` (any frame, metres).
+///
+/// The closest points are found by minimising over both segment parameters with clamping
+/// (Ericson, *Real-Time Collision Detection*, 5.1.9).
+#[must_use]
+pub fn segment_distance(p0: Vector3, p1: Vector3, q0: Vector3, q1: Vector3) -> Real {
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = d1.norm_squared();
+    let e = d2.norm_squared();
+    let f = d2.dot(&r);
+    let eps = 1e-18;
+    let (s, t) = if a <= eps && e <= eps {
+        (0.0, 0.0)
+    } else if a <= eps {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= eps {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > eps {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p0 + d1 * s) - (q0 + d2 * t)).norm()
+}
