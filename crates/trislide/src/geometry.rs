@@ -250,7 +250,10 @@ fn invalid(field: &str, reason: impl Into<String>) -> Error {
 
 fn check_positive(field: &str, value: Real) -> Result<()> {
     if !value.is_finite() {
-        Err(invalid(field, format!("must be a finite number, got {value}")))
+        Err(invalid(
+            field,
+            format!("must be a finite number, got {value}"),
+        ))
     } else if value <= 0.0 {
         Err(invalid(
             field,
@@ -369,12 +372,7 @@ impl Platform {
         Self::build(name.into(), geometry, limits, "explicit")
     }
 
-    fn build(
-        name: String,
-        g: ExplicitGeometry,
-        limits: Limits,
-        table: &str,
-    ) -> Result<Self> {
+    fn build(name: String, g: ExplicitGeometry, limits: Limits, table: &str) -> Result<Self> {
         let key = |k: &str| format!("{table}.{k}");
         for i in 0..3 {
             check_finite_point(&key("slideway_starts_mm"), &g.slideway_starts[i])?;
@@ -555,7 +553,10 @@ fn validate_limits(limits: &Limits) -> Result<()> {
         if !c.is_finite() || c < 0.0 {
             return Err(invalid(
                 "limits.leg_clearance_mm",
-                format!("must be a finite non-negative distance, got {} mm", c * 1000.0),
+                format!(
+                    "must be a finite non-negative distance, got {} mm",
+                    c * 1000.0
+                ),
             ));
         }
     }

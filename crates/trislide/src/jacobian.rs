@@ -188,7 +188,10 @@ pub fn twist_from_pose_rates(pose: &Pose, rates: &[Real; 6]) -> Twist {
 /// [`Error::InvalidInput`] for a non-finite pose; [`Error::Singular`] for a leg of zero length.
 pub fn leg_tilt_rates(platform: &Platform, pose: &Pose, twist: &Twist) -> Result<[Real; 3]> {
     check_pose(pose)?;
-    let legs = legs_at(platform, &Placement::from_pose(pose, platform.home_height()));
+    let legs = legs_at(
+        platform,
+        &Placement::from_pose(pose, platform.home_height()),
+    );
     let mut rates = [0.0; 3];
     for (rate, leg) in rates.iter_mut().zip(&legs) {
         if !(leg.length > 0.0) {

@@ -228,9 +228,7 @@ impl fmt::Display for Violation {
             LimitKind::SlideMax => (format!("carriage {i} d{i}"), "above its maximum"),
             LimitKind::LegMin => (format!("leg {i} length l{i}"), "below its minimum"),
             LimitKind::LegMax => (format!("leg {i} length l{i}"), "above its maximum"),
-            LimitKind::SphericalCone => {
-                (format!("spherical joint {i} angle"), "beyond its cone")
-            }
+            LimitKind::SphericalCone => (format!("spherical joint {i} angle"), "beyond its cone"),
             LimitKind::TiltMin => (format!("leg {i} tilt"), "below its minimum"),
             LimitKind::TiltMax => (format!("leg {i} tilt"), "above its maximum"),
             LimitKind::Clearance => (
@@ -303,7 +301,11 @@ pub fn legs_at(platform: &Platform, placement: &Placement) -> [LegState; 3] {
         let carriage = s.start + s.direction * slide;
         let leg = joint - carriage;
         let length = leg.norm();
-        let axis = if length > 0.0 { leg / length } else { s.upright };
+        let axis = if length > 0.0 {
+            leg / length
+        } else {
+            s.upright
+        };
         let cone_axis = placement.rotation * cones[i];
         LegState {
             slide,

@@ -17,8 +17,8 @@ pub use forward_kinematics::{
 pub use geometry::{ExplicitGeometry, Limits, Platform, Slideway, SymmetricGeometry};
 pub use jacobian::{
     Twist, angular_velocity_to_euler_rates, condition_number, euler_rate_matrix_platform,
-    euler_rates_to_angular_velocity, forward_velocity, inverse_velocity, jacobian,
-    leg_tilt_rates, twist_from_pose_rates,
+    euler_rates_to_angular_velocity, forward_velocity, inverse_velocity, jacobian, leg_tilt_rates,
+    twist_from_pose_rates,
 };
 pub use kinematics::{
     InverseKinematics, LegState, LimitKind, Placement, Violation, inverse_kinematics,

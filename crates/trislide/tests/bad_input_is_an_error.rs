@@ -210,9 +210,12 @@ fn singular_guess_is_reported() {
     let result = forward_kinematics(&machine, &q, &guess);
     // Either Newton escapes the singular start or it says so: never a panic.
     if let Err(e) = &result {
-        assert!(matches!(e, Error::Singular { .. } | Error::NotConverged { .. }), "{e}");
+        assert!(
+            matches!(e, Error::Singular { .. } | Error::NotConverged { .. }),
+            "{e}"
+        );
     }
     let rates = JointVector::from_array([0.0; 6]);
-    let flat = Pose::new(0.15 , 0.0, -0.55, 0.0, 0.0, 0.0);
+    let flat = Pose::new(0.15, 0.0, -0.55, 0.0, 0.0, 0.0);
     let _ = forward_velocity(&machine, &flat, &rates);
 }

@@ -55,7 +55,11 @@ fn x_and_y_extremes_sit_on_the_slideway_limits() {
         let at = inverse_kinematics(&machine, &Pose::new(sign * x_max, 0.0, 0.0, 0.0, 0.0, 0.0))
             .unwrap();
         let inside = Pose::new(sign * (x_max - 1e-9), 0.0, 0.0, 0.0, 0.0, 0.0);
-        assert!(inverse_kinematics(&machine, &inside).unwrap().is_reachable());
+        assert!(
+            inverse_kinematics(&machine, &inside)
+                .unwrap()
+                .is_reachable()
+        );
         let on_limit = (1..3)
             .filter(|&i| {
                 at.joints.slide[i].abs() < 1e-12 || (at.joints.slide[i] - 0.270).abs() < 1e-12
@@ -72,10 +76,14 @@ fn x_and_y_extremes_sit_on_the_slideway_limits() {
         assert_eq!(beyond.violations.len(), 2);
     }
     for sign in [1.0, -1.0] {
-        let at =
-            inverse_kinematics(&machine, &Pose::new(0.0, sign * 0.135, 0.0, 0.0, 0.0, 0.0)).unwrap();
+        let at = inverse_kinematics(&machine, &Pose::new(0.0, sign * 0.135, 0.0, 0.0, 0.0, 0.0))
+            .unwrap();
         let inside = Pose::new(0.0, sign * (0.135 - 1e-9), 0.0, 0.0, 0.0, 0.0);
-        assert!(inverse_kinematics(&machine, &inside).unwrap().is_reachable());
+        assert!(
+            inverse_kinematics(&machine, &inside)
+                .unwrap()
+                .is_reachable()
+        );
         let d1 = at.joints.slide[0];
         assert!((d1 - 0.135 - sign * 0.135).abs() < 1e-12);
         let beyond = inverse_kinematics(
@@ -144,8 +152,8 @@ fn optional_limits_are_checked() {
         assert!((leg.tilt() - (-(150.0f64).atan2(550.0))).abs() < TOL);
     }
     // Rolling by 15° bends the joints by more than 10°.
-    let rolled = inverse_kinematics(&machine, &Pose::new(0.0, 0.0, 0.0, deg(15.0), 0.0, 0.0))
-        .unwrap();
+    let rolled =
+        inverse_kinematics(&machine, &Pose::new(0.0, 0.0, 0.0, deg(15.0), 0.0, 0.0)).unwrap();
     assert!(
         rolled
             .violations
@@ -186,8 +194,10 @@ fn clearance_between_legs_is_the_segment_distance() {
         },
     );
     // No two legs are 2 m apart at home.
-    assert!(matches!(machine, Err(trislide::Error::InvalidPlatform { ref field, .. })
-        if field == "limits.leg_clearance_mm"));
+    assert!(
+        matches!(machine, Err(trislide::Error::InvalidPlatform { ref field, .. })
+        if field == "limits.leg_clearance_mm")
+    );
 }
 
 /// The explicit form built from the symmetric parameters is the same machine.

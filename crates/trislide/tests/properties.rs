@@ -5,8 +5,8 @@ use proptest::prelude::*;
 use trislide::math::{Matrix3, Vector3, rotation_from_euler};
 use trislide::{
     JointVector, Platform, Pose, Twist, euler_rates_to_angular_velocity, forward_kinematics,
-    forward_kinematics_from_home, forward_velocity, inverse_kinematics, inverse_velocity,
-    jacobian, joint_vector, leg_tilt_rates,
+    forward_kinematics_from_home, forward_velocity, inverse_kinematics, inverse_velocity, jacobian,
+    joint_vector, leg_tilt_rates,
 };
 
 /// Random poses within the default machine's reach: ±150 mm in x, ±130 in y, ±100 in z,

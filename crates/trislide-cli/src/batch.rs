@@ -1,0 +1,469 @@
+//! Batch inverse and forward kinematics, CSV to CSV (or to JSON lines).
+//!
+//! Every input row gives exactly one output row, in order. A row that cannot be parsed, or
+//! whose solve fails, keeps its place in the output with its error, is reported through the
+//! `diagnostics` callback with its line number, and does not stop the rest.
+
+use std::borrow::Cow;
+use std::io::{BufRead, Write};
+
+use anyhow::{Context, Result, bail};
+use trislide::{
+    Error, FkOptions, JointVector, Platform, Pose, forward_kinematics_with, inverse_kinematics,
+};
+
+use crate::report::{fk_json, ik_json, violations_cell};
+
+/// Header columns of a batch IK input (and of a trajectory's pose part).
+pub const POSE_COLUMNS: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
+
+/// Header of a batch IK output.
+pub const IK_OUTPUT_HEADER: [&str; 8] = [
+    "d1_mm",
+    "d2_mm",
+    "d3_mm",
+    "l1_mm",
+    "l2_mm",
+    "l3_mm",
+    "reachable",
+    "violations",
+];
+
+/// Header of a batch FK output (`residual` in mm).
+pub const FK_OUTPUT_HEADER: [&str; 10] = [
+    "x_mm",
+    "y_mm",
+    "z_mm",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "iterations",
+    "residual",
+    "reachable",
+    "violations",
+];
+
+/// How to write the results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// CSV with the fixed header.
+    Csv,
+    /// One JSON object per line.
+    JsonLines,
+}
+
+/// What a batch did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BatchReport {
+    /// Rows read.
+    pub rows: usize,
+    /// Rows solved but unreachable, or not converged.
+    pub failed: usize,
+    /// Rows that could not be parsed or were invalid input.
+    pub bad: usize,
+}
+
+impl BatchReport {
+    /// The exit status: 0 all fine, 1 some row failed, 2 some row was bad input.
+    #[must_use]
+    pub fn exit_status(&self) -> u8 {
+        if self.bad > 0 {
+            2
+        } else if self.failed > 0 {
+            1
+        } else {
+            0
+        }
+    }
+}
+
+struct Columns {
+    indices: [usize; 6],
+    names: [&'static str; 6],
+}
+
+/// A line-oriented CSV reader that knows each record's true line number.
+///
+/// Records are single lines; fields are separated by commas, trimmed, and may be
+/// double-quoted (with `""` for a quote inside). Blank lines and lines whose first non-blank
+/// character is `#` are skipped, before and after the header.
+struct LineReader<R> {
+    input: R,
+    buffer: Vec<u8>,
+    line: u64,
+}
+
+/// One record: its line number and its text (or why it is not text).
+struct Line<'a> {
+    number: u64,
+    text: Result<&'a str, String>,
+}
+
+impl<R: BufRead> LineReader<R> {
+    fn new(input: R) -> Self {
+        Self {
+            input,
+            buffer: Vec::with_capacity(256),
+            line: 0,
+        }
+    }
+
+    /// The next record that is not blank or a comment, or `None` at the end.
+    fn next_line(&mut self) -> std::io::Result<Option<Line<'_>>> {
+        loop {
+            self.buffer.clear();
+            if self.input.read_until(b'\n', &mut self.buffer)? == 0 {
+                return Ok(None);
+            }
+            self.line += 1;
+            let trimmed = self.buffer.trim_ascii();
+            if trimmed.is_empty() || trimmed.starts_with(b"#") {
+                continue;
+            }
+            let number = self.line;
+            let text = std::str::from_utf8(self.buffer.trim_ascii())
+                .map_err(|_| "the line is not UTF-8 text".to_string());
+            return Ok(Some(Line { number, text }));
+        }
+    }
+}
+
+/// Splits one CSV line into trimmed fields.
+fn split_fields(line: &str) -> Result<Vec<Cow<'_, str>>, String> {
+    let mut fields = Vec::with_capacity(8);
+    let mut rest = line;
+    loop {
+        let trimmed = rest.trim_start();
+        if let Some(quoted) = trimmed.strip_prefix('"') {
+            let mut value = String::new();
+            let mut chars = quoted.char_indices();
+            let after = loop {
+                match chars.next() {
+                    None => return Err("a quoted field is not closed".into()),
+                    Some((i, '"')) => {
+                        if quoted[i + 1..].starts_with('"') {
+                            value.push('"');
+                            chars.next();
+                        } else {
+                            break &quoted[i + 1..];
+                        }
+                    }
+                    Some((_, c)) => value.push(c),
+                }
+            };
+            fields.push(Cow::Owned(value));
+            let after = after.trim_start();
+            match after.strip_prefix(',') {
+                Some(next) => rest = next,
+                None if after.is_empty() => return Ok(fields),
+                None => return Err("text after a closing quote".into()),
+            }
+        } else {
+            match trimmed.find(',') {
+                Some(i) => {
+                    fields.push(Cow::Borrowed(trimmed[..i].trim_end()));
+                    rest = &trimmed[i + 1..];
+                }
+                None => {
+                    fields.push(Cow::Borrowed(trimmed.trim_end()));
+                    return Ok(fields);
+                }
+            }
+        }
+    }
+}
+
+/// Reads the header (the first record) and finds the needed columns in it.
+fn find_columns(
+    reader: &mut LineReader<impl BufRead>,
+    names: [&'static str; 6],
+    input_name: &str,
+) -> Result<Columns> {
+    let Some(header) = reader
+        .next_line()
+        .with_context(|| format!("{input_name}: cannot read the CSV header"))?
+    else {
+        bail!(
+            "{input_name}: empty input: expected a header line {}",
+            names.join(",")
+        );
+    };
+    let line = header.number;
+    let text = header
+        .text
+        .map_err(|e| anyhow::anyhow!("{input_name}: line {line}: {e}"))?;
+    let fields =
+        split_fields(text).map_err(|e| anyhow::anyhow!("{input_name}: line {line}: {e}"))?;
+    let mut indices = [0; 6];
+    for (k, name) in names.iter().enumerate() {
+        indices[k] = fields.iter().position(|h| h == name).with_context(|| {
+            format!(
+                "{input_name}: line {line}: the header has no column {name} (it must name {})",
+                names.join(",")
+            )
+        })?;
+    }
+    Ok(Columns { indices, names })
+}
+
+fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], String> {
+    let fields = split_fields(text?)?;
+    let mut values = [0.0; 6];
+    for k in 0..6 {
+        let name = columns.names[k];
+        let field = fields.get(columns.indices[k]).ok_or_else(|| {
+            format!(
+                "{name}: missing value (the row has {} fields)",
+                fields.len()
+            )
+        })?;
+        if field.is_empty() {
+            return Err(format!("{name}: empty value"));
+        }
+        let value: f64 = field
+            .parse()
+            .map_err(|_| format!("{name}: '{field}' is not a number"))?;
+        if !value.is_finite() {
+            return Err(format!("{name}: '{field}' is not a finite number"));
+        }
+        values[k] = value;
+    }
+    Ok(values)
+}
+
+/// Batch inverse kinematics: reads poses (header [`POSE_COLUMNS`], mm and degrees, other
+/// columns ignored) and writes one row per pose (header [`IK_OUTPUT_HEADER`], or JSON lines).
+///
+/// Joint values are written for unreachable poses too, with `reachable` false and the
+/// violated limits in `violations`; a bad row has empty joint values and its error there.
+///
+/// # Errors
+/// When the header lacks a column, or reading or writing fails.
+pub fn ik_batch(
+    platform: &Platform,
+    input: impl BufRead,
+    input_name: &str,
+    output: impl Write,
+    format: OutputFormat,
+    diagnostics: &mut dyn FnMut(&str),
+) -> Result<BatchReport> {
+    let mut reader = LineReader::new(input);
+    let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
+    let mut sink = Sink::new(output, format, &IK_OUTPUT_HEADER)?;
+    let mut report = BatchReport::default();
+    while let Some(record) = reader
+        .next_line()
+        .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
+    {
+        report.rows += 1;
+        let line = record.number;
+        let result = parse_row(record.text, &columns).and_then(|v| {
+            inverse_kinematics(platform, &Pose::from_mm_deg(v))
+                .map(|ik| (v, ik))
+                .map_err(|e| e.to_string())
+        });
+        match result {
+            Ok((pose, ik)) => {
+                if !ik.is_reachable() {
+                    report.failed += 1;
+                    diagnostics(&format!(
+                        "{input_name} line {line}: unreachable: {}",
+                        violations_cell(&ik.violations)
+                    ));
+                }
+                match &mut sink {
+                    Sink::Csv(w) => w.serialize((
+                        ik.joints.to_mm(),
+                        ik.is_reachable(),
+                        violations_cell(&ik.violations),
+                    ))?,
+                    Sink::Json(w) => {
+                        let mut value = ik_json(platform, &pose, &ik);
+                        value["line"] = line.into();
+                        writeln!(w, "{value}")?;
+                    }
+                }
+            }
+            Err(message) => {
+                report.bad += 1;
+                diagnostics(&format!("{input_name} line {line}: {message}"));
+                sink.write_error(line, &message, 6)?;
+            }
+        }
+    }
+    sink.finish()?;
+    Ok(report)
+}
+
+/// Batch forward kinematics: reads joint vectors (header `d1_mm..l3_mm`) and writes one pose
+/// per row (header [`FK_OUTPUT_HEADER`], or JSON lines).
+///
+/// Each row starts Newton's method from the previous row's pose, so a smooth trajectory is
+/// followed on one assembly branch; the first row, and any row after a failed one, starts
+/// from `guess`. A row whose joints are outside their ranges is solved and flagged
+/// unreachable.
+///
+/// # Errors
+/// When the header lacks a column, or reading or writing fails.
+pub fn fk_batch(
+    platform: &Platform,
+    input: impl BufRead,
+    input_name: &str,
+    output: impl Write,
+    format: OutputFormat,
+    guess: &Pose,
+    options: &FkOptions,
+    diagnostics: &mut dyn FnMut(&str),
+) -> Result<BatchReport> {
+    let mut reader = LineReader::new(input);
+    let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
+    let mut sink = Sink::new(output, format, &FK_OUTPUT_HEADER)?;
+    let mut report = BatchReport::default();
+    let mut start = *guess;
+    while let Some(record) = reader
+        .next_line()
+        .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
+    {
+        report.rows += 1;
+        let line = record.number;
+        let joints = match parse_row(record.text, &columns) {
+            Ok(v) => JointVector::from_mm(v),
+            Err(message) => {
+                report.bad += 1;
+                diagnostics(&format!("{input_name} line {line}: {message}"));
+                sink.write_failure(line, &message, None)?;
+                start = *guess;
+                continue;
+            }
+        };
+        let solved = forward_kinematics_with(platform, &joints, &start, options).and_then(|fk| {
+            let placement = fk.placement;
+            trislide::inverse_kinematics_at(platform, &placement).map(|ik| (fk, ik))
+        });
+        match solved {
+            Ok((fk, ik)) => {
+                start = fk.pose;
+                if !ik.is_reachable() {
+                    report.failed += 1;
+                    diagnostics(&format!(
+                        "{input_name} line {line}: joints outside their limits: {}",
+                        violations_cell(&ik.violations)
+                    ));
+                }
+                match &mut sink {
+                    Sink::Csv(w) => w.serialize((
+                        fk.pose.to_mm_deg(),
+                        fk.iterations,
+                        fk.residual * 1000.0,
+                        ik.is_reachable(),
+                        violations_cell(&ik.violations),
+                    ))?,
+                    Sink::Json(w) => {
+                        let mut value = fk_json(platform, &joints, &fk, &ik);
+                        value["line"] = line.into();
+                        writeln!(w, "{value}")?;
+                    }
+                }
+            }
+            Err(error) => {
+                start = *guess;
+                let message = error.to_string();
+                diagnostics(&format!("{input_name} line {line}: {message}"));
+                match &error {
+                    Error::InvalidInput { .. } => report.bad += 1,
+                    _ => report.failed += 1,
+                }
+                let progress = match error {
+                    Error::NotConverged {
+                        iterations,
+                        residual,
+                    } => Some((iterations, residual * 1000.0)),
+                    _ => None,
+                };
+                sink.write_failure(line, &message, progress)?;
+            }
+        }
+    }
+    sink.finish()?;
+    Ok(report)
+}
+
+/// The data row being read, for read errors (the line number is not at hand there).
+fn reader_line(report: &BatchReport) -> String {
+    format!("after data row {}", report.rows)
+}
+
+enum Sink<W: Write> {
+    Csv(csv::Writer<W>),
+    Json(std::io::BufWriter<W>),
+}
+
+impl<W: Write> Sink<W> {
+    fn new(output: W, format: OutputFormat, header: &[&str]) -> Result<Self> {
+        Ok(match format {
+            OutputFormat::Csv => {
+                let mut w = csv::Writer::from_writer(output);
+                w.write_record(header)?;
+                Self::Csv(w)
+            }
+            OutputFormat::JsonLines => Self::Json(std::io::BufWriter::new(output)),
+        })
+    }
+
+    /// A row for a failed input: `empty` empty fields, then `false` and the message.
+    fn write_error(&mut self, line: u64, message: &str, empty: usize) -> Result<()> {
+        match self {
+            Self::Csv(w) => {
+                for _ in 0..empty {
+                    w.write_field("")?;
+                }
+                w.write_field("false")?;
+                w.write_field(format!("error: {message}"))?;
+                w.write_record(None::<&[u8]>)?;
+            }
+            Self::Json(w) => {
+                let value = serde_json::json!({
+                    "line": line, "reachable": false, "error": message,
+                });
+                writeln!(w, "{value}")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A failed FK row: empty pose, the Newton steps and residual (mm) when known, `false`
+    /// and the message.
+    fn write_failure(
+        &mut self,
+        line: u64,
+        message: &str,
+        progress: Option<(usize, f64)>,
+    ) -> Result<()> {
+        match (self, progress) {
+            (Self::Csv(w), Some((iterations, residual_mm))) => w.serialize((
+                [None::<f64>; 6],
+                iterations,
+                residual_mm,
+                false,
+                format!("error: {message}"),
+            ))?,
+            (Self::Json(w), Some((iterations, residual_mm))) => {
+                let value = serde_json::json!({
+                    "line": line, "reachable": false, "error": message,
+                    "iterations": iterations, "residual_mm": residual_mm,
+                });
+                writeln!(w, "{value}")?;
+            }
+            (sink, None) => sink.write_error(line, message, 8)?,
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<()> {
+        match self {
+            Self::Csv(mut w) => w.flush()?,
+            Self::Json(mut w) => w.flush()?,
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,166 @@
+//! The command line: `trislide describe | ik | fk`.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// trislide: kinematics of the 3-leg 6-DOF linear-motor parallel platform (3-PRPS).
+///
+/// Poses are home-relative: x, y, z in millimetres (surge, sway, heave of the platform origin
+/// from its home position, in the base frame) and roll, pitch, yaw in degrees
+/// (R = Rz(yaw)·Ry(pitch)·Rx(roll)). Joint vectors are d1,d2,d3 (carriage positions from the
+/// start of each slideway) and l1,l2,l3 (leg lengths), in millimetres.
+///
+/// Exit status: 0 when everything succeeded, 1 when some pose is unreachable or some solve
+/// did not converge, 2 on bad input or usage.
+#[derive(Debug, Parser)]
+#[command(name = "trislide", version, propagate_version = true)]
+pub struct Cli {
+    /// Platform description (TOML, mm and degrees), or the name of a built-in machine
+    /// (paper-optimum, paper-round3). Default: the built-in paper optimum.
+    #[arg(long, short = 'p', global = true, value_name = "FILE")]
+    pub platform: Option<PathBuf>,
+
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Show the resolved machine: r_p, r_s, slideways, leg length range, home joint values.
+    Describe(DescribeArgs),
+    /// Inverse kinematics: joint values and reachability of a pose, or of every row of a CSV.
+    #[command(after_help = IK_EXAMPLES)]
+    Ik(IkArgs),
+    /// Forward kinematics (Newton's method): the pose of a joint vector, or of every row of a
+    /// CSV.
+    #[command(after_help = FK_EXAMPLES)]
+    Fk(FkArgs),
+}
+
+const IK_EXAMPLES: &str = "\
+Examples:
+  trislide ik 0,0,0,0,0,0
+  trislide ik -- -20,10,30,2,-3,15
+  trislide ik 10,0,0,0,5,0 --json
+  trislide ik --input poses.csv --output joints.csv
+
+Batch input has the header x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg (other columns are
+ignored; '#' starts a comment line). The output has one row per input row, with the header
+d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,reachable,violations; a bad row keeps its place, with
+empty joint values and its error in the violations column, and is also reported on stderr
+with its line number.";
+
+const FK_EXAMPLES: &str = "\
+Examples:
+  trislide fk 135,135,135,570.088,570.088,570.088
+  trislide fk 150,120,135,580,560,575 --guess 0,0,10,0,0,0 --json
+  trislide fk --input joints.csv --output poses.csv
+
+Batch input has the header d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm. Each row is solved from the
+previous row's pose (from --guess, or home, for the first row and after a failed row), so a
+smooth trajectory stays on one assembly branch. The output header is
+x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,iterations,residual,reachable,violations
+(residual in mm: the largest joint error left).";
+
+/// Options of `trislide describe`.
+#[derive(Debug, Args)]
+pub struct DescribeArgs {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Options of `trislide ik`.
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// The pose X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative): six numbers separated by
+    /// commas (spaces allowed inside quotes).
+    #[arg(
+        value_name = "POSE",
+        allow_hyphen_values = true,
+        required_unless_present = "input",
+        conflicts_with = "input"
+    )]
+    pub pose: Option<String>,
+
+    /// Read poses from this CSV file ('-' for standard input).
+    #[arg(long, short = 'i', value_name = "CSV")]
+    pub input: Option<PathBuf>,
+
+    /// Write the batch results to this file ('-' or absent: standard output).
+    #[arg(long, short = 'o', value_name = "FILE", requires = "input")]
+    pub output: Option<PathBuf>,
+
+    /// Print JSON: one object, or one per line for a batch.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Options of `trislide fk`.
+#[derive(Debug, Args)]
+pub struct FkArgs {
+    /// The joint vector D1,D2,D3,L1,L2,L3 (mm): six numbers separated by commas.
+    #[arg(
+        value_name = "JOINTS",
+        allow_hyphen_values = true,
+        required_unless_present = "input",
+        conflicts_with = "input"
+    )]
+    pub joints: Option<String>,
+
+    /// Read joint vectors from this CSV file ('-' for standard input).
+    #[arg(long, short = 'i', value_name = "CSV")]
+    pub input: Option<PathBuf>,
+
+    /// Write the batch results to this file ('-' or absent: standard output).
+    #[arg(long, short = 'o', value_name = "FILE", requires = "input")]
+    pub output: Option<PathBuf>,
+
+    /// First guess X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative); default home.
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    pub guess: Option<String>,
+
+    /// Newton steps before giving up.
+    #[arg(long, default_value_t = 50, value_name = "N")]
+    pub max_iterations: usize,
+
+    /// Print JSON: one object, or one per line for a batch.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses six numbers separated by commas (spaces allowed) from one or more arguments.
+///
+/// # Errors
+/// A message naming `what` and the `names` of the expected values when there are not exactly
+/// six numbers, or one is not a finite number.
+pub fn parse_six(parts: &[String], what: &str, names: &str) -> anyhow::Result<[f64; 6]> {
+    let joined = parts.join(",");
+    let fields: Vec<&str> = joined
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if fields.len() != 6 {
+        anyhow::bail!(
+            "{what}: expected 6 numbers {names}, got {} in '{joined}'",
+            fields.len()
+        );
+    }
+    let labels: Vec<&str> = names.split(',').collect();
+    let mut values = [0.0; 6];
+    for (k, field) in fields.iter().enumerate() {
+        let label = labels.get(k).copied().unwrap_or("?");
+        let v: f64 = field
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{what}: {label}: '{field}' is not a number"))?;
+        if !v.is_finite() {
+            anyhow::bail!("{what}: {label}: '{field}' is not a finite number");
+        }
+        values[k] = v;
+    }
+    Ok(values)
+}

@@ -1,0 +1,311 @@
+//! The subcommands' bodies.
+
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Write};
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde_json::json;
+use trislide::{
+    FkOptions, JointVector, Platform, Pose, forward_kinematics_with, inverse_kinematics,
+    inverse_kinematics_at,
+};
+
+use crate::batch::{self, OutputFormat};
+use crate::cli::{DescribeArgs, FkArgs, IkArgs, parse_six};
+use crate::report;
+
+const POSE_NAMES: &str = "X,Y,Z,ROLL,PITCH,YAW";
+const JOINT_NAMES: &str = "D1,D2,D3,L1,L2,L3";
+
+fn open_input(path: &Path) -> Result<(Box<dyn BufRead>, String)> {
+    if path.as_os_str() == "-" {
+        Ok((Box::new(io::stdin().lock()), "<stdin>".into()))
+    } else {
+        let file =
+            File::open(path).with_context(|| format!("cannot open input {}", path.display()))?;
+        Ok((
+            Box::new(BufReader::with_capacity(1 << 16, file)),
+            path.display().to_string(),
+        ))
+    }
+}
+
+fn open_output(path: Option<&Path>) -> Result<Box<dyn Write>> {
+    match path {
+        None => Ok(Box::new(io::stdout().lock())),
+        Some(p) if p.as_os_str() == "-" => Ok(Box::new(io::stdout().lock())),
+        Some(p) => {
+            Ok(Box::new(File::create(p).with_context(|| {
+                format!("cannot create output {}", p.display())
+            })?))
+        }
+    }
+}
+
+fn format_of(json: bool) -> OutputFormat {
+    if json {
+        OutputFormat::JsonLines
+    } else {
+        OutputFormat::Csv
+    }
+}
+
+fn stderr_diagnostics() -> impl FnMut(&str) {
+    |line: &str| eprintln!("trislide: {line}")
+}
+
+/// `trislide describe`.
+///
+/// # Errors
+/// When writing to standard output fails.
+pub fn describe(platform: &Platform, args: &DescribeArgs) -> Result<u8> {
+    let home = inverse_kinematics(platform, &Pose::HOME)?;
+    let [l_min, l_max] = platform.leg_length_range();
+    let mut out = io::stdout().lock();
+    if args.json {
+        let slideways: Vec<_> = platform
+            .slideways()
+            .iter()
+            .map(|s| {
+                let e = s.end();
+                json!({
+                    "start_mm": [s.start.x * 1e3, s.start.y * 1e3, s.start.z * 1e3],
+                    "end_mm": [e.x * 1e3, e.y * 1e3, e.z * 1e3],
+                    "direction": [s.direction.x, s.direction.y, s.direction.z],
+                    "travel_mm": s.length * 1e3,
+                })
+            })
+            .collect();
+        let joints: Vec<_> = platform
+            .platform_joints()
+            .iter()
+            .map(|p| json!([p.x * 1e3, p.y * 1e3, p.z * 1e3]))
+            .collect();
+        let limits = platform.limits();
+        let geometry = platform.symmetric_geometry().map(|g| {
+            json!({
+                "platform_height_mm": g.platform_height * 1e3,
+                "base_height_mm": g.base_height * 1e3,
+                "home_height_mm": g.home_height * 1e3,
+                "leg_stroke_mm": g.leg_stroke * 1e3,
+                "slide_range_mm": g.slide_range * 1e3,
+                "leg_min_length_mm": l_min * 1e3,
+            })
+        });
+        let value = json!({
+            "name": platform.name(),
+            "geometry": geometry,
+            "r_p_mm": platform.platform_radius() * 1e3,
+            "r_s_mm": platform.slideway_radius() * 1e3,
+            "home_height_mm": platform.home_height() * 1e3,
+            "leg_length_mm": {"min": l_min * 1e3, "max": l_max * 1e3},
+            "slideways": slideways,
+            "platform_joints_mm": joints,
+            "limits": {
+                "spherical_joint_cone_deg": limits.spherical_joint_cone.map(f64::to_degrees),
+                "leg_tilt_range_deg": limits.leg_tilt_range.map(|r| r.map(f64::to_degrees)),
+                "leg_clearance_mm": limits.leg_clearance.map(|c| c * 1e3),
+            },
+            "home": {
+                "joints": report::joints_json(&home.joints),
+                "tilt_deg": home.legs.map(|l| l.tilt().to_degrees()),
+            },
+        });
+        writeln!(out, "{value:#}")?;
+        return Ok(0);
+    }
+    writeln!(out, "machine        {}", platform.name())?;
+    if let Some(g) = platform.symmetric_geometry() {
+        writeln!(
+            out,
+            "parameters     rho {:.3} mm, B {:.3} mm, Z_h {:.3} mm, L {:.3} mm, S {:.3} mm",
+            g.platform_height * 1e3,
+            g.base_height * 1e3,
+            g.home_height * 1e3,
+            g.leg_stroke * 1e3,
+            g.slide_range * 1e3
+        )?;
+    } else {
+        writeln!(out, "parameters     explicit form")?;
+    }
+    writeln!(
+        out,
+        "r_p            {:.3} mm (spherical joints' circle)",
+        platform.platform_radius() * 1e3
+    )?;
+    writeln!(
+        out,
+        "r_s            {:.3} mm (slideway axes from the centre)",
+        platform.slideway_radius() * 1e3
+    )?;
+    writeln!(out, "home height    {:.3} mm", platform.home_height() * 1e3)?;
+    writeln!(
+        out,
+        "leg length     {:.3} .. {:.3} mm (stroke {:.3} mm)",
+        l_min * 1e3,
+        l_max * 1e3,
+        (l_max - l_min) * 1e3
+    )?;
+    for (i, s) in platform.slideways().iter().enumerate() {
+        let e = s.end();
+        writeln!(
+            out,
+            "slideway {}     ({:.3}, {:.3}, {:.3}) -> ({:.3}, {:.3}, {:.3}) mm, travel {:.3} mm",
+            i + 1,
+            s.start.x * 1e3,
+            s.start.y * 1e3,
+            s.start.z * 1e3,
+            e.x * 1e3,
+            e.y * 1e3,
+            e.z * 1e3,
+            s.length * 1e3
+        )?;
+    }
+    for (i, p) in platform.platform_joints().iter().enumerate() {
+        writeln!(
+            out,
+            "joint {}        ({:.3}, {:.3}, {:.3}) mm in the platform frame",
+            i + 1,
+            p.x * 1e3,
+            p.y * 1e3,
+            p.z * 1e3
+        )?;
+    }
+    let limits = platform.limits();
+    let none = || "none".to_string();
+    writeln!(
+        out,
+        "limits         cone {}, tilt {}, clearance {}",
+        limits
+            .spherical_joint_cone
+            .map_or_else(none, |c| format!("{:.3}°", c.to_degrees())),
+        limits.leg_tilt_range.map_or_else(none, |[a, b]| format!(
+            "[{:.3}, {:.3}]°",
+            a.to_degrees(),
+            b.to_degrees()
+        )),
+        limits
+            .leg_clearance
+            .map_or_else(none, |c| format!("{:.3} mm", c * 1e3)),
+    )?;
+    let q = home.joints.to_mm();
+    writeln!(
+        out,
+        "home joints    d = ({:.3}, {:.3}, {:.3}) mm, l = ({:.3}, {:.3}, {:.3}) mm",
+        q[0], q[1], q[2], q[3], q[4], q[5]
+    )?;
+    writeln!(
+        out,
+        "home tilt      ({:.3}, {:.3}, {:.3})°",
+        home.legs[0].tilt().to_degrees(),
+        home.legs[1].tilt().to_degrees(),
+        home.legs[2].tilt().to_degrees()
+    )?;
+    Ok(0)
+}
+
+/// `trislide ik`.
+///
+/// # Errors
+/// On bad input (pose, files) or when writing fails.
+pub fn ik(platform: &Platform, args: &IkArgs) -> Result<u8> {
+    if let Some(input) = &args.input {
+        let (reader, name) = open_input(input)?;
+        let writer = open_output(args.output.as_deref())?;
+        let report = batch::ik_batch(
+            platform,
+            reader,
+            &name,
+            writer,
+            format_of(args.json),
+            &mut stderr_diagnostics(),
+        )?;
+        return Ok(report.exit_status());
+    }
+    let pose_mm_deg = parse_six(args.pose.as_slice(), "pose", POSE_NAMES)?;
+    let pose = Pose::from_mm_deg(pose_mm_deg);
+    let ik = inverse_kinematics(platform, &pose)?;
+    let mut out = io::stdout().lock();
+    if args.json {
+        writeln!(out, "{:#}", report::ik_json(platform, &pose_mm_deg, &ik))?;
+    } else {
+        writeln!(out, "machine  {}", platform.name())?;
+        writeln!(out, "pose     {} (from home)", report::pose_text(&pose))?;
+        writeln!(out)?;
+        write!(out, "{}", report::ik_text(platform, &ik))?;
+    }
+    Ok(u8::from(!ik.is_reachable()))
+}
+
+/// `trislide fk`.
+///
+/// # Errors
+/// On bad input (joints, guess, files) or when writing fails.
+pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
+    let guess = match &args.guess {
+        Some(g) => Pose::from_mm_deg(parse_six(std::slice::from_ref(g), "--guess", POSE_NAMES)?),
+        None => Pose::HOME,
+    };
+    let options = FkOptions {
+        max_iterations: args.max_iterations,
+        ..FkOptions::default()
+    };
+    if let Some(input) = &args.input {
+        let (reader, name) = open_input(input)?;
+        let writer = open_output(args.output.as_deref())?;
+        let report = batch::fk_batch(
+            platform,
+            reader,
+            &name,
+            writer,
+            format_of(args.json),
+            &guess,
+            &options,
+            &mut stderr_diagnostics(),
+        )?;
+        return Ok(report.exit_status());
+    }
+    let joints = JointVector::from_mm(parse_six(args.joints.as_slice(), "joints", JOINT_NAMES)?);
+    let fk = match forward_kinematics_with(platform, &joints, &guess, &options) {
+        Ok(fk) => fk,
+        Err(e @ trislide::Error::InvalidInput { .. }) => return Err(e.into()),
+        Err(e) => {
+            if args.json {
+                let mut value = json!({"machine": platform.name(), "error": e.to_string()});
+                if let trislide::Error::NotConverged {
+                    iterations,
+                    residual,
+                } = e
+                {
+                    value["iterations"] = iterations.into();
+                    value["residual_mm"] = (residual * 1000.0).into();
+                }
+                println!("{value:#}");
+            } else {
+                eprintln!("trislide: forward kinematics failed: {e}");
+            }
+            return Ok(1);
+        }
+    };
+    let ik = inverse_kinematics_at(platform, &fk.placement)?;
+    let mut out = io::stdout().lock();
+    if args.json {
+        writeln!(out, "{:#}", report::fk_json(platform, &joints, &fk, &ik))?;
+    } else {
+        writeln!(out, "machine     {}", platform.name())?;
+        writeln!(
+            out,
+            "pose        {} (from home)",
+            report::pose_text(&fk.pose)
+        )?;
+        writeln!(
+            out,
+            "solved in   {} Newton steps, residual {:.3e} mm",
+            fk.iterations,
+            fk.residual * 1000.0
+        )?;
+        write!(out, "{}", report::reachability_text(&ik.violations))?;
+    }
+    Ok(u8::from(!ik.is_reachable()))
+}

@@ -1,0 +1,188 @@
+//! Platform description files (TOML, millimetres and degrees) and the built-in machines.
+//!
+//! A description has a `name`, an optional `description`, exactly one of a `[geometry]`
+//! table (the symmetric parameters of SPEC.md) or an `[explicit]` table (three slideway
+//! segments and three platform joint points), and an optional `[limits]` table. Unknown keys
+//! are errors; every error names the file and the key.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow};
+use serde::Deserialize;
+use trislide::math::Vector3;
+use trislide::{ExplicitGeometry, Limits, Platform, SymmetricGeometry};
+
+/// The built-in default machine's description (the paper's optimum), embedded in the binary.
+pub const PAPER_OPTIMUM_TOML: &str = include_str!("../../../platforms/paper-optimum.toml");
+/// The paper's third-round optimum, embedded in the binary.
+pub const PAPER_ROUND3_TOML: &str = include_str!("../../../platforms/paper-round3.toml");
+
+/// The built-in machines by name: `paper-optimum` and `paper-round3`.
+pub const BUILT_IN: [(&str, &str); 2] = [
+    ("paper-optimum", PAPER_OPTIMUM_TOML),
+    ("paper-round3", PAPER_ROUND3_TOML),
+];
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Description {
+    name: Option<String>,
+    #[allow(dead_code)]
+    description: Option<String>,
+    geometry: Option<GeometryTable>,
+    explicit: Option<ExplicitTable>,
+    limits: Option<LimitsTable>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeometryTable {
+    platform_height_mm: f64,
+    base_height_mm: f64,
+    home_height_mm: f64,
+    leg_stroke_mm: f64,
+    slide_range_mm: f64,
+    leg_min_length_mm: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExplicitTable {
+    slideway_starts_mm: [[f64; 3]; 3],
+    slideway_ends_mm: [[f64; 3]; 3],
+    platform_joints_mm: [[f64; 3]; 3],
+    home_height_mm: f64,
+    leg_stroke_mm: f64,
+    leg_min_length_mm: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsTable {
+    spherical_joint_cone_deg: Option<f64>,
+    leg_tilt_range_deg: Option<[f64; 2]>,
+    leg_clearance_mm: Option<f64>,
+}
+
+fn point_m(p: [f64; 3]) -> Vector3 {
+    Vector3::new(p[0], p[1], p[2]) / 1000.0
+}
+
+/// Parses a description from its text. `origin` names where it came from in errors (a file
+/// path, or `built-in paper-optimum`); `default_name` is used when the text sets no `name`.
+///
+/// # Errors
+/// A message naming `origin`, the key and the reason, for TOML syntax errors, unknown or
+/// missing keys, wrong types, and every validation failure of [`Platform`].
+pub fn parse_description(text: &str, origin: &str, default_name: &str) -> Result<Platform> {
+    let d: Description =
+        toml::from_str(text).map_err(|e| anyhow!("{origin}: {}", e.to_string().trim_end()))?;
+    let name = d.name.unwrap_or_else(|| default_name.to_owned());
+    let limits = match d.limits {
+        None => Limits::default(),
+        Some(l) => Limits {
+            spherical_joint_cone: l.spherical_joint_cone_deg.map(f64::to_radians),
+            leg_tilt_range: l.leg_tilt_range_deg.map(|r| r.map(f64::to_radians)),
+            leg_clearance: l.leg_clearance_mm.map(|c| c / 1000.0),
+        },
+    };
+    let platform = match (d.geometry, d.explicit) {
+        (Some(_), Some(_)) => {
+            return Err(anyhow!(
+                "{origin}: both [geometry] and [explicit] are given; a description has exactly one"
+            ));
+        }
+        (None, None) => {
+            return Err(anyhow!(
+                "{origin}: missing table [geometry] (or [explicit]): the machine has no geometry"
+            ));
+        }
+        (Some(g), None) => {
+            let geometry = SymmetricGeometry {
+                platform_height: g.platform_height_mm / 1000.0,
+                base_height: g.base_height_mm / 1000.0,
+                home_height: g.home_height_mm / 1000.0,
+                leg_stroke: g.leg_stroke_mm / 1000.0,
+                slide_range: g.slide_range_mm / 1000.0,
+                leg_min_length: g.leg_min_length_mm.map(|l| l / 1000.0),
+            };
+            Platform::from_geometry(name, geometry, limits)
+        }
+        (None, Some(e)) => {
+            let starts = e.slideway_starts_mm.map(point_m);
+            let ends = e.slideway_ends_mm.map(point_m);
+            let joints = e.platform_joints_mm.map(point_m);
+            let home_height = e.home_height_mm / 1000.0;
+            let leg_stroke = e.leg_stroke_mm / 1000.0;
+            let leg_min_length = match e.leg_min_length_mm {
+                Some(l) => l / 1000.0,
+                None => default_leg_min(&starts, &ends, &joints, home_height, leg_stroke),
+            };
+            let geometry = ExplicitGeometry {
+                slideway_starts: starts,
+                slideway_ends: ends,
+                platform_joints: joints,
+                home_height,
+                leg_min_length,
+                leg_stroke,
+            };
+            Platform::from_explicit(name, geometry, limits)
+        }
+    };
+    platform.map_err(|e| anyhow!("{origin}: {}", describe_error(&e)))
+}
+
+/// Without `leg_min_length_mm`, an explicit machine's home sits at mid-stroke on average: the
+/// mean home leg length minus half the stroke (each leg's home length measured orthogonally
+/// from its slideway's line to its joint at the home pose).
+fn default_leg_min(
+    starts: &[Vector3; 3],
+    ends: &[Vector3; 3],
+    joints: &[Vector3; 3],
+    home_height: f64,
+    stroke: f64,
+) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..3 {
+        let u = (ends[i] - starts[i]).normalize();
+        let p = joints[i] + Vector3::new(0.0, 0.0, home_height) - starts[i];
+        sum += (p - u * p.dot(&u)).norm();
+    }
+    sum / 3.0 - stroke / 2.0
+}
+
+fn describe_error(e: &trislide::Error) -> String {
+    match e {
+        trislide::Error::InvalidPlatform { field, reason } => format!("key {field}: {reason}"),
+        other => other.to_string(),
+    }
+}
+
+/// Loads the machine: the file at `path` if given, else the built-in paper optimum.
+///
+/// A path that does not exist but names a built-in machine (`paper-optimum`,
+/// `paper-round3`) selects it.
+///
+/// # Errors
+/// When the file cannot be read or its description is invalid (see [`parse_description`]).
+pub fn load_platform(path: Option<&Path>) -> Result<Platform> {
+    let Some(path) = path else {
+        return parse_description(
+            PAPER_OPTIMUM_TOML,
+            "built-in paper-optimum",
+            "paper-optimum",
+        );
+    };
+    if !path.exists() {
+        if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| path.as_os_str() == *n) {
+            return parse_description(text, &format!("built-in {name}"), name);
+        }
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read platform description {}", path.display()))?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "platform".into());
+    parse_description(&text, &path.display().to_string(), &stem)
+}

@@ -1,0 +1,195 @@
+//! What the command prints: JSON objects and text tables, in millimetres and degrees.
+
+use std::fmt::Write as _;
+
+use serde_json::{Value, json};
+use trislide::{ForwardKinematics, InverseKinematics, JointVector, Platform, Pose, Violation};
+
+/// The pose as a JSON object `{"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"}`.
+#[must_use]
+pub fn pose_json(pose: &Pose) -> Value {
+    pose_mm_deg_json(&pose.to_mm_deg())
+}
+
+/// `[x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg]` as the JSON object of [`pose_json`].
+#[must_use]
+pub fn pose_mm_deg_json(v: &[f64; 6]) -> Value {
+    json!({
+        "x_mm": v[0], "y_mm": v[1], "z_mm": v[2],
+        "roll_deg": v[3], "pitch_deg": v[4], "yaw_deg": v[5],
+    })
+}
+
+/// The joint vector as a JSON object `{"d1_mm", .., "l3_mm"}`.
+#[must_use]
+pub fn joints_json(q: &JointVector) -> Value {
+    let v = q.to_mm();
+    json!({
+        "d1_mm": v[0], "d2_mm": v[1], "d3_mm": v[2],
+        "l1_mm": v[3], "l2_mm": v[4], "l3_mm": v[5],
+    })
+}
+
+/// One violation as JSON: its code, leg(s), value, bound and excess in mm or degrees.
+#[must_use]
+pub fn violation_json(v: &Violation) -> Value {
+    let (value, bound, excess, unit) = v.in_display_units();
+    json!({
+        "limit": v.code(),
+        "leg": v.leg,
+        "other_leg": v.other_leg,
+        "value": value,
+        "bound": bound,
+        "excess": excess,
+        "unit": unit,
+        "message": v.to_string(),
+    })
+}
+
+/// The violations as one CSV cell: `code=excess unit` joined by `;` (for example
+/// `d2_max=3.250mm;cone1=1.200deg`), empty when there are none.
+#[must_use]
+pub fn violations_cell(violations: &[Violation]) -> String {
+    let mut cell = String::new();
+    for (k, v) in violations.iter().enumerate() {
+        let (_, _, excess, unit) = v.in_display_units();
+        if k > 0 {
+            cell.push(';');
+        }
+        let _ = write!(cell, "{}={excess:.6}{unit}", v.code());
+    }
+    cell
+}
+
+/// The full JSON of an inverse-kinematics answer.
+///
+/// `pose_mm_deg` is echoed as given (mm and degrees), so the answer repeats the request
+/// exactly.
+#[must_use]
+pub fn ik_json(platform: &Platform, pose_mm_deg: &[f64; 6], ik: &InverseKinematics) -> Value {
+    let legs: Vec<Value> = ik
+        .legs
+        .iter()
+        .enumerate()
+        .map(|(i, leg)| {
+            json!({
+                "leg": i + 1,
+                "d_mm": leg.slide * 1000.0,
+                "l_mm": leg.length * 1000.0,
+                "slide_margin_mm": ik.slide_margin[i] * 1000.0,
+                "leg_margin_mm": ik.leg_margin[i] * 1000.0,
+                "tilt_deg": leg.tilt().to_degrees(),
+                "cone_deg": leg.cone_angle().to_degrees(),
+                "axis": [leg.axis.x, leg.axis.y, leg.axis.z],
+                "joint_mm": [leg.joint.x * 1000.0, leg.joint.y * 1000.0, leg.joint.z * 1000.0],
+                "carriage_mm": [leg.carriage.x * 1000.0, leg.carriage.y * 1000.0, leg.carriage.z * 1000.0],
+            })
+        })
+        .collect();
+    json!({
+        "machine": platform.name(),
+        "pose": pose_mm_deg_json(pose_mm_deg),
+        "joints": joints_json(&ik.joints),
+        "reachable": ik.is_reachable(),
+        "violations": ik.violations.iter().map(violation_json).collect::<Vec<_>>(),
+        "legs": legs,
+    })
+}
+
+/// The full JSON of a forward-kinematics answer: the pose, the Newton steps, the residual
+/// (mm) and the reachability of the joint vector.
+#[must_use]
+pub fn fk_json(
+    platform: &Platform,
+    joints: &JointVector,
+    fk: &ForwardKinematics,
+    ik: &InverseKinematics,
+) -> Value {
+    json!({
+        "machine": platform.name(),
+        "joints": joints_json(joints),
+        "pose": pose_json(&fk.pose),
+        "iterations": fk.iterations,
+        "residual_mm": fk.residual * 1000.0,
+        "reachable": ik.is_reachable(),
+        "violations": ik.violations.iter().map(violation_json).collect::<Vec<_>>(),
+    })
+}
+
+/// `v` rounded to 3 decimals for a table, without a sign on a value that rounds to zero.
+#[must_use]
+pub fn tidy(v: f64) -> f64 {
+    if v.abs() < 5e-4 { 0.0 } else { v }
+}
+
+/// The pose as one line of text.
+#[must_use]
+pub fn pose_text(pose: &Pose) -> String {
+    let v = pose.to_mm_deg().map(tidy);
+    format!(
+        "x {:.3} mm, y {:.3} mm, z {:.3} mm, roll {:.3}°, pitch {:.3}°, yaw {:.3}°",
+        v[0], v[1], v[2], v[3], v[4], v[5]
+    )
+}
+
+/// The joint table of an inverse-kinematics answer: each joint's value, range and margin,
+/// each leg's tilt and cone angle, and the reachability.
+#[must_use]
+pub fn ik_text(platform: &Platform, ik: &InverseKinematics) -> String {
+    let mut out = String::new();
+    let [l_min, l_max] = platform.leg_length_range();
+    let _ = writeln!(
+        out,
+        "{:<6}{:>12}{:>12}{:>12}{:>12}",
+        "joint", "value mm", "min mm", "max mm", "margin mm"
+    );
+    for i in 0..3 {
+        let _ = writeln!(
+            out,
+            "{:<6}{:>12.3}{:>12.3}{:>12.3}{:>12.3}",
+            format!("d{}", i + 1),
+            ik.joints.slide[i] * 1000.0,
+            0.0,
+            platform.slideways()[i].length * 1000.0,
+            ik.slide_margin[i] * 1000.0
+        );
+    }
+    for i in 0..3 {
+        let _ = writeln!(
+            out,
+            "{:<6}{:>12.3}{:>12.3}{:>12.3}{:>12.3}",
+            format!("l{}", i + 1),
+            ik.joints.leg[i] * 1000.0,
+            l_min * 1000.0,
+            l_max * 1000.0,
+            ik.leg_margin[i] * 1000.0
+        );
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(out, "{:<6}{:>12}{:>12}", "leg", "tilt deg", "cone deg");
+    for (i, leg) in ik.legs.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{:<6}{:>12.3}{:>12.3}",
+            i + 1,
+            leg.tilt().to_degrees(),
+            leg.cone_angle().to_degrees()
+        );
+    }
+    let _ = writeln!(out);
+    out.push_str(&reachability_text(&ik.violations));
+    out
+}
+
+/// `reachable: yes`, or `reachable: NO` and one line per violated limit.
+#[must_use]
+pub fn reachability_text(violations: &[Violation]) -> String {
+    if violations.is_empty() {
+        return "reachable: yes\n".into();
+    }
+    let mut out = String::from("reachable: NO\n");
+    for v in violations {
+        let _ = writeln!(out, "  - {v}");
+    }
+    out
+}

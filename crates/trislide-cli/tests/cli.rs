@@ -1,0 +1,504 @@
+//! The `trislide` command run as a user runs it: arguments, files, exit status, output.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+use trislide::{Platform, Pose, inverse_kinematics};
+
+fn trislide(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the trislide binary runs");
+    {
+        let mut input = child.stdin.take().expect("stdin");
+        if let Some(text) = stdin {
+            input.write_all(text.as_bytes()).expect("write stdin");
+        }
+    }
+    child.wait_with_output().expect("trislide finishes")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_file(name: &str, contents: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("trislide-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join(name);
+    std::fs::write(&path, contents).expect("write temp file");
+    path
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_str(&stdout(o)).unwrap_or_else(|e| panic!("{e}: {}", stdout(o)))
+}
+
+fn platform_file(name: &str) -> String {
+    format!("{}/../../platforms/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn describe_shows_the_default_machine() {
+    let out = trislide(&["describe", "--json"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["name"], "paper-optimum");
+    assert!((v["r_p_mm"].as_f64().unwrap() - 200.0).abs() < 1e-9);
+    assert!((v["r_s_mm"].as_f64().unwrap() - 350.0).abs() < 1e-9);
+    let home_leg = 150f64.hypot(550.0);
+    assert!((v["leg_length_mm"]["min"].as_f64().unwrap() - (home_leg - 165.0)).abs() < 1e-9);
+    assert!((v["leg_length_mm"]["max"].as_f64().unwrap() - (home_leg + 165.0)).abs() < 1e-9);
+    assert!((v["home"]["joints"]["l2_mm"].as_f64().unwrap() - home_leg).abs() < 1e-9);
+    assert!((v["home"]["joints"]["d3_mm"].as_f64().unwrap() - 135.0).abs() < 1e-9);
+    let text = stdout(&trislide(&["describe"], None));
+    assert!(text.contains("r_p            200.000 mm"), "{text}");
+    assert!(text.contains("405.088 .. 735.088 mm"), "{text}");
+}
+
+#[test]
+fn shipped_platforms_load() {
+    let out = trislide(
+        &[
+            "--platform",
+            &platform_file("paper-round3.toml"),
+            "describe",
+            "--json",
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["name"], "paper-round3");
+    assert!((v["r_p_mm"].as_f64().unwrap() - 2.0 * 230.0 / 3.0).abs() < 1e-9);
+    let stroke =
+        v["leg_length_mm"]["max"].as_f64().unwrap() - v["leg_length_mm"]["min"].as_f64().unwrap();
+    assert!((stroke - 400.0).abs() < 1e-9);
+    // The built-in name works without a file, and the file equals the built-in default.
+    let by_name = json(&trislide(
+        &["describe", "--json", "-p", "paper-round3"],
+        None,
+    ));
+    assert_eq!(by_name, v);
+    let file = json(&trislide(
+        &[
+            "describe",
+            "--json",
+            "-p",
+            &platform_file("paper-optimum.toml"),
+        ],
+        None,
+    ));
+    assert_eq!(file, json(&trislide(&["describe", "--json"], None)));
+}
+
+#[test]
+fn ik_of_one_pose_matches_the_library() {
+    let out = trislide(&["ik", "-20,10,30,2,-3,15", "--json"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    let expected = inverse_kinematics(
+        &Platform::paper_optimum(),
+        &Pose::from_mm_deg([-20.0, 10.0, 30.0, 2.0, -3.0, 15.0]),
+    )
+    .unwrap()
+    .joints
+    .to_mm();
+    for (k, name) in ["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"]
+        .iter()
+        .enumerate()
+    {
+        assert!(
+            (v["joints"][name].as_f64().unwrap() - expected[k]).abs() < 1e-9,
+            "{name}"
+        );
+    }
+    assert_eq!(v["reachable"], true);
+    assert_eq!(v["pose"]["pitch_deg"], -3.0);
+    let text = stdout(&trislide(&["ik", "0,0,0,0,0,0"], None));
+    assert!(text.contains("reachable: yes"), "{text}");
+}
+
+#[test]
+fn ik_exit_status_says_what_happened() {
+    let unreachable = trislide(&["ik", "0,0,200,0,0,0", "--json"], None);
+    assert_eq!(unreachable.status.code(), Some(1));
+    let v = json(&unreachable);
+    assert_eq!(v["reachable"], false);
+    let violations = v["violations"].as_array().unwrap();
+    assert_eq!(violations.len(), 3);
+    assert_eq!(violations[0]["limit"], "l1_max");
+    let excess = 150f64.hypot(750.0) - (150f64.hypot(550.0) + 165.0);
+    assert!((violations[0]["excess"].as_f64().unwrap() - excess).abs() < 1e-9);
+    // Far outside: still an answer, not a crash.
+    let far = trislide(&["ik", "1e9,-1e9,1e9,720,-400,1e5"], None);
+    assert_eq!(far.status.code(), Some(1), "{}", stderr(&far));
+    for bad in [
+        &["ik", "1,2,3"][..],
+        &["ik", "1,2,3,4,5,x"],
+        &["ik", "nan,0,0,0,0,0"],
+        &["ik"],
+        &["nonsense"],
+    ] {
+        let out = trislide(bad, None);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        assert!(!stderr(&out).is_empty());
+        assert!(!stderr(&out).contains("panicked"));
+    }
+}
+
+#[test]
+fn fk_of_one_joint_vector_inverts_ik() {
+    let pose = [12.0, -8.0, 25.0, 3.0, 4.0, -6.0];
+    let q = inverse_kinematics(&Platform::paper_optimum(), &Pose::from_mm_deg(pose))
+        .unwrap()
+        .joints
+        .to_mm();
+    let arg = q.map(|v| format!("{v:.17}")).join(",");
+    let out = trislide(&["fk", &arg, "--json"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    for (k, name) in ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
+        .iter()
+        .enumerate()
+    {
+        assert!(
+            (v["pose"][name].as_f64().unwrap() - pose[k]).abs() < 1e-9,
+            "{name}: {v}"
+        );
+    }
+    assert!(v["iterations"].as_u64().unwrap() >= 1);
+    assert!(v["residual_mm"].as_f64().unwrap() < 1e-9);
+    // From a guess, and with a result that is out of reach.
+    let out = trislide(&["fk", &arg, "--guess", "10,-5,20,0,0,0"], None);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(stdout(&out).contains("reachable: yes"));
+    let no_assembly = trislide(&["fk", "135,135,135,10,10,10", "--json"], None);
+    assert_eq!(no_assembly.status.code(), Some(1));
+    assert!(
+        json(&no_assembly)["error"]
+            .as_str()
+            .unwrap()
+            .contains("not converged")
+    );
+}
+
+const POSES: &str = "\
+x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg
+0,0,0,0,0,0
+10,0,20,0,5,0
+# a comment line
+abc,0,0,0,0,0
+0,0,200,0,0,0
+1,2,3
+-20,10,30,2,-3,15
+";
+
+#[test]
+fn ik_batch_reports_bad_rows_and_finishes_the_rest() {
+    let input = temp_file("poses.csv", POSES);
+    let output = input.with_file_name("joints.csv");
+    let out = trislide(
+        &[
+            "ik",
+            "--input",
+            input.to_str().unwrap(),
+            "--output",
+            output.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(2), "a malformed row is bad input");
+    let err = stderr(&out);
+    assert!(err.contains("line 5: x_mm: 'abc' is not a number"), "{err}");
+    assert!(err.contains("line 6: unreachable"), "{err}");
+    assert!(err.contains("line 7: roll_deg: missing value"), "{err}");
+    let written = std::fs::read_to_string(&output).unwrap();
+    let mut reader = csv::Reader::from_reader(written.as_bytes());
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "d1_mm",
+            "d2_mm",
+            "d3_mm",
+            "l1_mm",
+            "l2_mm",
+            "l3_mm",
+            "reachable",
+            "violations"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 6, "one output row per input row");
+    assert_eq!(&rows[0][6], "true");
+    assert_eq!(&rows[2][0], "");
+    assert!(rows[2][7].contains("not a number"));
+    assert_eq!(&rows[3][6], "false");
+    assert!(rows[3][7].starts_with("l1_max="), "{}", &rows[3][7]);
+    let machine = Platform::paper_optimum();
+    let last = inverse_kinematics(
+        &machine,
+        &Pose::from_mm_deg([-20.0, 10.0, 30.0, 2.0, -3.0, 15.0]),
+    )
+    .unwrap()
+    .joints
+    .to_mm();
+    for k in 0..6 {
+        let v: f64 = rows[5][k].parse().unwrap();
+        assert!((v - last[k]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn batch_exit_status_is_one_for_unreachable_rows_only() {
+    let good = "x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n0,0,0,0,0,0\n1,1,1,1,1,1\n";
+    assert_eq!(
+        trislide(&["ik", "-i", "-"], Some(good)).status.code(),
+        Some(0)
+    );
+    let far = format!("{good}0,0,300,0,0,0\n");
+    let out = trislide(&["ik", "-i", "-", "-o", "-"], Some(&far));
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(stdout(&out).lines().count(), 4);
+    // Columns in another order, with extra columns, are fine.
+    let shuffled = "t_s,yaw_deg,pitch_deg,roll_deg,z_mm,y_mm,x_mm\n0.5,0,0,0,0,135,0\n";
+    let out = trislide(&["ik", "-i", "-"], Some(shuffled));
+    assert_eq!(out.status.code(), Some(0));
+    let row = stdout(&out).lines().nth(1).unwrap().to_string();
+    assert!(row.starts_with("270"), "{row}");
+    // A header without a needed column is bad input, said clearly.
+    let out = trislide(&["ik", "-i", "-"], Some("x_mm,y_mm\n1,2\n"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("no column z_mm"), "{}", stderr(&out));
+    let out = trislide(&["ik", "-i", "-"], Some(""));
+    assert_eq!(out.status.code(), Some(2));
+    let out = trislide(&["ik", "-i", "/nonexistent/poses.csv"], None);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("/nonexistent/poses.csv"));
+}
+
+#[test]
+fn ik_batch_then_fk_batch_returns_the_poses() {
+    let ik = trislide(&["ik", "-i", "-"], Some(POSES));
+    let joints = stdout(&ik);
+    let fk = trislide(&["fk", "-i", "-"], Some(&joints));
+    // The bad rows of the IK output are bad rows of the FK input.
+    assert_eq!(fk.status.code(), Some(2), "{}", stderr(&fk));
+    let mut reader = csv::Reader::from_reader(fk.stdout.as_slice());
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "x_mm",
+            "y_mm",
+            "z_mm",
+            "roll_deg",
+            "pitch_deg",
+            "yaw_deg",
+            "iterations",
+            "residual",
+            "reachable",
+            "violations"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 6);
+    let expected = [
+        Some([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        Some([10.0, 0.0, 20.0, 0.0, 5.0, 0.0]),
+        None,
+        Some([0.0, 0.0, 200.0, 0.0, 0.0, 0.0]),
+        None,
+        Some([-20.0, 10.0, 30.0, 2.0, -3.0, 15.0]),
+    ];
+    for (row, e) in rows.iter().zip(expected) {
+        match e {
+            Some(pose) => {
+                for k in 0..6 {
+                    let v: f64 = row[k].parse().unwrap();
+                    assert!((v - pose[k]).abs() < 1e-9, "{row:?}");
+                }
+                let residual: f64 = row[7].parse().unwrap();
+                assert!(residual < 1e-9);
+            }
+            None => {
+                assert_eq!(&row[0], "");
+                assert!(row[9].starts_with("error:"));
+            }
+        }
+    }
+    assert_eq!(&rows[3][8], "false", "200 mm up is past the legs' stroke");
+}
+
+#[test]
+fn json_lines_in_batch() {
+    let out = trislide(&["ik", "-i", "-", "--json"], Some(POSES));
+    let lines: Vec<serde_json::Value> = stdout(&out)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 6);
+    assert_eq!(lines[2]["line"], 5);
+    assert!(lines[2]["error"].as_str().unwrap().contains("abc"));
+    assert_eq!(lines[3]["reachable"], false);
+}
+
+fn description(geometry: &str) -> String {
+    format!("name = \"test\"\n[geometry]\n{geometry}")
+}
+
+const GOOD_GEOMETRY: &str = "platform_height_mm = 300\nbase_height_mm = 1050\n\
+    home_height_mm = 550\nleg_stroke_mm = 330\nslide_range_mm = 270\n";
+
+#[test]
+fn bad_descriptions_name_the_file_the_key_and_the_reason() {
+    let cases = [
+        (
+            "unknown.toml",
+            description(&format!("{GOOD_GEOMETRY}stroke_mm = 3\n")),
+            "stroke_mm",
+            "unknown field",
+        ),
+        (
+            "missing.toml",
+            description(&GOOD_GEOMETRY.replace("base_height_mm = 1050\n", "")),
+            "base_height_mm",
+            "missing field",
+        ),
+        (
+            "negative.toml",
+            description(&GOOD_GEOMETRY.replace("= 330", "= -330")),
+            "geometry.leg_stroke_mm",
+            "positive",
+        ),
+        (
+            "zero.toml",
+            description(&GOOD_GEOMETRY.replace("= 270", "= 0")),
+            "geometry.slide_range_mm",
+            "positive",
+        ),
+        (
+            "nan.toml",
+            description(&GOOD_GEOMETRY.replace("= 550", "= nan")),
+            "geometry.home_height_mm",
+            "finite",
+        ),
+        (
+            "inf.toml",
+            description(&GOOD_GEOMETRY.replace("= 300", "= inf")),
+            "geometry.platform_height_mm",
+            "finite",
+        ),
+        (
+            "home.toml",
+            description(&format!("{GOOD_GEOMETRY}leg_min_length_mm = 700\n")),
+            "geometry.leg_min_length_mm",
+            "home pose",
+        ),
+        (
+            "notable.toml",
+            "name = \"x\"\n".to_string(),
+            "[geometry]",
+            "missing",
+        ),
+        (
+            "limits.toml",
+            format!(
+                "{}[limits]\nleg_tilt_range_deg = [0, 10]\n",
+                description(GOOD_GEOMETRY)
+            ),
+            "limits.leg_tilt_range_deg",
+            "home pose",
+        ),
+        (
+            "unknown-top.toml",
+            format!("{}[mass]\nplatform_kg = 3\n", description(GOOD_GEOMETRY)),
+            "mass",
+            "unknown field",
+        ),
+        (
+            "syntax.toml",
+            "name = \n".to_string(),
+            "syntax.toml",
+            "TOML parse error",
+        ),
+    ];
+    for (file, text, key, reason) in cases {
+        let path = temp_file(file, &text);
+        let out = trislide(&["--platform", path.to_str().unwrap(), "describe"], None);
+        assert_eq!(out.status.code(), Some(2), "{file}");
+        let err = stderr(&out);
+        assert!(err.contains(file), "{file}: {err}");
+        assert!(err.contains(key), "{file}: {err}");
+        assert!(err.contains(reason), "{file}: {err}");
+        assert!(!err.contains("panicked"), "{file}: {err}");
+    }
+    let out = trislide(
+        &["--platform", "/nonexistent/machine.toml", "describe"],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("/nonexistent/machine.toml"));
+}
+
+#[test]
+fn explicit_description_is_the_same_machine() {
+    let machine = Platform::paper_optimum();
+    let s = machine.slideways();
+    let point =
+        |v: trislide::math::Vector3| format!("[{}, {}, {}]", v.x * 1e3, v.y * 1e3, v.z * 1e3);
+    let text = format!(
+        "name = \"explicit\"\n[explicit]\nslideway_starts_mm = [{}, {}, {}]\nslideway_ends_mm = [{}, {}, {}]\n\
+         platform_joints_mm = [{}, {}, {}]\nhome_height_mm = 550\nleg_stroke_mm = 330\n\
+         [limits]\nspherical_joint_cone_deg = 40\nleg_tilt_range_deg = [-45, 30]\nleg_clearance_mm = 50\n",
+        point(s[0].start),
+        point(s[1].start),
+        point(s[2].start),
+        point(s[0].end()),
+        point(s[1].end()),
+        point(s[2].end()),
+        point(machine.platform_joints()[0]),
+        point(machine.platform_joints()[1]),
+        point(machine.platform_joints()[2]),
+    );
+    let path = temp_file("explicit.toml", &text);
+    let p = path.to_str().unwrap();
+    let out = trislide(&["-p", p, "ik", "10,-20,30,4,-5,6", "--json"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    let expected = inverse_kinematics(
+        &machine,
+        &Pose::from_mm_deg([10.0, -20.0, 30.0, 4.0, -5.0, 6.0]),
+    )
+    .unwrap()
+    .joints
+    .to_mm();
+    for (k, name) in ["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"]
+        .iter()
+        .enumerate()
+    {
+        assert!((v["joints"][name].as_f64().unwrap() - expected[k]).abs() < 1e-9);
+    }
+    // The optional limits are in force: a 45° roll bends the spherical joints past 40°.
+    let out = trislide(&["-p", p, "ik", "0,0,0,45,0,0", "--json"], None);
+    assert_eq!(out.status.code(), Some(1));
+    let v = json(&out);
+    let codes: Vec<&str> = v["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["limit"].as_str().unwrap())
+        .collect();
+    assert!(codes.iter().any(|c| c.starts_with("cone")), "{codes:?}");
+    let describe = json(&trislide(&["-p", p, "describe", "--json"], None));
+    assert_eq!(describe["limits"]["leg_clearance_mm"], 50.0);
+    assert!(describe["geometry"].is_null());
+}
