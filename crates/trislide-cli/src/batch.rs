@@ -209,7 +209,7 @@ fn find_columns(
 fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], String> {
     let fields = split_fields(text?)?;
     let mut values = [0.0; 6];
-    for k in 0..6 {
+    for (k, slot) in values.iter_mut().enumerate() {
         let name = columns.names[k];
         let field = fields.get(columns.indices[k]).ok_or_else(|| {
             format!(
@@ -226,7 +226,7 @@ fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], 
         if !value.is_finite() {
             return Err(format!("{name}: '{field}' is not a finite number"));
         }
-        values[k] = value;
+        *slot = value;
     }
     Ok(values)
 }
@@ -264,19 +264,13 @@ pub fn ik_batch(
         });
         match result {
             Ok((pose, ik)) => {
+                let cell = violations_cell(&ik.violations);
                 if !ik.is_reachable() {
                     report.failed += 1;
-                    diagnostics(&format!(
-                        "{input_name} line {line}: unreachable: {}",
-                        violations_cell(&ik.violations)
-                    ));
+                    diagnostics(&format!("{input_name} line {line}: unreachable: {cell}"));
                 }
                 match &mut sink {
-                    Sink::Csv(w) => w.serialize((
-                        ik.joints.to_mm(),
-                        ik.is_reachable(),
-                        violations_cell(&ik.violations),
-                    ))?,
+                    Sink::Csv(w) => w.serialize((ik.joints.to_mm(), ik.is_reachable(), cell))?,
                     Sink::Json(w) => {
                         let mut value = ik_json(platform, &pose, &ik);
                         value["line"] = line.into();
@@ -295,6 +289,50 @@ pub fn ik_batch(
     Ok(report)
 }
 
+/// Reads poses as [`ik_batch`] does and writes them back, parsed and re-formatted, under the
+/// header [`POSE_COLUMNS`] (bad rows are dropped and reported). This is a batch's own I/O and
+/// parsing cost without the kinematics: the baseline of the batch benchmark, and a way to
+/// check and normalise a pose file.
+///
+/// # Errors
+/// When the header lacks a column, or reading or writing fails.
+pub fn echo_poses(
+    input: impl BufRead,
+    input_name: &str,
+    output: impl Write,
+    diagnostics: &mut dyn FnMut(&str),
+) -> Result<BatchReport> {
+    let mut reader = LineReader::new(input);
+    let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
+    let mut writer = csv::Writer::from_writer(output);
+    writer.write_record(POSE_COLUMNS)?;
+    let mut report = BatchReport::default();
+    while let Some(record) = reader
+        .next_line()
+        .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
+    {
+        report.rows += 1;
+        match parse_row(record.text, &columns) {
+            Ok(values) => writer.serialize(values)?,
+            Err(message) => {
+                report.bad += 1;
+                diagnostics(&format!("{input_name} line {}: {message}", record.number));
+            }
+        }
+    }
+    writer.flush()?;
+    Ok(report)
+}
+
+/// How a batch FK solves: the first guess and Newton's settings.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FkSettings {
+    /// The start of the first row, and of any row after a failed one.
+    pub guess: Pose,
+    /// Newton's method settings.
+    pub options: FkOptions,
+}
+
 /// Batch forward kinematics: reads joint vectors (header `d1_mm..l3_mm`) and writes one pose
 /// per row (header [`FK_OUTPUT_HEADER`], or JSON lines).
 ///
@@ -311,14 +349,15 @@ pub fn fk_batch(
     input_name: &str,
     output: impl Write,
     format: OutputFormat,
-    guess: &Pose,
-    options: &FkOptions,
+    settings: &FkSettings,
     diagnostics: &mut dyn FnMut(&str),
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
     let mut sink = Sink::new(output, format, &FK_OUTPUT_HEADER)?;
     let mut report = BatchReport::default();
+    let guess = &settings.guess;
+    let options = &settings.options;
     let mut start = *guess;
     while let Some(record) = reader
         .next_line()
@@ -394,7 +433,7 @@ fn reader_line(report: &BatchReport) -> String {
 }
 
 enum Sink<W: Write> {
-    Csv(csv::Writer<W>),
+    Csv(Box<csv::Writer<W>>),
     Json(std::io::BufWriter<W>),
 }
 
@@ -404,7 +443,7 @@ impl<W: Write> Sink<W> {
             OutputFormat::Csv => {
                 let mut w = csv::Writer::from_writer(output);
                 w.write_record(header)?;
-                Self::Csv(w)
+                Self::Csv(Box::new(w))
             }
             OutputFormat::JsonLines => Self::Json(std::io::BufWriter::new(output)),
         })
@@ -465,5 +504,47 @@ impl<W: Write> Sink<W> {
             Self::Json(mut w) => w.flush()?,
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_split_trimmed_and_unquoted() {
+        let f = split_fields(" 1 , 2,\"a, \"\"b\"\"\" ,,x").unwrap();
+        assert_eq!(f, ["1", "2", "a, \"b\"", "", "x"]);
+        assert!(split_fields("\"open").is_err());
+        assert!(split_fields("\"a\" b").is_err());
+        assert_eq!(split_fields("").unwrap(), [""]);
+    }
+
+    #[test]
+    fn line_numbers_count_blank_and_comment_lines() {
+        let text = "# c\n\nh\r\n\n# c\n1\n2";
+        let mut r = LineReader::new(text.as_bytes());
+        let mut seen = Vec::new();
+        while let Some(line) = r.next_line().unwrap() {
+            seen.push((line.number, line.text.unwrap().to_string()));
+        }
+        assert_eq!(
+            seen,
+            [
+                (3, "h".to_string()),
+                (6, "1".to_string()),
+                (7, "2".to_string())
+            ]
+        );
+    }
+
+    #[test]
+    fn exit_status_ranks_bad_input_above_failures() {
+        let mut r = BatchReport::default();
+        assert_eq!(r.exit_status(), 0);
+        r.failed = 1;
+        assert_eq!(r.exit_status(), 1);
+        r.bad = 1;
+        assert_eq!(r.exit_status(), 2);
     }
 }

@@ -260,8 +260,7 @@ pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
             &name,
             writer,
             format_of(args.json),
-            &guess,
-            &options,
+            &batch::FkSettings { guess, options },
             &mut stderr_diagnostics(),
         )?;
         return Ok(report.exit_status());

@@ -173,10 +173,10 @@ pub fn load_platform(path: Option<&Path>) -> Result<Platform> {
             "paper-optimum",
         );
     };
-    if !path.exists() {
-        if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| path.as_os_str() == *n) {
-            return parse_description(text, &format!("built-in {name}"), name);
-        }
+    if !path.exists()
+        && let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| path.as_os_str() == *n)
+    {
+        return parse_description(text, &format!("built-in {name}"), name);
     }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read platform description {}", path.display()))?;
@@ -185,4 +185,58 @@ pub fn load_platform(path: Option<&Path>) -> Result<Platform> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "platform".into());
     parse_description(&text, &path.display().to_string(), &stem)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped default file describes exactly the library's built-in machine.
+    #[test]
+    fn built_in_description_is_the_library_default() {
+        let parsed = load_platform(None).unwrap();
+        assert_eq!(parsed, Platform::paper_optimum());
+    }
+
+    #[test]
+    fn round3_is_the_papers_third_result() {
+        let p = parse_description(PAPER_ROUND3_TOML, "round3", "x").unwrap();
+        let g = p.symmetric_geometry().unwrap();
+        assert_eq!(
+            (
+                g.platform_height,
+                g.base_height,
+                g.home_height,
+                g.leg_stroke
+            ),
+            (0.230, 1.050, 0.550, 0.400)
+        );
+        assert_eq!(p.name(), "paper-round3");
+    }
+
+    #[test]
+    fn both_or_neither_geometry_table_is_an_error() {
+        let both = format!(
+            "{PAPER_OPTIMUM_TOML}\n[explicit]\nslideway_starts_mm = [[0,0,0],[0,0,0],[0,0,0]]\n\
+             slideway_ends_mm = [[0,0,0],[0,0,0],[0,0,0]]\nplatform_joints_mm = [[0,0,0],[0,0,0],[0,0,0]]\n\
+             home_height_mm = 1\nleg_stroke_mm = 1\n"
+        );
+        let e = parse_description(&both, "f.toml", "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("f.toml") && e.contains("exactly one"), "{e}");
+        let e = parse_description("name = \"n\"", "g.toml", "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("g.toml") && e.contains("[geometry]"), "{e}");
+    }
+
+    #[test]
+    fn name_defaults_to_the_file_stem() {
+        let text = PAPER_OPTIMUM_TOML.replace("name = \"paper-optimum\"", "");
+        assert_eq!(
+            parse_description(&text, "o", "stem").unwrap().name(),
+            "stem"
+        );
+    }
 }

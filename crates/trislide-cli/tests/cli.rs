@@ -1,5 +1,7 @@
 //! The `trislide` command run as a user runs it: arguments, files, exit status, output.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};

@@ -83,7 +83,7 @@ pub fn forward_kinematics(
 ///
 /// The constraints are written `q(X) - q = 0`, where `q(X)` is the closed-form inverse
 /// kinematics of the placement `X = (T, R)`; their derivative is the Jacobian `J` of
-/// [`crate::jacobian`] (paper eq. 21 up to row scaling). Each step solves `J ΔX = -(q(X) - q)`
+/// [`crate::jacobian()`] (paper eq. 21 up to row scaling). Each step solves `J ΔX = -(q(X) - q)`
 /// (eq. 23) and updates `T ← T + Δv` and `R ← exp([Δω]×) R`: the orientation moves on the
 /// rotation group, never by adding to Euler angles.
 ///
@@ -145,7 +145,7 @@ pub fn forward_kinematics_with(
         let lu = j.lu();
         let u = lu.u();
         let diag = u.diagonal().abs();
-        if !(diag.min() > 1e-13 * diag.max()) {
+        if diag.min().is_nan() || diag.min() <= 1e-13 * diag.max() {
             return Err(Error::Singular {
                 condition: condition_number(&j),
             });

@@ -196,7 +196,7 @@ impl Slideway {
         let z = Vector3::z();
         let upright = z - direction * direction.dot(&z);
         let upright_norm = upright.norm();
-        if !(length > 0.0) || !(upright_norm > 1e-6) {
+        if length.is_nan() || length <= 0.0 || upright_norm.is_nan() || upright_norm <= 1e-6 {
             return None;
         }
         let upright = upright / upright_norm;
@@ -320,7 +320,7 @@ impl Platform {
             ));
         }
         let l_min = g.resolved_leg_min_length();
-        if !(l_min > 0.0) {
+        if l_min.is_nan() || l_min <= 0.0 {
             return Err(invalid(
                 "geometry.leg_stroke_mm",
                 format!(
@@ -526,39 +526,39 @@ impl Platform {
 }
 
 fn validate_limits(limits: &Limits) -> Result<()> {
-    if let Some(cone) = limits.spherical_joint_cone {
-        if !cone.is_finite() || cone <= 0.0 || cone > std::f64::consts::PI {
-            return Err(invalid(
-                "limits.spherical_joint_cone_deg",
-                format!(
-                    "must be a finite angle in (0, 180] degrees, got {}",
-                    cone.to_degrees()
-                ),
-            ));
-        }
+    if let Some(cone) = limits.spherical_joint_cone
+        && (!cone.is_finite() || cone <= 0.0 || cone > std::f64::consts::PI)
+    {
+        return Err(invalid(
+            "limits.spherical_joint_cone_deg",
+            format!(
+                "must be a finite angle in (0, 180] degrees, got {}",
+                cone.to_degrees()
+            ),
+        ));
     }
-    if let Some([lo, hi]) = limits.leg_tilt_range {
-        if !lo.is_finite() || !hi.is_finite() || lo >= hi {
-            return Err(invalid(
-                "limits.leg_tilt_range_deg",
-                format!(
-                    "must be [min, max] with finite min < max, got [{}, {}]",
-                    lo.to_degrees(),
-                    hi.to_degrees()
-                ),
-            ));
-        }
+    if let Some([lo, hi]) = limits.leg_tilt_range
+        && (!lo.is_finite() || !hi.is_finite() || lo >= hi)
+    {
+        return Err(invalid(
+            "limits.leg_tilt_range_deg",
+            format!(
+                "must be [min, max] with finite min < max, got [{}, {}]",
+                lo.to_degrees(),
+                hi.to_degrees()
+            ),
+        ));
     }
-    if let Some(c) = limits.leg_clearance {
-        if !c.is_finite() || c < 0.0 {
-            return Err(invalid(
-                "limits.leg_clearance_mm",
-                format!(
-                    "must be a finite non-negative distance, got {} mm",
-                    c * 1000.0
-                ),
-            ));
-        }
+    if let Some(c) = limits.leg_clearance
+        && (!c.is_finite() || c < 0.0)
+    {
+        return Err(invalid(
+            "limits.leg_clearance_mm",
+            format!(
+                "must be a finite non-negative distance, got {} mm",
+                c * 1000.0
+            ),
+        ));
     }
     Ok(())
 }

@@ -194,7 +194,7 @@ pub fn leg_tilt_rates(platform: &Platform, pose: &Pose, twist: &Twist) -> Result
     );
     let mut rates = [0.0; 3];
     for (rate, leg) in rates.iter_mut().zip(&legs) {
-        if !(leg.length > 0.0) {
+        if leg.length.is_nan() || leg.length <= 0.0 {
             return Err(Error::Singular {
                 condition: Real::INFINITY,
             });

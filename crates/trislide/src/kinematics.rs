@@ -289,36 +289,41 @@ impl InverseKinematics {
 /// (paper eqs. 3-6; the leg stays orthogonal to its slideway). No checks: see
 /// [`inverse_kinematics`].
 #[must_use]
+#[inline]
 pub fn legs_at(platform: &Platform, placement: &Placement) -> [LegState; 3] {
-    let slideways = platform.slideways();
-    let joints = platform.platform_joints();
-    let cones = platform.cone_axes();
-    std::array::from_fn(|i| {
-        let s = &slideways[i];
-        let arm = placement.rotation * joints[i];
-        let joint = placement.origin + arm;
-        let slide = (joint - s.start).dot(&s.direction);
-        let carriage = s.start + s.direction * slide;
-        let leg = joint - carriage;
-        let length = leg.norm();
-        let axis = if length > 0.0 {
-            leg / length
-        } else {
-            s.upright
-        };
-        let cone_axis = placement.rotation * cones[i];
-        LegState {
-            slide,
-            length,
-            carriage,
-            joint,
-            arm,
-            axis,
-            slideway: s.direction,
-            tilt_cos_sin: (axis.dot(&s.upright), axis.dot(&s.tilt_reference)),
-            cone_cos: axis.dot(&cone_axis),
-        }
-    })
+    [
+        leg_at(platform, placement, 0),
+        leg_at(platform, placement, 1),
+        leg_at(platform, placement, 2),
+    ]
+}
+
+#[inline(always)]
+fn leg_at(platform: &Platform, placement: &Placement, i: usize) -> LegState {
+    let s = &platform.slideways()[i];
+    let arm = placement.rotation * platform.platform_joints()[i];
+    let joint = placement.origin + arm;
+    let slide = (joint - s.start).dot(&s.direction);
+    let carriage = s.start + s.direction * slide;
+    let leg = joint - carriage;
+    let length = leg.norm();
+    let axis = if length > 0.0 {
+        leg / length
+    } else {
+        s.upright
+    };
+    let cone_axis = placement.rotation * platform.cone_axes()[i];
+    LegState {
+        slide,
+        length,
+        carriage,
+        joint,
+        arm,
+        axis,
+        slideway: s.direction,
+        tilt_cos_sin: (axis.dot(&s.upright), axis.dot(&s.tilt_reference)),
+        cone_cos: axis.dot(&cone_axis),
+    }
 }
 
 /// The joint vector of a pose, and nothing else: the fastest path (no limits checked).
@@ -326,6 +331,7 @@ pub fn legs_at(platform: &Platform, placement: &Placement) -> [LegState; 3] {
 /// # Errors
 /// [`Error::InvalidInput`] when the pose has a non-finite component or the joint values
 /// overflow.
+#[inline]
 pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
     check_pose(pose)?;
     let placement = Placement::from_pose(pose, platform.home_height());
@@ -337,13 +343,18 @@ pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
         let p = placement.origin + placement.rotation * joints[i] - s.start;
         let d = p.dot(&s.direction);
         q.slide[i] = d;
-        q.leg[i] = (p - s.direction * d).norm();
+        // |P - b|² = |P - a|² - d²: the leg is orthogonal to its slideway.
+        q.leg[i] = (p.norm_squared() - d * d).max(0.0).sqrt();
     }
     check_joints(&q)?;
     Ok(q)
 }
 
+#[inline]
 fn check_pose(pose: &Pose) -> Result<()> {
+    if pose.to_array().iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
     match pose.first_non_finite() {
         Some(name) => Err(Error::InvalidInput {
             what: format!("pose.{name}"),
@@ -353,8 +364,9 @@ fn check_pose(pose: &Pose) -> Result<()> {
     }
 }
 
+#[inline]
 fn check_joints(q: &JointVector) -> Result<()> {
-    if q.first_non_finite().is_some() {
+    if !q.to_array().iter().all(|v| v.is_finite()) {
         Err(Error::InvalidInput {
             what: "pose".into(),
             reason: "is so far out that the joint values overflow".into(),
@@ -384,6 +396,7 @@ fn check_joints(q: &JointVector) -> Result<()> {
 /// assert!((ik.joints.leg[0] - 0.150f64.hypot(0.550)).abs() < 1e-12);
 /// assert!(ik.is_reachable());
 /// ```
+#[inline]
 pub fn inverse_kinematics(platform: &Platform, pose: &Pose) -> Result<InverseKinematics> {
     check_pose(pose)?;
     let placement = Placement::from_pose(pose, platform.home_height());
@@ -394,6 +407,7 @@ pub fn inverse_kinematics(platform: &Platform, pose: &Pose) -> Result<InverseKin
 ///
 /// # Errors
 /// [`Error::InvalidInput`] when the placement is not finite or the joint values overflow.
+#[inline]
 pub fn inverse_kinematics_at(
     platform: &Platform,
     placement: &Placement,

@@ -1,5 +1,7 @@
 //! Bad input gets a clear error, never a panic.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use trislide::math::deg;
 use trislide::{
     Error, ExplicitGeometry, JointVector, Limits, Platform, Pose, SymmetricGeometry,

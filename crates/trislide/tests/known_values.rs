@@ -1,5 +1,7 @@
 //! Known values of the default machine from SPEC.md and the paper.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use trislide::math::{deg, mm};
 use trislide::{
     ExplicitGeometry, LimitKind, Limits, Platform, Pose, SymmetricGeometry, inverse_kinematics,
