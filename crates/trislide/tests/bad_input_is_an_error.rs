@@ -201,23 +201,23 @@ fn forward_kinematics_reports_bad_input() {
     }
 }
 
+/// With the platform flat in the slideways' plane (heave -Z_h) every leg and slideway
+/// direction is horizontal and every arm is radial, so no row of J has a z or tilt
+/// component: J has rank 3 and Newton cannot start there.
 #[test]
 fn singular_guess_is_reported() {
-    // Legs upright and the platform flat with every joint on its slideway's plane: at
-    // heave -Z_h the platform lies in the slideways' plane and each leg has zero length,
-    // so the Jacobian's leg rows vanish.
     let machine = Platform::paper_optimum();
-    let guess = Pose::new(0.0, 0.0, -0.55, 0.0, 0.0, 0.0);
+    let flat = Pose::new(0.0, 0.0, -0.55, 0.0, 0.0, 0.0);
+    let j = trislide::jacobian(&machine, &flat).unwrap();
+    assert!(trislide::condition_number(&j) > 1e12);
     let q = JointVector::from_array([0.135, 0.135, 0.135, 0.57, 0.57, 0.57]);
-    let result = forward_kinematics(&machine, &q, &guess);
-    // Either Newton escapes the singular start or it says so: never a panic.
-    if let Err(e) = &result {
-        assert!(
-            matches!(e, Error::Singular { .. } | Error::NotConverged { .. }),
-            "{e}"
-        );
+    match forward_kinematics(&machine, &q, &flat) {
+        Err(Error::Singular { condition }) => assert!(condition > 1e12),
+        other => panic!("{other:?}"),
     }
-    let rates = JointVector::from_array([0.0; 6]);
-    let flat = Pose::new(0.15, 0.0, -0.55, 0.0, 0.0, 0.0);
-    let _ = forward_velocity(&machine, &flat, &rates);
+    let rates = JointVector::from_array([0.0, 0.0, 0.0, 0.1, 0.1, 0.1]);
+    match forward_velocity(&machine, &flat, &rates) {
+        Err(e @ Error::Singular { .. }) => assert!(e.to_string().contains("singular")),
+        other => panic!("{other:?}"),
+    }
 }

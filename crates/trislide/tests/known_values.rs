@@ -224,3 +224,22 @@ fn explicit_form_matches_the_symmetric_one() {
         assert!((a.joints.leg[i] - b.joints.leg[i]).abs() < TOL);
     }
 }
+
+/// The leg frame of eqs. 7-10: i along the leg, j = i × (-k) normalised (= -u_i while the leg
+/// leans inward), k = i × j; orthonormal and right-handed.
+#[test]
+fn leg_frames_are_the_papers() {
+    let machine = Platform::paper_optimum();
+    let ik = inverse_kinematics(&machine, &Pose::new(0.02, -0.01, 0.03, 0.1, 0.05, -0.1)).unwrap();
+    for leg in &ik.legs {
+        let f = leg.frame();
+        assert!((f.transpose() * f - trislide::math::Matrix3::identity()).amax() < 1e-12);
+        assert!((f.determinant() - 1.0).abs() < 1e-12);
+        let i = f.column(0).into_owned();
+        let paper_j = i.cross(&(-trislide::math::Vector3::z())).normalize();
+        assert!((f.column(1) - paper_j).amax() < 1e-12);
+        assert!((f.column(2) - i.cross(&paper_j)).amax() < 1e-12);
+        // The leg stays orthogonal to its slideway.
+        assert!(leg.axis.dot(&leg.slideway).abs() < 1e-12);
+    }
+}
