@@ -43,7 +43,7 @@ pub enum Command {
 const IK_EXAMPLES: &str = "\
 Examples:
   trislide ik 0,0,0,0,0,0
-  trislide ik -- -20,10,30,2,-3,15
+  trislide ik -20,10,30,2,-3,15
   trislide ik 10,0,0,0,5,0 --json
   trislide ik --input poses.csv --output joints.csv
 
