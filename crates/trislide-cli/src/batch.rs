@@ -116,6 +116,10 @@ impl<R: BufRead> LineReader<R> {
                 return Ok(None);
             }
             self.line += 1;
+            if self.line == 1 && self.buffer.starts_with(b"\xEF\xBB\xBF") {
+                // A UTF-8 byte-order mark, as spreadsheets write.
+                self.buffer.drain(..3);
+            }
             let trimmed = self.buffer.trim_ascii();
             if trimmed.is_empty() || trimmed.starts_with(b"#") {
                 continue;
@@ -522,7 +526,7 @@ mod tests {
 
     #[test]
     fn line_numbers_count_blank_and_comment_lines() {
-        let text = "# c\n\nh\r\n\n# c\n1\n2";
+        let text = "\u{feff}# c\n\nh\r\n\n# c\n1\n2";
         let mut r = LineReader::new(text.as_bytes());
         let mut seen = Vec::new();
         while let Some(line) = r.next_line().unwrap() {

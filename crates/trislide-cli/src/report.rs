@@ -61,7 +61,9 @@ pub fn violations_cell(violations: &[Violation]) -> String {
     cell
 }
 
-/// The full JSON of an inverse-kinematics answer.
+/// The full JSON of an inverse-kinematics answer: first the columns of a batch CSV row
+/// (`d1_mm`..`l3_mm`, `reachable`, and `violations` as a list of objects), then `machine`,
+/// `pose`, `joints` (the same values nested) and `legs` (per-leg detail).
 ///
 /// `pose_mm_deg` is echoed as given (mm and degrees), so the answer repeats the request
 /// exactly.
@@ -86,18 +88,19 @@ pub fn ik_json(platform: &Platform, pose_mm_deg: &[f64; 6], ik: &InverseKinemati
             })
         })
         .collect();
-    json!({
-        "machine": platform.name(),
-        "pose": pose_mm_deg_json(pose_mm_deg),
-        "joints": joints_json(&ik.joints),
-        "reachable": ik.is_reachable(),
-        "violations": ik.violations.iter().map(violation_json).collect::<Vec<_>>(),
-        "legs": legs,
-    })
+    let mut value = joints_json(&ik.joints);
+    value["reachable"] = ik.is_reachable().into();
+    value["violations"] = ik.violations.iter().map(violation_json).collect();
+    value["machine"] = platform.name().into();
+    value["pose"] = pose_mm_deg_json(pose_mm_deg);
+    value["joints"] = joints_json(&ik.joints);
+    value["legs"] = legs.into();
+    value
 }
 
-/// The full JSON of a forward-kinematics answer: the pose, the Newton steps, the residual
-/// (mm) and the reachability of the joint vector.
+/// The full JSON of a forward-kinematics answer: first the columns of a batch CSV row
+/// (`x_mm`..`yaw_deg`, `iterations`, `residual` in mm, `reachable`, `violations` as a list),
+/// then `machine`, `joints`, `pose` (the same pose nested) and `residual_mm`.
 #[must_use]
 pub fn fk_json(
     platform: &Platform,
@@ -105,15 +108,16 @@ pub fn fk_json(
     fk: &ForwardKinematics,
     ik: &InverseKinematics,
 ) -> Value {
-    json!({
-        "machine": platform.name(),
-        "joints": joints_json(joints),
-        "pose": pose_json(&fk.pose),
-        "iterations": fk.iterations,
-        "residual_mm": fk.residual * 1000.0,
-        "reachable": ik.is_reachable(),
-        "violations": ik.violations.iter().map(violation_json).collect::<Vec<_>>(),
-    })
+    let mut value = pose_json(&fk.pose);
+    value["iterations"] = fk.iterations.into();
+    value["residual"] = (fk.residual * 1000.0).into();
+    value["reachable"] = ik.is_reachable().into();
+    value["violations"] = ik.violations.iter().map(violation_json).collect();
+    value["machine"] = platform.name().into();
+    value["joints"] = joints_json(joints);
+    value["pose"] = pose_json(&fk.pose);
+    value["residual_mm"] = (fk.residual * 1000.0).into();
+    value
 }
 
 /// `v` rounded to 3 decimals for a table, without a sign on a value that rounds to zero.

@@ -126,6 +126,9 @@ fn ik_of_one_pose_matches_the_library() {
     }
     assert_eq!(v["reachable"], true);
     assert_eq!(v["pose"]["pitch_deg"], -3.0);
+    // The batch CSV columns are top-level keys too.
+    assert_eq!(v["d1_mm"], v["joints"]["d1_mm"]);
+    assert_eq!(v["l3_mm"], v["joints"]["l3_mm"]);
     let text = stdout(&trislide(&["ik", "0,0,0,0,0,0"], None));
     assert!(text.contains("reachable: yes"), "{text}");
 }
@@ -180,6 +183,8 @@ fn fk_of_one_joint_vector_inverts_ik() {
     }
     assert!(v["iterations"].as_u64().unwrap() >= 1);
     assert!(v["residual_mm"].as_f64().unwrap() < 1e-9);
+    assert_eq!(v["residual"], v["residual_mm"]);
+    assert_eq!(v["yaw_deg"], v["pose"]["yaw_deg"]);
     // From a guess, and with a result that is out of reach.
     let out = trislide(&["fk", &arg, "--guess", "10,-5,20,0,0,0"], None);
     assert_eq!(out.status.code(), Some(0));
