@@ -2,12 +2,13 @@
 //!
 //! Every input row gives exactly one output row, in order. A row that cannot be parsed, or
 //! whose solve fails, keeps its place in the output with its error, is reported through the
-//! `diagnostics` callback with its line number, and does not stop the rest.
+//! `diagnostics` callback with its line number (formatted only if the callback does), and does not stop the rest.
 
 use std::borrow::Cow;
 use std::io::{BufRead, Write};
 
 use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
 use trislide::{
     Error, FkOptions, JointVector, Platform, Pose, forward_kinematics_with, inverse_kinematics,
 };
@@ -235,11 +236,124 @@ fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], 
     Ok(values)
 }
 
+/// Rows per parallel work unit of [`ik_batch`].
+const BLOCK: usize = 1024;
+/// Rows read before they are handed to the workers.
+const CHUNK: usize = 32 * BLOCK;
+
+/// A read row: its line number and its text (or why it is not text).
+type RawRow = (u64, Result<String, String>);
+
+/// What the workers made of a block of rows, in order.
+#[derive(Default)]
+struct BlockOutput {
+    bytes: Vec<u8>,
+    diagnostics: Vec<String>,
+    failed: usize,
+    bad: usize,
+}
+
+/// Appends `v` in shortest round-trip form (`135.0`, `570.087712549569`).
+fn push_float(out: &mut Vec<u8>, v: f64, buffer: &mut ryu::Buffer) {
+    out.extend_from_slice(buffer.format(v).as_bytes());
+}
+
+/// Appends a CSV field, quoted when it holds a comma, quote or line break.
+fn push_field(out: &mut Vec<u8>, text: &str) {
+    if text.contains([',', '"', '\n', '\r']) {
+        out.push(b'"');
+        out.extend_from_slice(text.replace('"', "\"\"").as_bytes());
+        out.push(b'"');
+    } else {
+        out.extend_from_slice(text.as_bytes());
+    }
+}
+
+/// Solves and formats one block of rows (run on a worker thread).
+fn ik_block(
+    platform: &Platform,
+    columns: &Columns,
+    rows: &[RawRow],
+    format: OutputFormat,
+    input_name: &str,
+) -> BlockOutput {
+    let mut block = BlockOutput {
+        bytes: Vec::with_capacity(rows.len() * 128),
+        ..BlockOutput::default()
+    };
+    let mut buffer = ryu::Buffer::new();
+    for (line, text) in rows {
+        let line = *line;
+        let result = parse_row(text.as_deref().map_err(Clone::clone), columns).and_then(|v| {
+            inverse_kinematics(platform, &Pose::from_mm_deg(v))
+                .map(|ik| (v, ik))
+                .map_err(|e| e.to_string())
+        });
+        let out = &mut block.bytes;
+        match (result, format) {
+            (Ok((_, ik)), OutputFormat::Csv) => {
+                for v in ik.joints.to_mm() {
+                    push_float(out, v, &mut buffer);
+                    out.push(b',');
+                }
+                if ik.is_reachable() {
+                    out.extend_from_slice(b"true,\n");
+                } else {
+                    let cell = violations_cell(&ik.violations);
+                    out.extend_from_slice(b"false,");
+                    out.extend_from_slice(cell.as_bytes());
+                    out.push(b'\n');
+                    block.failed += 1;
+                    block
+                        .diagnostics
+                        .push(format!("{input_name} line {line}: unreachable: {cell}"));
+                }
+            }
+            (Ok((pose, ik)), OutputFormat::JsonLines) => {
+                let mut value = ik_json(platform, &pose, &ik);
+                value["line"] = line.into();
+                out.extend_from_slice(value.to_string().as_bytes());
+                out.push(b'\n');
+                if !ik.is_reachable() {
+                    block.failed += 1;
+                    block.diagnostics.push(format!(
+                        "{input_name} line {line}: unreachable: {}",
+                        violations_cell(&ik.violations)
+                    ));
+                }
+            }
+            (Err(message), format) => {
+                match format {
+                    OutputFormat::Csv => {
+                        out.extend_from_slice(b",,,,,,false,");
+                        push_field(out, &format!("error: {message}"));
+                        out.push(b'\n');
+                    }
+                    OutputFormat::JsonLines => {
+                        let value = serde_json::json!({
+                            "line": line, "reachable": false, "error": message,
+                        });
+                        out.extend_from_slice(value.to_string().as_bytes());
+                        out.push(b'\n');
+                    }
+                }
+                block.bad += 1;
+                block
+                    .diagnostics
+                    .push(format!("{input_name} line {line}: {message}"));
+            }
+        }
+    }
+    block
+}
+
 /// Batch inverse kinematics: reads poses (header [`POSE_COLUMNS`], mm and degrees, other
 /// columns ignored) and writes one row per pose (header [`IK_OUTPUT_HEADER`], or JSON lines).
 ///
 /// Joint values are written for unreachable poses too, with `reachable` false and the
 /// violated limits in `violations`; a bad row has empty joint values and its error there.
+/// Rows are read in chunks and solved on all cores (rayon); output and diagnostics keep the
+/// input's order.
 ///
 /// # Errors
 /// When the header lacks a column, or reading or writing fails.
@@ -249,54 +363,52 @@ pub fn ik_batch(
     input_name: &str,
     output: impl Write,
     format: OutputFormat,
-    diagnostics: &mut dyn FnMut(&str),
+    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
-    let mut sink = Sink::new(output, format, &IK_OUTPUT_HEADER)?;
+    let mut output = std::io::BufWriter::with_capacity(1 << 16, output);
+    if format == OutputFormat::Csv {
+        writeln!(output, "{}", IK_OUTPUT_HEADER.join(","))?;
+    }
     let mut report = BatchReport::default();
-    while let Some(record) = reader
-        .next_line()
-        .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
-    {
-        report.rows += 1;
-        let line = record.number;
-        let result = parse_row(record.text, &columns).and_then(|v| {
-            inverse_kinematics(platform, &Pose::from_mm_deg(v))
-                .map(|ik| (v, ik))
-                .map_err(|e| e.to_string())
-        });
-        match result {
-            Ok((pose, ik)) => {
-                let cell = violations_cell(&ik.violations);
-                if !ik.is_reachable() {
-                    report.failed += 1;
-                    diagnostics(&format!("{input_name} line {line}: unreachable: {cell}"));
-                }
-                match &mut sink {
-                    Sink::Csv(w) => w.serialize((ik.joints.to_mm(), ik.is_reachable(), cell))?,
-                    Sink::Json(w) => {
-                        let mut value = ik_json(platform, &pose, &ik);
-                        value["line"] = line.into();
-                        writeln!(w, "{value}")?;
-                    }
-                }
-            }
-            Err(message) => {
-                report.bad += 1;
-                diagnostics(&format!("{input_name} line {line}: {message}"));
-                sink.write_error(line, &message, 6)?;
+    let mut rows: Vec<RawRow> = Vec::with_capacity(CHUNK);
+    loop {
+        rows.clear();
+        while rows.len() < CHUNK {
+            match reader
+                .next_line()
+                .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
+            {
+                Some(line) => rows.push((line.number, line.text.map(str::to_owned))),
+                None => break,
             }
         }
+        if rows.is_empty() {
+            break;
+        }
+        report.rows += rows.len();
+        let blocks: Vec<BlockOutput> = rows
+            .par_chunks(BLOCK)
+            .map(|block| ik_block(platform, &columns, block, format, input_name))
+            .collect();
+        for block in blocks {
+            output.write_all(&block.bytes)?;
+            for message in &block.diagnostics {
+                diagnostics(format_args!("{message}"));
+            }
+            report.failed += block.failed;
+            report.bad += block.bad;
+        }
     }
-    sink.finish()?;
+    output.flush()?;
     Ok(report)
 }
 
 /// Reads poses as [`ik_batch`] does and writes them back, parsed and re-formatted, under the
-/// header [`POSE_COLUMNS`] (bad rows are dropped and reported). This is a batch's own I/O and
-/// parsing cost without the kinematics: the baseline of the batch benchmark, and a way to
-/// check and normalise a pose file.
+/// header [`POSE_COLUMNS`] (bad rows are dropped and reported), on one thread. This is a
+/// batch's own I/O, parsing and number formatting without the kinematics: the baseline of
+/// the batch benchmark, and a way to check and normalise a pose file.
 ///
 /// # Errors
 /// When the header lacks a column, or reading or writing fails.
@@ -304,27 +416,42 @@ pub fn echo_poses(
     input: impl BufRead,
     input_name: &str,
     output: impl Write,
-    diagnostics: &mut dyn FnMut(&str),
+    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
-    let mut writer = csv::Writer::from_writer(output);
-    writer.write_record(POSE_COLUMNS)?;
+    let mut output = std::io::BufWriter::with_capacity(1 << 16, output);
+    writeln!(output, "{}", POSE_COLUMNS.join(","))?;
     let mut report = BatchReport::default();
+    let mut buffer = ryu::Buffer::new();
+    let mut bytes = Vec::with_capacity(256);
     while let Some(record) = reader
         .next_line()
         .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
     {
         report.rows += 1;
         match parse_row(record.text, &columns) {
-            Ok(values) => writer.serialize(values)?,
+            Ok(values) => {
+                bytes.clear();
+                for (k, v) in values.iter().enumerate() {
+                    if k > 0 {
+                        bytes.push(b',');
+                    }
+                    push_float(&mut bytes, *v, &mut buffer);
+                }
+                bytes.push(b'\n');
+                output.write_all(&bytes)?;
+            }
             Err(message) => {
                 report.bad += 1;
-                diagnostics(&format!("{input_name} line {}: {message}", record.number));
+                diagnostics(format_args!(
+                    "{input_name} line {}: {message}",
+                    record.number
+                ));
             }
         }
     }
-    writer.flush()?;
+    output.flush()?;
     Ok(report)
 }
 
@@ -354,7 +481,7 @@ pub fn fk_batch(
     output: impl Write,
     format: OutputFormat,
     settings: &FkSettings,
-    diagnostics: &mut dyn FnMut(&str),
+    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
@@ -373,7 +500,7 @@ pub fn fk_batch(
             Ok(v) => JointVector::from_mm(v),
             Err(message) => {
                 report.bad += 1;
-                diagnostics(&format!("{input_name} line {line}: {message}"));
+                diagnostics(format_args!("{input_name} line {line}: {message}"));
                 sink.write_failure(line, &message, None)?;
                 start = *guess;
                 continue;
@@ -388,7 +515,7 @@ pub fn fk_batch(
                 start = fk.pose;
                 if !ik.is_reachable() {
                     report.failed += 1;
-                    diagnostics(&format!(
+                    diagnostics(format_args!(
                         "{input_name} line {line}: joints outside their limits: {}",
                         violations_cell(&ik.violations)
                     ));
@@ -411,7 +538,7 @@ pub fn fk_batch(
             Err(error) => {
                 start = *guess;
                 let message = error.to_string();
-                diagnostics(&format!("{input_name} line {line}: {message}"));
+                diagnostics(format_args!("{input_name} line {line}: {message}"));
                 match &error {
                     Error::InvalidInput { .. } => report.bad += 1,
                     _ => report.failed += 1,

@@ -51,8 +51,12 @@ fn format_of(json: bool) -> OutputFormat {
     }
 }
 
-fn stderr_diagnostics() -> impl FnMut(&str) {
-    |line: &str| eprintln!("trislide: {line}")
+/// Writes each diagnostic line to stderr, buffered (a batch may report a million rows).
+fn stderr_diagnostics() -> impl FnMut(std::fmt::Arguments<'_>) {
+    let mut stderr = io::BufWriter::new(io::stderr());
+    move |line| {
+        let _ = writeln!(stderr, "trislide: {line}");
+    }
 }
 
 /// `trislide describe`.

@@ -47,7 +47,7 @@ pub fn violation_json(v: &Violation) -> Value {
 }
 
 /// The violations as one CSV cell: `code=excess unit` joined by `;` (for example
-/// `d2_max=3.250mm;cone1=1.200deg`), empty when there are none.
+/// `d2_max=3.25mm;cone1=1.2deg`, the excess rounded to 1e-6), empty when there are none.
 #[must_use]
 pub fn violations_cell(violations: &[Violation]) -> String {
     let mut cell = String::new();
@@ -56,7 +56,9 @@ pub fn violations_cell(violations: &[Violation]) -> String {
         if k > 0 {
             cell.push(';');
         }
-        let _ = write!(cell, "{}={excess:.6}{unit}", v.code());
+        // Rounded to 1e-6 and written in shortest form: cheap, and exact enough to read.
+        let excess = (excess * 1e6).round() / 1e6;
+        let _ = write!(cell, "{}={excess}{unit}", v.code());
     }
     cell
 }

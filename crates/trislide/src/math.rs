@@ -35,11 +35,15 @@ pub fn deg(value_deg: Real) -> Real {
 /// The rotation `R = Rz(yaw) · Ry(pitch) · Rx(roll)` of paper eq. 2 (angles in radians).
 ///
 /// It maps vectors given in the platform frame `{P}` to the base frame `{B}`.
+///
+/// The sines and cosines come from the `libm` crate (musl's kernels, within 1 ulp), which
+/// inlines and is about a third faster here than the platform's `sin_cos`.
+#[inline]
 #[must_use]
 pub fn rotation_from_euler(roll: Real, pitch: Real, yaw: Real) -> Matrix3 {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
+    let (sr, cr) = libm::sincos(roll);
+    let (sp, cp) = libm::sincos(pitch);
+    let (sy, cy) = libm::sincos(yaw);
     Matrix3::new(
         cy * cp,
         cy * sp * sr - sy * cr,
