@@ -3,10 +3,51 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
-use crate::jacobian::{condition_number, jacobian_of_legs};
-use crate::kinematics::{Placement, legs_at};
+use crate::jacobian::{condition_number, jacobian_from_axes};
+use crate::kinematics::Placement;
 use crate::math::{Real, Vector3, Vector6, rotation_from_vector};
 use crate::pose::{JointVector, Pose};
+
+/// Residual (metres) below which a step may reuse the previous Jacobian's factorisation.
+const CHORD_RESIDUAL: Real = 1e-6;
+
+type Lu6 = nalgebra::linalg::LU<Real, nalgebra::Const<6>, nalgebra::Const<6>>;
+
+/// What one Newton step needs of a placement: its joint vector and the Jacobian's axes
+/// (the lean part of [`crate::legs_at`]).
+struct ConstraintState {
+    joints: Vector6,
+    arms: [Vector3; 3],
+    slideways: [Vector3; 3],
+    axes: [Vector3; 3],
+}
+
+#[inline]
+fn constraint_state(platform: &Platform, placement: &Placement) -> ConstraintState {
+    let mut state = ConstraintState {
+        joints: Vector6::zeros(),
+        arms: [Vector3::zeros(); 3],
+        slideways: [Vector3::zeros(); 3],
+        axes: [Vector3::zeros(); 3],
+    };
+    for (i, s) in platform.slideways().iter().enumerate() {
+        let arm = placement.rotation * platform.platform_joints()[i];
+        let from_start = placement.origin + arm - s.start;
+        let slide = from_start.dot(&s.direction);
+        let leg = from_start - s.direction * slide;
+        let length = leg.norm();
+        state.joints[i] = slide;
+        state.joints[3 + i] = length;
+        state.arms[i] = arm;
+        state.slideways[i] = s.direction;
+        state.axes[i] = if length > 0.0 {
+            leg / length
+        } else {
+            s.upright
+        };
+    }
+    state
+}
 
 /// Settings of the Newton iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,7 +126,10 @@ pub fn forward_kinematics(
 /// kinematics of the placement `X = (T, R)`; their derivative is the Jacobian `J` of
 /// [`crate::jacobian()`] (paper eq. 21 up to row scaling). Each step solves `J ΔX = -(q(X) - q)`
 /// (eq. 23) and updates `T ← T + Δv` and `R ← exp([Δω]×) R`: the orientation moves on the
-/// rotation group, never by adding to Euler angles.
+/// rotation group, never by adding to Euler angles. Once the residual is below 1 µm, steps
+/// reuse the last factorisation of `J` (the chord method) while each still cuts the residual
+/// at least fourfold; otherwise `J` is rebuilt, so convergence stays quadratic where it
+/// matters and the answer is as exact as a full Newton iteration's.
 ///
 /// # Errors
 /// - [`Error::InvalidInput`] when the joint vector or guess is not finite.
@@ -115,18 +159,16 @@ pub fn forward_kinematics_with(
     let mut placement = Placement::from_pose(guess, platform.home_height());
     let mut previous = Real::INFINITY;
     let mut iterations = 0;
+    let mut factor: Option<Lu6> = None;
+    let mut fresh_jacobian = true;
     loop {
-        let legs = legs_at(platform, &placement);
-        let error = Vector6::new(
-            legs[0].slide - target[0],
-            legs[1].slide - target[1],
-            legs[2].slide - target[2],
-            legs[0].length - target[3],
-            legs[1].length - target[4],
-            legs[2].length - target[5],
-        );
+        let state = constraint_state(platform, &placement);
+        let error = state.joints - target;
         let residual = error.amax();
-        let stagnated = residual <= options.roundoff_floor && residual > 0.5 * previous;
+        // Rounding stops the fall only after a full Newton step: a chord step that fails to
+        // contract is followed by a full one instead.
+        let stagnated =
+            fresh_jacobian && residual <= options.roundoff_floor && residual > 0.5 * previous;
         if residual <= options.tolerance || stagnated {
             return Ok(ForwardKinematics {
                 pose: placement.to_pose(platform.home_height()),
@@ -141,18 +183,27 @@ pub fn forward_kinematics_with(
                 residual,
             });
         }
-        let j = jacobian_of_legs(&legs);
-        let lu = j.lu();
-        let u = lu.u();
-        let diag = u.diagonal().abs();
-        if diag.min().is_nan() || diag.min() <= 1e-13 * diag.max() {
-            return Err(Error::Singular {
-                condition: condition_number(&j),
-            });
+        // Near the solution the Jacobian barely changes: reuse its factorisation (the chord
+        // method) while each step still cuts the residual by 4 or more.
+        let reuse = residual <= CHORD_RESIDUAL && residual <= 0.25 * previous;
+        fresh_jacobian = !reuse || factor.is_none();
+        if fresh_jacobian {
+            let j = jacobian_from_axes(&state.arms, &state.slideways, &state.axes);
+            let lu = j.lu();
+            let diag = lu.u().diagonal().abs();
+            if diag.min().is_nan() || diag.min() <= 1e-13 * diag.max() {
+                return Err(Error::Singular {
+                    condition: condition_number(&j),
+                });
+            }
+            factor = Some(lu);
         }
-        let step = lu.solve(&(-error)).ok_or_else(|| Error::Singular {
-            condition: condition_number(&j),
-        })?;
+        let step = factor
+            .as_ref()
+            .and_then(|lu| lu.solve(&(-error)))
+            .ok_or(Error::Singular {
+                condition: Real::INFINITY,
+            })?;
         placement.origin += Vector3::new(step[0], step[1], step[2]);
         placement.rotation =
             rotation_from_vector(&Vector3::new(step[3], step[4], step[5])) * placement.rotation;

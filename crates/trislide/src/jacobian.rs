@@ -44,14 +44,30 @@ impl Twist {
 /// and row `3 + i` is `[w_iᵀ, (m_i × w_i)ᵀ]` (leg `i`).
 #[must_use]
 pub fn jacobian_of_legs(legs: &[LegState; 3]) -> Matrix6 {
+    jacobian_from_axes(
+        &legs.map(|l| l.arm),
+        &legs.map(|l| l.slideway),
+        &legs.map(|l| l.axis),
+    )
+}
+
+/// The Jacobian from each leg's arm `m_i = R p_i`, slideway direction `u_i` and leg axis `w_i`
+/// (all in `{B}`): the rows of [`jacobian_of_legs`].
+#[inline]
+#[must_use]
+pub fn jacobian_from_axes(
+    arms: &[Vector3; 3],
+    slideways: &[Vector3; 3],
+    axes: &[Vector3; 3],
+) -> Matrix6 {
     let mut j = Matrix6::zeros();
-    for (i, leg) in legs.iter().enumerate() {
-        let mu = leg.arm.cross(&leg.slideway);
-        let mw = leg.arm.cross(&leg.axis);
+    for i in 0..3 {
+        let mu = arms[i].cross(&slideways[i]);
+        let mw = arms[i].cross(&axes[i]);
         for c in 0..3 {
-            j[(i, c)] = leg.slideway[c];
+            j[(i, c)] = slideways[i][c];
             j[(i, 3 + c)] = mu[c];
-            j[(3 + i, c)] = leg.axis[c];
+            j[(3 + i, c)] = axes[i][c];
             j[(3 + i, 3 + c)] = mw[c];
         }
     }

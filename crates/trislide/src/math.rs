@@ -77,8 +77,58 @@ pub fn euler_from_rotation(r: &Matrix3) -> (Real, Real, Real) {
     }
 }
 
-/// The rotation by the vector `phi` (axis times angle, radians): the exponential map of SO(3).
+/// The rotation by the vector `phi` (axis times angle, radians): the exponential map of SO(3),
+/// `exp([φ]×) = I + (sin θ / θ) K + ((1 - cos θ) / θ²) K²` with `K = [φ]×`, `θ = |φ|`
+/// (Rodrigues), using the series of both coefficients below θ = 1e-4 where the closed forms
+/// lose digits. It agrees with nalgebra's `Rotation3::new` to rounding and is cheaper in the
+/// forward-kinematics loop.
+#[inline]
 #[must_use]
 pub fn rotation_from_vector(phi: &Vector3) -> Matrix3 {
-    *Rotation3::new(*phi).matrix()
+    let theta2 = phi.norm_squared();
+    let (a, b) = if theta2 < 1e-8 {
+        (1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0)
+    } else {
+        let theta = theta2.sqrt();
+        let (s, c) = libm::sincos(theta);
+        (s / theta, (1.0 - c) / theta2)
+    };
+    let k = phi.cross_matrix();
+    Matrix3::identity() + k * a + k * k * b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rodrigues_matches_nalgebra() {
+        for phi in [
+            Vector3::new(0.3, -1.2, 2.0),
+            Vector3::new(1e-5, 2e-5, -3e-6),
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(3.0, 0.1, 0.0),
+        ] {
+            let ours = rotation_from_vector(&phi);
+            let theirs = *Rotation3::new(phi).matrix();
+            assert!(
+                (ours - theirs).amax() < 1e-15,
+                "{phi}: {}",
+                (ours - theirs).amax()
+            );
+        }
+    }
+
+    #[test]
+    fn euler_round_trip() {
+        for (r, p, y) in [
+            (0.1, -0.2, 0.3),
+            (-3.0, 1.2, 2.9),
+            (0.0, std::f64::consts::FRAC_PI_2, 0.4),
+        ] {
+            let m = rotation_from_euler(r, p, y);
+            let (r2, p2, y2) = euler_from_rotation(&m);
+            assert!((rotation_from_euler(r2, p2, y2) - m).amax() < 1e-12);
+        }
+    }
 }
