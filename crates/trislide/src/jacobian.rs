@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
-use crate::kinematics::{LegState, Placement, legs_at};
+use crate::kinematics::{LegState, Placement, check_pose, legs_at};
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6};
 use crate::pose::{JointVector, Pose};
 
@@ -88,14 +88,6 @@ pub fn jacobian(platform: &Platform, pose: &Pose) -> Result<Matrix6> {
     Ok(jacobian_of_legs(&legs_at(platform, &placement)))
 }
 
-fn check_pose(pose: &Pose) -> Result<()> {
-    match pose.first_non_finite() {
-        Some(name) => Err(Error::InvalidInput {
-            what: format!("pose.{name}"),
-            reason: "must be a finite number".into(),
-        }),
-        None => Ok(()),
-    }
 }
 
 /// The 2-norm condition number `σ_max / σ_min` of a matrix (infinite when singular).

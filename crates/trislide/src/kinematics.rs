@@ -350,8 +350,9 @@ pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
     Ok(q)
 }
 
+/// [`Error::InvalidInput`] naming the first non-finite component of a pose.
 #[inline]
-fn check_pose(pose: &Pose) -> Result<()> {
+pub(crate) fn check_pose(pose: &Pose) -> Result<()> {
     if pose.to_array().iter().all(|v| v.is_finite()) {
         return Ok(());
     }
