@@ -88,8 +88,6 @@ pub fn jacobian(platform: &Platform, pose: &Pose) -> Result<Matrix6> {
     Ok(jacobian_of_legs(&legs_at(platform, &placement)))
 }
 
-}
-
 /// The 2-norm condition number `σ_max / σ_min` of a matrix (infinite when singular).
 #[must_use]
 pub fn condition_number(j: &Matrix6) -> Real {
