@@ -38,7 +38,23 @@ pub enum Command {
     /// CSV.
     #[command(after_help = FK_EXAMPLES)]
     Fk(FkArgs),
+    /// Workspace: single-axis ranges (default), volume, orientations, dexterity.
+    #[command(after_help = WORKSPACE_EXAMPLES)]
+    Workspace(crate::workspace::WorkspaceArgs),
 }
+
+const WORKSPACE_EXAMPLES: &str = "\
+Examples:
+  trislide workspace                        # X, Y, Z, roll, pitch, yaw ranges and their limits
+  trislide workspace --json
+  trislide workspace volume --resolution 5 --points workspace.ply
+  trislide workspace volume --orientation 0,10,0 --json
+  trislide workspace orientation --position 0,0,50 --resolution 2
+  trislide workspace dexterity --z 0 --output slice.csv
+
+Single-axis ranges step outward from home along one axis at a time (1 mm or 0.5°), then
+bisect the first crossing; a reachable island beyond a gap does not count. The volume and
+orientation workspaces count grid cells reachable and connected to home.";
 
 const IK_EXAMPLES: &str = "\
 Examples:
@@ -132,26 +148,24 @@ pub struct FkArgs {
     pub json: bool,
 }
 
-/// Parses six numbers separated by commas (spaces allowed) from one or more arguments.
+/// Parses `N` numbers separated by commas (spaces allowed) from one argument.
 ///
 /// # Errors
-/// A message naming `what` and the `names` of the expected values when there are not exactly
-/// six numbers, or one is not a finite number.
-pub fn parse_six(parts: &[String], what: &str, names: &str) -> anyhow::Result<[f64; 6]> {
-    let joined = parts.join(",");
-    let fields: Vec<&str> = joined
+/// As [`parse_six`].
+pub fn parse_n<const N: usize>(text: &str, what: &str, names: &str) -> anyhow::Result<[f64; N]> {
+    let fields: Vec<&str> = text
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
         .collect();
-    if fields.len() != 6 {
+    if fields.len() != N {
         anyhow::bail!(
-            "{what}: expected 6 numbers {names}, got {} in '{joined}'",
+            "{what}: expected {N} numbers {names}, got {} in '{text}'",
             fields.len()
         );
     }
     let labels: Vec<&str> = names.split(',').collect();
-    let mut values = [0.0; 6];
+    let mut values = [0.0; N];
     for (k, field) in fields.iter().enumerate() {
         let label = labels.get(k).copied().unwrap_or("?");
         let v: f64 = field
@@ -163,4 +177,13 @@ pub fn parse_six(parts: &[String], what: &str, names: &str) -> anyhow::Result<[f
         values[k] = v;
     }
     Ok(values)
+}
+
+/// Parses six numbers separated by commas (spaces allowed) from one or more arguments.
+///
+/// # Errors
+/// A message naming `what` and the `names` of the expected values when there are not exactly
+/// six numbers, or one is not a finite number.
+pub fn parse_six(parts: &[String], what: &str, names: &str) -> anyhow::Result<[f64; 6]> {
+    parse_n::<6>(&parts.join(","), what, names)
 }

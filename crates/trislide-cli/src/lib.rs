@@ -9,6 +9,7 @@ pub mod cli;
 pub mod commands;
 pub mod description;
 pub mod report;
+pub mod workspace;
 
 use clap::Parser;
 
@@ -30,5 +31,6 @@ where
         cli::Command::Describe(a) => commands::describe(&platform, a),
         cli::Command::Ik(a) => commands::ik(&platform, a),
         cli::Command::Fk(a) => commands::fk(&platform, a),
+        cli::Command::Workspace(a) => workspace::run(&platform, a),
     }
 }

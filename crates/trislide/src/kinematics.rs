@@ -377,6 +377,62 @@ fn check_joints(q: &JointVector) -> Result<()> {
     }
 }
 
+/// The least distance (metres) of any joint from the nearer end of its range at a pose:
+/// negative when some joint is out of range. `None` when the platform has optional limits
+/// (their margins are not lengths) or the pose is not finite.
+///
+/// Every joint rate is at most 1 m/s per m/s of platform translation and at most
+/// `max |p_i|` m/s per rad/s of rotation (the rows of `J` are unit vectors and arms), so a
+/// pose this far inside its ranges stays reachable for that much motion: the single-axis
+/// search uses this to skip steps it knows are reachable.
+#[inline]
+#[must_use]
+pub fn joint_margin(platform: &Platform, pose: &Pose) -> Option<Real> {
+    let limits = platform.limits();
+    if limits.spherical_joint_cone.is_some()
+        || limits.leg_tilt_range.is_some()
+        || limits.leg_clearance.is_some()
+    {
+        return None;
+    }
+    let q = joint_vector(platform, pose).ok()?;
+    let [l_min, l_max] = platform.leg_length_range();
+    let mut margin = Real::INFINITY;
+    for i in 0..3 {
+        let s_max = platform.slideways()[i].length;
+        margin = margin
+            .min(q.slide[i])
+            .min(s_max - q.slide[i])
+            .min(q.leg[i] - l_min)
+            .min(l_max - q.leg[i]);
+    }
+    Some(margin)
+}
+
+/// Whether a pose is reachable: the cheapest test of every limit.
+///
+/// Without optional limits this is the joint vector and its ranges only; with them, the
+/// full [`inverse_kinematics`]. A pose that is not finite is not reachable.
+#[inline]
+#[must_use]
+pub fn is_reachable(platform: &Platform, pose: &Pose) -> bool {
+    let limits = platform.limits();
+    if limits.spherical_joint_cone.is_some()
+        || limits.leg_tilt_range.is_some()
+        || limits.leg_clearance.is_some()
+    {
+        return inverse_kinematics(platform, pose).is_ok_and(|ik| ik.is_reachable());
+    }
+    let Ok(q) = joint_vector(platform, pose) else {
+        return false;
+    };
+    let [l_min, l_max] = platform.leg_length_range();
+    (0..3).all(|i| {
+        let s_max = platform.slideways()[i].length;
+        q.slide[i] >= 0.0 && q.slide[i] <= s_max && q.leg[i] >= l_min && q.leg[i] <= l_max
+    })
+}
+
 /// Inverse kinematics of a home-relative pose in closed form, with every leg's state and the
 /// reachability of the pose (SPEC.md "Inverse kinematics"; paper eqs. 3-10).
 ///

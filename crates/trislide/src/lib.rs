@@ -8,6 +8,7 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod math;
 pub mod pose;
+pub mod workspace;
 
 pub use error::{Error, Result};
 pub use forward_kinematics::{
@@ -22,7 +23,7 @@ pub use jacobian::{
 };
 pub use kinematics::{
     InverseKinematics, LegState, LimitKind, Placement, Violation, inverse_kinematics,
-    inverse_kinematics_at, joint_vector, legs_at,
+    inverse_kinematics_at, is_reachable, joint_vector, legs_at,
 };
 pub use math::Real;
 pub use pose::{JointVector, Pose};
