@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod arrays;
 pub mod error;
 pub mod forward_kinematics;
 pub mod geometry;
