@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod arrays;
+pub mod design;
 pub mod error;
 pub mod forward_kinematics;
 pub mod geometry;
