@@ -158,7 +158,7 @@ impl OrthogonalArray {
         let n = self.runs();
         for a in 0..self.columns() {
             let la = self.levels[a];
-            if n % la != 0 {
+            if !n.is_multiple_of(la) {
                 return false;
             }
             for level in 0..la {
@@ -168,7 +168,7 @@ impl OrthogonalArray {
             }
             for b in a + 1..self.columns() {
                 let lb = self.levels[b];
-                if n % (la * lb) != 0 {
+                if !n.is_multiple_of(la * lb) {
                     return false;
                 }
                 let mut counts = vec![0usize; la * lb];

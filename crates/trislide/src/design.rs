@@ -500,14 +500,14 @@ fn anova(
     let factor_dof: usize = rows.iter().map(|r| r.dof).sum();
     let mut error_dof = (n - 1).saturating_sub(factor_dof);
     let mut error_ss = (total - rows.iter().map(|r| r.sum_of_squares).sum::<Real>()).max(0.0);
-    if error_dof == 0 && rows.len() > 1 {
-        if let Some(weakest) = (0..rows.len())
+    if error_dof == 0
+        && rows.len() > 1
+        && let Some(weakest) = (0..rows.len())
             .min_by(|&a, &b| rows[a].sum_of_squares.total_cmp(&rows[b].sum_of_squares))
-        {
-            rows[weakest].pooled = true;
-            error_dof += rows[weakest].dof;
-            error_ss += rows[weakest].sum_of_squares;
-        }
+    {
+        rows[weakest].pooled = true;
+        error_dof += rows[weakest].dof;
+        error_ss += rows[weakest].sum_of_squares;
     }
     let error_variance = if error_dof > 0 {
         error_ss / error_dof as Real
