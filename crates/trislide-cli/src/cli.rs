@@ -41,7 +41,21 @@ pub enum Command {
     /// Workspace: single-axis ranges (default), volume, orientations, dexterity.
     #[command(after_help = WORKSPACE_EXAMPLES)]
     Workspace(crate::workspace::WorkspaceArgs),
+    /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
+    #[command(after_help = DESIGN_EXAMPLES)]
+    Design(crate::design::DesignArgs),
 }
+
+const DESIGN_EXAMPLES: &str = "\
+Examples:
+  trislide design plans/paper-table3.toml
+  trislide design plans/paper-table3.toml --rounds 3
+  trislide design plans/paper-table3.toml --json
+
+Each run builds the machine of its factor levels (the plan's base machine gives the other
+keys), finds its six single-axis spans, and scores it by eq. 46:
+eta = 10 log10(sum_k w_k (span_k / max span_k)^2). A run whose machine is invalid is shown
+with the reason and left out of the level means.";
 
 const WORKSPACE_EXAMPLES: &str = "\
 Examples:

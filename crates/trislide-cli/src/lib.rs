@@ -8,6 +8,7 @@ pub mod batch;
 pub mod cli;
 pub mod commands;
 pub mod description;
+pub mod design;
 pub mod report;
 pub mod workspace;
 
@@ -32,5 +33,6 @@ where
         cli::Command::Ik(a) => commands::ik(&platform, a),
         cli::Command::Fk(a) => commands::fk(&platform, a),
         cli::Command::Workspace(a) => workspace::run(&platform, a),
+        cli::Command::Design(a) => design::run(a),
     }
 }

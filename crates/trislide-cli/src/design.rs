@@ -1,0 +1,475 @@
+//! `trislide design PLAN.toml`: the Taguchi matrix experiment of a plan file.
+//!
+//! A plan names the orthogonal array, the factors (geometry keys of the platform
+//! description, levels in mm), the weights of eq. 46, an optional S/N response, and the base
+//! machine that gives every key no factor varies.
+
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use serde::Deserialize;
+use serde_json::{Map, Value, json};
+use trislide::arrays::{OrthogonalArray, STANDARD_ARRAYS};
+use trislide::design::{
+    Experiment, Factor, Outcome, Plan, Response, Run, SignalToNoise, recentre, run_experiment,
+};
+use trislide::workspace::Axis;
+
+use crate::description::{BUILT_IN, load_platform};
+
+/// Options of `trislide design`.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// The plan (TOML): array, factors and levels, weights, base machine.
+    #[arg(value_name = "PLAN")]
+    pub plan: PathBuf,
+
+    /// Rounds of the experiment: after each, every factor's levels are re-centred on its best
+    /// level (same spacing if the best was an end level, half if it was an inner one).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub rounds: usize,
+
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanFile {
+    name: Option<String>,
+    #[allow(dead_code)]
+    description: Option<String>,
+    array: String,
+    base: Option<String>,
+    weights: Option<WeightsTable>,
+    response: Option<ResponseTable>,
+    factors: Vec<FactorTable>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WeightsTable {
+    x: Option<f64>,
+    y: Option<f64>,
+    z: Option<f64>,
+    roll: Option<f64>,
+    pitch: Option<f64>,
+    yaw: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ResponseTable {
+    axis: String,
+    ratio: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FactorTable {
+    name: String,
+    key: String,
+    levels: Vec<f64>,
+    column: Option<usize>,
+}
+
+/// A loaded plan: the library's plan and the names to print.
+pub struct LoadedPlan {
+    /// The plan's name.
+    pub name: String,
+    /// The base machine's name.
+    pub base_name: String,
+    /// The plan, in SI.
+    pub plan: Plan,
+}
+
+/// Reads and checks a plan file.
+///
+/// # Errors
+/// A message naming the file and the key when it cannot be read, is not valid TOML, has
+/// unknown or missing keys, names an unknown array, axis or ratio, or its base machine is
+/// invalid or not symmetric.
+pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
+    let origin = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read plan {origin}"))?;
+    let file: PlanFile =
+        toml::from_str(&text).map_err(|e| anyhow!("{origin}: {}", e.to_string().trim_end()))?;
+    let array = OrthogonalArray::standard(&file.array).ok_or_else(|| {
+        anyhow!(
+            "{origin}: key array: unknown array '{}' (known: {})",
+            file.array,
+            STANDARD_ARRAYS.join(", ")
+        )
+    })?;
+    let base_ref = file.base.as_deref().unwrap_or("paper-optimum");
+    let base_path = if BUILT_IN.iter().any(|(n, _)| *n == base_ref) {
+        PathBuf::from(base_ref)
+    } else {
+        path.parent().unwrap_or(Path::new(".")).join(base_ref)
+    };
+    let base = load_platform(Some(&base_path))
+        .with_context(|| format!("{origin}: key base: the base machine '{base_ref}'"))?;
+    let geometry = *base.symmetric_geometry().ok_or_else(|| {
+        anyhow!("{origin}: key base: '{base_ref}' is in explicit form; a plan varies the [geometry] keys of a symmetric machine")
+    })?;
+    let w = file.weights.unwrap_or(WeightsTable {
+        x: None,
+        y: None,
+        z: None,
+        roll: None,
+        pitch: None,
+        yaw: None,
+    });
+    let weights = [w.x, w.y, w.z, w.roll, w.pitch, w.yaw].map(|v| v.unwrap_or(1.0));
+    let response = match file.response {
+        None => Response::Eta,
+        Some(r) => {
+            let axis = Axis::ALL
+                .iter()
+                .position(|a| a.name() == r.axis)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{origin}: key response.axis: unknown axis '{}' (x, y, z, roll, pitch, yaw)",
+                        r.axis
+                    )
+                })?;
+            let ratio = match r.ratio.as_str() {
+                "larger" => SignalToNoise::LargerTheBetter,
+                "smaller" => SignalToNoise::SmallerTheBetter,
+                "nominal" => SignalToNoise::NominalTheBest,
+                other => bail!(
+                    "{origin}: key response.ratio: unknown ratio '{other}' (larger, smaller, nominal)"
+                ),
+            };
+            Response::Axis { axis, ratio }
+        }
+    };
+    let factors = file
+        .factors
+        .into_iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let column = match f.column {
+                Some(0) => bail!(
+                    "{origin}: factor {}: key column: columns count from 1",
+                    f.name
+                ),
+                Some(c) => c - 1,
+                None => i,
+            };
+            Ok(Factor {
+                levels: f.levels.iter().map(|v| v / 1000.0).collect(),
+                name: f.name,
+                key: f.key,
+                column,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let plan = Plan {
+        array,
+        factors,
+        weights,
+        base: geometry,
+        limits: *base.limits(),
+        response,
+    };
+    trislide::design::validate_plan(&plan).map_err(|e| anyhow!("{origin}: {e}"))?;
+    Ok(LoadedPlan {
+        name: file.name.unwrap_or_else(|| {
+            path.file_stem()
+                .map_or("plan".into(), |s| s.to_string_lossy().into_owned())
+        }),
+        base_name: base.name().to_owned(),
+        plan,
+    })
+}
+
+fn axis_scale(k: usize) -> f64 {
+    if Axis::ALL[k].is_angle() {
+        1f64.to_degrees()
+    } else {
+        1000.0
+    }
+}
+
+fn spans_json(spans: &[f64; 6]) -> Value {
+    let mut m = Map::new();
+    for (k, axis) in Axis::ALL.iter().enumerate() {
+        m.insert(axis.name().into(), (spans[k] * axis_scale(k)).into());
+    }
+    Value::Object(m)
+}
+
+fn run_json(plan: &Plan, run: &Run) -> Value {
+    let mut factors = Map::new();
+    let mut levels = Map::new();
+    for (f, (value, level)) in plan.factors.iter().zip(run.values.iter().zip(&run.levels)) {
+        factors.insert(f.name.clone(), (value * 1000.0).into());
+        levels.insert(f.name.clone(), (level + 1).into());
+    }
+    let (spans, invalid) = match &run.outcome {
+        Outcome::Reach { .. } => (run.outcome.spans().map(|s| spans_json(&s)), None),
+        Outcome::Invalid(reason) => (None, Some(reason.clone())),
+    };
+    json!({
+        "factors": factors,
+        "levels": levels,
+        "spans": spans,
+        "eta": run.eta,
+        "response": run.response,
+        "valid": invalid.is_none(),
+        "invalid_reason": invalid,
+    })
+}
+
+/// The whole result as JSON: `runs`, `effects`, `optimum`, `anova` and the rest.
+#[must_use]
+pub fn experiment_json(loaded: &LoadedPlan, plan: &Plan, e: &Experiment) -> Value {
+    let mut effects = Map::new();
+    let mut delta = Map::new();
+    let mut rank = Map::new();
+    for (f, effect) in plan.factors.iter().zip(&e.effects) {
+        effects.insert(f.name.clone(), json!(effect.means));
+        delta.insert(f.name.clone(), effect.delta.into());
+        rank.insert(f.name.clone(), effect.rank.into());
+    }
+    let anova = e.anova.as_ref().map(|rows| {
+        rows.iter()
+            .map(|r| {
+                json!({
+                    "source": r.source, "sum_of_squares": r.sum_of_squares, "dof": r.dof,
+                    "variance": r.variance, "f": r.f_ratio, "percent": r.percent,
+                    "pooled": r.pooled,
+                })
+            })
+            .collect::<Vec<_>>()
+    });
+    let mut optimum_levels = Map::new();
+    let mut optimum_factors = Map::new();
+    for (f, (level, value)) in plan
+        .factors
+        .iter()
+        .zip(e.optimum_levels.iter().zip(&e.optimum_values))
+    {
+        optimum_levels.insert(f.name.clone(), (level + 1).into());
+        optimum_factors.insert(f.name.clone(), (value * 1000.0).into());
+    }
+    let keys: Map<String, Value> = plan
+        .factors
+        .iter()
+        .map(|f| (f.name.clone(), f.key.clone().into()))
+        .collect();
+    json!({
+        "plan": loaded.name,
+        "array": plan.array.name,
+        "base": loaded.base_name,
+        "weights": plan.weights,
+        "response": response_name(plan.response),
+        "keys": keys,
+        "runs": e.runs.iter().map(|r| run_json(plan, r)).collect::<Vec<_>>(),
+        "span_max": spans_json(&e.span_max),
+        "effects": effects,
+        "delta": delta,
+        "rank": rank,
+        "optimum": {
+            "levels": optimum_levels,
+            "factors": optimum_factors,
+            "predicted": e.predicted,
+            "confirmation": run_json(plan, &e.confirmation),
+        },
+        "anova": anova,
+    })
+}
+
+fn response_name(r: Response) -> String {
+    match r {
+        Response::Eta => "eta".into(),
+        Response::Axis { axis, ratio } => format!(
+            "{}_{}",
+            Axis::ALL[axis].name(),
+            match ratio {
+                SignalToNoise::LargerTheBetter => "larger_the_better",
+                SignalToNoise::SmallerTheBetter => "smaller_the_better",
+                SignalToNoise::NominalTheBest => "nominal_the_best",
+            }
+        ),
+    }
+}
+
+fn opt(v: Option<f64>, width: usize, decimals: usize) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:>width$.decimals$}"),
+        Some(v) => format!("{v:>width$}"),
+        None => format!("{:>width$}", "-"),
+    }
+}
+
+fn print_experiment(out: &mut impl Write, plan: &Plan, e: &Experiment) -> Result<()> {
+    let response = response_name(plan.response);
+    write!(out, "{:<4}", "run")?;
+    for f in &plan.factors {
+        write!(out, "{:>9}", f.name)?;
+    }
+    writeln!(
+        out,
+        " |{:>9}{:>9}{:>9}{:>9}{:>9}{:>9} |{:>9}",
+        "X mm", "Y mm", "Z mm", "roll°", "pitch°", "yaw°", "η dB"
+    )?;
+    for (i, r) in e
+        .runs
+        .iter()
+        .chain(std::iter::once(&e.confirmation))
+        .enumerate()
+    {
+        let label = if i == e.runs.len() {
+            "opt".to_string()
+        } else {
+            (i + 1).to_string()
+        };
+        write!(out, "{label:<4}")?;
+        for v in &r.values {
+            write!(out, "{:>9.1}", v * 1000.0)?;
+        }
+        match r.outcome.spans() {
+            Some(s) => {
+                write!(out, " |")?;
+                for (k, v) in s.iter().enumerate() {
+                    write!(out, "{:>9.2}", v * axis_scale(k))?;
+                }
+                writeln!(out, " |{}", opt(r.eta, 9, 3))?;
+            }
+            None => {
+                let reason = match &r.outcome {
+                    Outcome::Invalid(reason) => reason.as_str(),
+                    Outcome::Reach { .. } => "",
+                };
+                writeln!(out, " | invalid design: {reason}")?;
+            }
+        }
+    }
+    writeln!(out)?;
+    writeln!(
+        out,
+        "level effects on {response} (dB): mean over the runs at each level"
+    )?;
+    let levels = plan
+        .factors
+        .iter()
+        .map(|f| f.levels.len())
+        .max()
+        .unwrap_or(0);
+    write!(out, "{:<8}{:<22}", "factor", "key")?;
+    for l in 1..=levels {
+        write!(out, "{:>10}", format!("level {l}"))?;
+    }
+    writeln!(out, "{:>10}{:>6}", "delta", "rank")?;
+    for (f, eff) in plan.factors.iter().zip(&e.effects) {
+        write!(out, "{:<8}{:<22}", f.name, f.key)?;
+        for l in 0..levels {
+            write!(out, "{}", opt(eff.means.get(l).copied().flatten(), 10, 3))?;
+        }
+        writeln!(out, "{:>10.3}{:>6}", eff.delta, eff.rank)?;
+    }
+    writeln!(out)?;
+    let optimum: Vec<String> = plan
+        .factors
+        .iter()
+        .zip(e.optimum_levels.iter().zip(&e.optimum_values))
+        .map(|(f, (l, v))| format!("{}{} ({} = {:.1} mm)", f.name, l + 1, f.key, v * 1000.0))
+        .collect();
+    writeln!(out, "optimum   {}", optimum.join(", "))?;
+    match &e.anova {
+        Some(rows) => {
+            writeln!(out)?;
+            writeln!(
+                out,
+                "ANOVA of {response}: {:<8}{:>12}{:>5}{:>12}{:>10}{:>10}",
+                "source", "SS", "dof", "variance", "F", "percent"
+            )?;
+            for r in rows {
+                writeln!(
+                    out,
+                    "{:<18}{:<8}{:>12.5}{:>5}{:>12.5}{}{:>9.2}%{}",
+                    "",
+                    r.source,
+                    r.sum_of_squares,
+                    r.dof,
+                    r.variance,
+                    opt(r.f_ratio, 10, 3),
+                    r.percent,
+                    if r.pooled {
+                        "  (pooled into error)"
+                    } else {
+                        ""
+                    }
+                )?;
+            }
+        }
+        None => writeln!(out, "ANOVA     not computed: some runs are invalid designs")?,
+    }
+    writeln!(out)?;
+    writeln!(
+        out,
+        "predicted {response} at the optimum {:.3} dB; confirmation run {}",
+        e.predicted,
+        match e.confirmation.response {
+            Some(v) => format!("{v:.3} dB"),
+            None => "invalid design".into(),
+        }
+    )?;
+    Ok(())
+}
+
+/// Runs `trislide design`.
+///
+/// # Errors
+/// On a bad plan file or arguments, or when no run of a round is a valid machine.
+pub fn run(args: &DesignArgs) -> Result<u8> {
+    if args.rounds == 0 || args.rounds > 100 {
+        bail!("--rounds: must be between 1 and 100, got {}", args.rounds);
+    }
+    let loaded = load_plan(&args.plan)?;
+    let mut plan = loaded.plan.clone();
+    let mut rounds = Vec::new();
+    for round in 1..=args.rounds {
+        let experiment = run_experiment(&plan)
+            .map_err(|e| anyhow!("{}: round {round}: {e}", args.plan.display()))?;
+        let next = recentre(&plan, &experiment);
+        rounds.push((plan, experiment));
+        plan = next;
+    }
+    let mut out = io::stdout().lock();
+    let Some((last_plan, last)) = rounds.last() else {
+        return Ok(0);
+    };
+    if args.json {
+        let mut value = experiment_json(&loaded, last_plan, last);
+        value["rounds"] = rounds
+            .iter()
+            .map(|(p, e)| experiment_json(&loaded, p, e))
+            .collect::<Vec<_>>()
+            .into();
+        writeln!(out, "{value:#}")?;
+        return Ok(0);
+    }
+    for (i, (p, e)) in rounds.iter().enumerate() {
+        writeln!(
+            out,
+            "== {} round {} of {}: {} runs on {}, base {}, weights {:?}",
+            loaded.name,
+            i + 1,
+            rounds.len(),
+            p.array.runs(),
+            p.array.name,
+            loaded.base_name,
+            p.weights
+        )?;
+        print_experiment(&mut out, p, e)?;
+        writeln!(out)?;
+    }
+    Ok(0)
+}
