@@ -31,6 +31,10 @@ pub struct DesignArgs {
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub rounds: usize,
 
+    /// Draw the main-effects plot of the last round (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -446,6 +450,37 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
     let Some((last_plan, last)) = rounds.last() else {
         return Ok(0);
     };
+    if let Some(path) = &args.plot {
+        let responses: Vec<f64> = last.runs.iter().filter_map(|r| r.response).collect();
+        let grand_mean = responses.iter().sum::<f64>() / responses.len().max(1) as f64;
+        let figure = crate::plot::MainEffects {
+            title: format!(
+                "Main effects on {} ({})",
+                response_name(last_plan.response),
+                loaded.name
+            ),
+            response: format!("mean of {} (dB)", response_name(last_plan.response)),
+            grand_mean,
+            factors: last_plan
+                .factors
+                .iter()
+                .zip(&last.effects)
+                .map(|(f, e)| {
+                    let levels = f
+                        .levels
+                        .iter()
+                        .zip(&e.means)
+                        .map(|(v, m)| (format!("{:.0}", v * 1000.0), *m))
+                        .collect();
+                    (
+                        format!("{} ({})", f.name, f.key.trim_end_matches("_mm")),
+                        levels,
+                    )
+                })
+                .collect(),
+        };
+        crate::plot::render(path, (1200, 450), &figure)?;
+    }
     if args.json {
         let mut value = experiment_json(&loaded, last_plan, last);
         value["rounds"] = rounds

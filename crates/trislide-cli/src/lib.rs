@@ -9,6 +9,7 @@ pub mod cli;
 pub mod commands;
 pub mod description;
 pub mod design;
+pub mod plot;
 pub mod report;
 pub mod workspace;
 

@@ -56,6 +56,19 @@ pub struct VolumeArgs {
     /// Write the reachable positions as a point cloud (`.csv`: x_mm,y_mm,z_mm; `.ply`).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
+    /// Draw slices of the workspace (`.svg` or `.png`): x-y at each --plot-heights, x-z at
+    /// y = 0 and y-z at x = 0, coloured by the least joint margin (green far from every
+    /// limit, red at one).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Heights (mm from home) of the x-y slices of --plot.
+    #[arg(
+        long,
+        default_value = "-100,0,100",
+        allow_hyphen_values = true,
+        value_name = "Z,.."
+    )]
+    pub plot_heights: String,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -99,6 +112,10 @@ pub struct DexterityArgs {
     /// Write the slice as CSV: x_mm,y_mm,z_mm,condition,inverse_condition.
     #[arg(long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// Draw the slice's dexterity map (`.svg` or `.png`): green where the inverse condition
+    /// number is highest, red where it is lowest.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -240,6 +257,23 @@ fn volume(platform: &Platform, args: &VolumeArgs) -> Result<u8> {
     if let Some(path) = &args.points {
         write_points(path, &w.points, 1000.0, ["x_mm", "y_mm", "z_mm"])?;
     }
+    if let Some(path) = &args.plot {
+        let heights: Vec<f64> = args
+            .plot_heights
+            .split(',')
+            .map(str::trim)
+            .filter(|t| !t.is_empty())
+            .map(|t| {
+                t.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| anyhow::anyhow!("--plot-heights: '{t}' is not a number"))
+            })
+            .collect::<Result<_>>()?;
+        let orientation = [roll.to_radians(), pitch.to_radians(), yaw.to_radians()];
+        let figure = slices_figure(platform, &w, orientation, &heights);
+        crate::plot::render(path, (1400, 900), &figure)?;
+    }
     let litres = w.volume() * 1000.0;
     let mut out = io::stdout().lock();
     if args.json {
@@ -343,6 +377,41 @@ fn dexterity(platform: &Platform, args: &DexterityArgs) -> Result<u8> {
         .collect();
     let (slice, slice_least) = dexterity_map(platform, &slice_poses);
     bar.finish_and_clear();
+    if let Some(path) = &args.plot {
+        let lo = slice
+            .iter()
+            .map(|s| s.inverse_condition)
+            .fold(f64::INFINITY, f64::min);
+        let hi = slice
+            .iter()
+            .map(|s| s.inverse_condition)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let span = (hi - lo).max(1e-12);
+        let figure = crate::plot::PanelGrid {
+            title: format!("Dexterity of {} at z = {} mm", platform.name(), args.z),
+            legend: format!(
+                "inverse condition number of J (angular columns / r_p): red {lo:.3} .. green {hi:.3}"
+            ),
+            columns: 1,
+            panels: vec![crate::plot::Panel {
+                title: format!("x-y slice, roll {roll}°, pitch {pitch}°, yaw {yaw}°"),
+                x_label: "x (mm)".into(),
+                y_label: "y (mm)".into(),
+                cell: args.resolution,
+                cells: slice
+                    .iter()
+                    .map(|s| {
+                        (
+                            s.pose.x * 1e3,
+                            s.pose.y * 1e3,
+                            (s.inverse_condition - lo) / span,
+                        )
+                    })
+                    .collect(),
+            }],
+        };
+        crate::plot::render(path, (900, 900), &figure)?;
+    }
     if let Some(path) = &args.output {
         let mut w = create(path)?;
         writeln!(w, "x_mm,y_mm,z_mm,condition,inverse_condition")?;
@@ -409,6 +478,74 @@ fn dexterity(platform: &Platform, args: &DexterityArgs) -> Result<u8> {
     )?;
     writeln!(out, "{}", line("workspace", &least, all.len()))?;
     Ok(0)
+}
+
+/// Slices of a constant-orientation workspace, each cell coloured by its least joint margin
+/// relative to the largest (green far from every limit, red at one).
+fn slices_figure(
+    platform: &Platform,
+    w: &SampledWorkspace,
+    orientation: [f64; 3],
+    heights_mm: &[f64],
+) -> crate::plot::PanelGrid {
+    let h = w.resolution;
+    let margin = |p: &Vector3| {
+        let pose = Pose::new(
+            p.x,
+            p.y,
+            p.z,
+            orientation[0],
+            orientation[1],
+            orientation[2],
+        );
+        trislide::kinematics::joint_margin(platform, &pose).unwrap_or(1.0)
+    };
+    let margins: Vec<f64> = w.points.iter().map(margin).collect();
+    let top = margins.iter().copied().fold(0.0, f64::max).max(1e-12);
+    let near = |a: f64, b: f64| (a - b).abs() < 0.5 * h;
+    let panel = |title: String, x: &str, y: &str, pick: &dyn Fn(&Vector3) -> Option<(f64, f64)>| {
+        crate::plot::Panel {
+            title,
+            x_label: x.into(),
+            y_label: y.into(),
+            cell: h * 1e3,
+            cells: w
+                .points
+                .iter()
+                .zip(&margins)
+                .filter_map(|(p, m)| pick(p).map(|(u, v)| (u * 1e3, v * 1e3, m / top)))
+                .collect(),
+        }
+    };
+    let mut panels: Vec<crate::plot::Panel> = heights_mm
+        .iter()
+        .map(|&z_mm| {
+            let z = z_mm / 1e3;
+            panel(format!("x-y at z = {z_mm} mm"), "x (mm)", "y (mm)", &|p| {
+                near(p.z, z).then_some((p.x, p.y))
+            })
+        })
+        .collect();
+    panels.push(panel("x-z at y = 0".into(), "x (mm)", "z (mm)", &|p| {
+        near(p.y, 0.0).then_some((p.x, p.z))
+    }));
+    panels.push(panel("y-z at x = 0".into(), "y (mm)", "z (mm)", &|p| {
+        near(p.x, 0.0).then_some((p.y, p.z))
+    }));
+    crate::plot::PanelGrid {
+        title: format!(
+            "Constant-orientation workspace of {} ({:.3} l)",
+            platform.name(),
+            w.volume() * 1000.0
+        ),
+        legend: format!(
+            "cells of {} mm; colour: least joint margin, green {:.1} mm .. red 0 mm (home-relative positions)",
+            h * 1e3,
+            top * 1e3
+        ),
+        columns: panels.len().div_ceil(2).max(1),
+        panels,
+    }
 }
 
 fn create(path: &Path) -> Result<BufWriter<File>> {

@@ -130,3 +130,51 @@ fn bad_plans_are_clear_errors() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("invalid design"), "{text}");
 }
+
+/// The pictures are written as the extension says, and a wrong extension is bad input.
+#[test]
+fn pictures_are_svg_or_png() {
+    let dir = std::env::temp_dir().join(format!("trislide-plots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("effects.svg");
+    let png = dir.join("slices.png");
+    let dex = dir.join("dexterity.svg");
+    let out = trislide(&["design", &paper_plan(), "--plot", svg.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("<svg") && text.contains("platform_height"));
+    let out = trislide(&[
+        "workspace",
+        "volume",
+        "--resolution",
+        "20",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let out = trislide(&[
+        "workspace",
+        "dexterity",
+        "--resolution",
+        "20",
+        "--plot",
+        dex.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(std::fs::read_to_string(&dex).unwrap().contains("<svg"));
+    let out = trislide(&["design", &paper_plan(), "--plot", "effects.jpg"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(".svg or .png"));
+}

@@ -1,0 +1,289 @@
+//! Pictures: workspace slices, dexterity maps and main-effects plots, as SVG or PNG
+//! (plotters), chosen by the file's extension.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use anyhow::{Result, anyhow, bail};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Where to look for a TrueType font for the labels (the `TRISLIDE_FONT` environment
+/// variable first).
+const FONT_PATHS: [&str; 5] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/System/Library/Fonts/Supplemental/Arial.ttf",
+    "C:\\Windows\\Fonts\\arial.ttf",
+];
+
+/// Loads and registers the labels' font once.
+fn ensure_font() -> Result<()> {
+    static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
+    LOADED
+        .get_or_init(|| {
+            let candidates = std::env::var("TRISLIDE_FONT")
+                .ok()
+                .into_iter()
+                .chain(FONT_PATHS.iter().map(|s| (*s).to_owned()));
+            for path in candidates {
+                if let Ok(bytes) = std::fs::read(&path) {
+                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                    if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+                        .is_ok()
+                    {
+                        return Ok(());
+                    }
+                }
+            }
+            Err(
+                "plots need a TrueType font for their labels: install fonts-dejavu-core, or \
+                 set TRISLIDE_FONT to a .ttf file"
+                    .into(),
+            )
+        })
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+/// Something that can draw itself on any plotters backend.
+pub trait Figure {
+    /// Draws on `area`.
+    ///
+    /// # Errors
+    /// When drawing fails.
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Renders `figure` to `path` (`.svg` or `.png`) at `size` pixels.
+///
+/// # Errors
+/// For another extension, a missing font, or a drawing or file error.
+pub fn render(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<()> {
+    ensure_font()?;
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let fail = |e: &dyn std::fmt::Display| anyhow!("cannot draw {}: {e}", path.display());
+    match extension.as_deref() {
+        Some("svg") => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            figure.draw(&root)?;
+            root.present().map_err(|e| fail(&e))?;
+        }
+        Some("png") => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            figure.draw(&root)?;
+            root.present().map_err(|e| fail(&e))?;
+        }
+        _ => bail!(
+            "{}: a picture's file name must end in .svg or .png",
+            path.display()
+        ),
+    }
+    Ok(())
+}
+
+/// Turns a plotters drawing error into an anyhow error.
+pub fn drawing<T, E: std::error::Error + Send + Sync + 'static>(
+    r: std::result::Result<T, DrawingAreaErrorKind<E>>,
+) -> Result<T> {
+    r.map_err(|e| anyhow!("drawing failed: {e}"))
+}
+
+/// A colour from green (1) through yellow to red (0), for values in [0, 1].
+#[must_use]
+pub fn green_to_red(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let r = (255.0 * (2.0 * (1.0 - t)).min(1.0)) as u8;
+    let g = (200.0 * (2.0 * t).min(1.0)) as u8;
+    RGBColor(r, g, 40)
+}
+
+/// One panel of points: a title, axis labels, the points `(u, v, value)` and the cell size.
+pub struct Panel {
+    /// Title above the panel.
+    pub title: String,
+    /// Horizontal axis label.
+    pub x_label: String,
+    /// Vertical axis label.
+    pub y_label: String,
+    /// Cell centres and their value in [0, 1] (for the colour), in axis units.
+    pub cells: Vec<(f64, f64, f64)>,
+    /// Cell size, axis units.
+    pub cell: f64,
+}
+
+/// Panels of filled cells on a grid of `columns` columns.
+pub struct PanelGrid {
+    /// Title of the whole picture.
+    pub title: String,
+    /// The panels.
+    pub panels: Vec<Panel>,
+    /// Panels per row.
+    pub columns: usize,
+    /// What the colour means, shown under the title.
+    pub legend: String,
+}
+
+impl Figure for PanelGrid {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        drawing(area.fill(&WHITE))?;
+        let (top, body) = area.split_vertically(60);
+        drawing(top.titled(&self.title, ("sans-serif", 22)))?;
+        drawing(top.draw_text(
+            &self.legend,
+            &("sans-serif", 14).into_text_style(&top),
+            (10, 40),
+        ))?;
+        let columns = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(columns).max(1);
+        let areas = body.split_evenly((rows, columns));
+        for (panel, a) in self.panels.iter().zip(areas) {
+            draw_panel(&a, panel)?;
+        }
+        Ok(())
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(u, v, _) in &panel.cells {
+        x0 = x0.min(u);
+        x1 = x1.max(u);
+        y0 = y0.min(v);
+        y1 = y1.max(v);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+    }
+    let pad = panel.cell;
+    let mut chart = drawing(
+        ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d((x0 - pad)..(x1 + pad), (y0 - pad)..(y1 + pad)),
+    )?;
+    drawing(
+        chart
+            .configure_mesh()
+            .x_desc(&panel.x_label)
+            .y_desc(&panel.y_label)
+            .light_line_style(WHITE)
+            .draw(),
+    )?;
+    let h = panel.cell / 2.0;
+    drawing(chart.draw_series(panel.cells.iter().map(|&(u, v, t)| {
+        Rectangle::new([(u - h, v - h), (u + h, v + h)], green_to_red(t).filled())
+    })))?;
+    if panel.cells.is_empty() {
+        drawing(area.draw_text(
+            "no reachable point",
+            &("sans-serif", 14).into_text_style(area),
+            (60, 60),
+        ))?;
+    }
+    Ok(())
+}
+
+/// One factor's panel of a main-effects plot: its label and `(level label, mean)` pairs
+/// (`None` where no run at that level is valid).
+pub type EffectPanel = (String, Vec<(String, Option<f64>)>);
+
+/// A Minitab-style main-effects plot: one panel per factor, the mean response at each
+/// level joined by lines, and the grand mean dashed across every panel.
+pub struct MainEffects {
+    /// Title of the picture.
+    pub title: String,
+    /// Response name for the vertical axis.
+    pub response: String,
+    /// One panel per factor.
+    pub factors: Vec<EffectPanel>,
+    /// The grand mean.
+    pub grand_mean: f64,
+}
+
+impl Figure for MainEffects {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        drawing(area.fill(&WHITE))?;
+        let (top, body) = area.split_vertically(40);
+        drawing(top.titled(&self.title, ("sans-serif", 22)))?;
+        let means: Vec<f64> = self
+            .factors
+            .iter()
+            .flat_map(|(_, l)| l.iter().filter_map(|(_, m)| *m))
+            .chain(std::iter::once(self.grand_mean))
+            .collect();
+        let lo = means.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = means.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let pad = ((hi - lo) * 0.1).max(1e-3);
+        let panels = body.split_evenly((1, self.factors.len().max(1)));
+        for (i, ((name, levels), a)) in self.factors.iter().zip(panels).enumerate() {
+            let n = levels.len().max(1);
+            let mut chart = drawing(
+                ChartBuilder::on(&a)
+                    .caption(name, ("sans-serif", 16))
+                    .margin(8)
+                    .x_label_area_size(30)
+                    .y_label_area_size(if i == 0 { 55 } else { 10 })
+                    .build_cartesian_2d(-0.5..(n as f64 - 0.5), (lo - pad)..(hi + pad)),
+            )?;
+            let labels: Vec<String> = levels.iter().map(|(l, _)| l.clone()).collect();
+            let level_label = |x: &f64| {
+                let k = x.round();
+                if (x - k).abs() < 1e-6 && k >= 0.0 {
+                    labels.get(k as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            };
+            let blank = |_: &f64| String::new();
+            let mut mesh = chart.configure_mesh();
+            mesh.x_labels(n)
+                .x_label_formatter(&level_label)
+                .disable_x_mesh()
+                .light_line_style(RGBColor(235, 235, 235));
+            if i == 0 {
+                mesh.y_desc(&self.response);
+            } else {
+                mesh.y_label_formatter(&blank);
+            }
+            drawing(mesh.draw())?;
+            let grand = self.grand_mean;
+            drawing(chart.draw_series(DashedLineSeries::new(
+                [(-0.5, grand), (n as f64 - 0.5, grand)],
+                6,
+                4,
+                RGBColor(150, 150, 150).stroke_width(1),
+            )))?;
+            let points: Vec<(f64, f64)> = levels
+                .iter()
+                .enumerate()
+                .filter_map(|(k, (_, m))| m.map(|m| (k as f64, m)))
+                .collect();
+            drawing(chart.draw_series(LineSeries::new(points.clone(), BLUE.stroke_width(2))))?;
+            drawing(chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, BLUE.filled()))))?;
+        }
+        Ok(())
+    }
+}
