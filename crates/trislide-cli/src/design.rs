@@ -13,7 +13,8 @@ use serde::Deserialize;
 use serde_json::{Map, Value, json};
 use trislide::arrays::{OrthogonalArray, STANDARD_ARRAYS};
 use trislide::design::{
-    Experiment, Factor, Outcome, Plan, Response, Run, SignalToNoise, recentre, run_experiment,
+    ContinuousOptimum, Experiment, Factor, Outcome, Plan, Response, Run, SignalToNoise, optimise,
+    recentre, run_experiment,
 };
 use trislide::workspace::Axis;
 
@@ -30,6 +31,12 @@ pub struct DesignArgs {
     /// level (same spacing if the best was an end level, half if it was an inner one).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub rounds: usize,
+
+    /// Beyond Taguchi: also maximise the same response continuously over the factor box
+    /// (argmin's Nelder-Mead, from the Taguchi optimum and from the box centre) and report how
+    /// far the Taguchi optimum is from it.
+    #[arg(long)]
+    pub optimise: bool,
 
     /// Draw the main-effects plot of the last round (`.svg` or `.png`).
     #[arg(long, value_name = "FILE")]
@@ -481,8 +488,16 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
         };
         crate::plot::render(path, (1200, 450), &figure)?;
     }
+    let continuous = if args.optimise {
+        Some(optimise(last_plan, last).map_err(|e| anyhow!("{}: {e}", args.plan.display()))?)
+    } else {
+        None
+    };
     if args.json {
         let mut value = experiment_json(&loaded, last_plan, last);
+        if let Some(c) = &continuous {
+            value["continuous"] = continuous_json(last_plan, c);
+        }
         value["rounds"] = rounds
             .iter()
             .map(|(p, e)| experiment_json(&loaded, p, e))
@@ -506,5 +521,69 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
         print_experiment(&mut out, p, e)?;
         writeln!(out)?;
     }
+    if let Some(c) = &continuous {
+        print_continuous(&mut out, last_plan, c)?;
+    }
     Ok(0)
+}
+
+fn continuous_json(plan: &Plan, c: &ContinuousOptimum) -> Value {
+    let shift: Map<String, Value> = plan
+        .factors
+        .iter()
+        .zip(&c.shift)
+        .map(|(f, d)| (f.name.clone(), (d * 1000.0).into()))
+        .collect();
+    json!({
+        "optimum": run_json(plan, &c.run),
+        "improvement_over_taguchi": c.improvement,
+        "taguchi_shift": shift,
+        "evaluations": c.evaluations,
+        "invalid_evaluations": c.invalid_evaluations,
+    })
+}
+
+fn print_continuous(out: &mut impl Write, plan: &Plan, c: &ContinuousOptimum) -> Result<()> {
+    writeln!(
+        out,
+        "== beyond Taguchi: Nelder-Mead over the factor box ({} designs, {} invalid)",
+        c.evaluations, c.invalid_evaluations
+    )?;
+    for (f, (v, d)) in plan.factors.iter().zip(c.run.values.iter().zip(&c.shift)) {
+        let (lo, hi) = f
+            .levels
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        writeln!(
+            out,
+            "{:<8}{:<22}{:>10.2} mm   (Taguchi optimum {:+.2} mm away; box {:.0} .. {:.0} mm)",
+            f.name,
+            f.key,
+            v * 1000.0,
+            crate::report::tidy(-d * 1000.0),
+            lo * 1000.0,
+            hi * 1000.0
+        )?;
+    }
+    if let Some(s) = c.run.outcome.spans() {
+        let parts: Vec<String> = Axis::ALL
+            .iter()
+            .enumerate()
+            .map(|(k, a)| format!("{} {:.2}", a.name(), s[k] * axis_scale(k)))
+            .collect();
+        writeln!(out, "spans   {}", parts.join(", "))?;
+    }
+    writeln!(
+        out,
+        "{} {} dB, {} than the Taguchi confirmation run",
+        response_name(plan.response),
+        opt(c.run.response, 0, 3).trim(),
+        match c.improvement {
+            Some(d) => format!("{:+.3} dB better", crate::report::tidy(d)),
+            None => "not comparable".into(),
+        }
+    )?;
+    Ok(())
 }

@@ -178,3 +178,22 @@ fn pictures_are_svg_or_png() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains(".svg or .png"));
 }
+
+#[test]
+fn optimise_reports_the_continuous_optimum() {
+    let out = trislide(&["design", &paper_plan(), "--optimise", "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let c = &v["continuous"];
+    assert!(c["improvement_over_taguchi"].as_f64().unwrap() >= -1e-9);
+    assert!(
+        c["optimum"]["eta"].as_f64().unwrap()
+            >= v["optimum"]["confirmation"]["eta"].as_f64().unwrap() - 1e-9
+    );
+    assert!(c["taguchi_shift"]["A"].is_number());
+}

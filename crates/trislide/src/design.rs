@@ -563,3 +563,172 @@ pub fn recentre(plan: &Plan, experiment: &Experiment) -> Plan {
     }
     next
 }
+
+/// The best design found by a continuous optimiser over the factor box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuousOptimum {
+    /// The run at the optimum (its `values` are the factor values, metres; `levels` is empty).
+    pub run: Run,
+    /// The response at the optimum minus the Taguchi confirmation run's (dB).
+    pub improvement: Option<Real>,
+    /// Each factor's optimum minus its Taguchi optimum, metres.
+    pub shift: Vec<Real>,
+    /// Designs evaluated.
+    pub evaluations: usize,
+    /// Of those, designs that were not valid machines (steered away from by a penalty).
+    pub invalid_evaluations: usize,
+}
+
+struct DesignCost<'a> {
+    plan: &'a Plan,
+    span_max: [Real; 6],
+    lower: Vec<Real>,
+    upper: Vec<Real>,
+    evaluations: &'a std::sync::atomic::AtomicUsize,
+    invalid: &'a std::sync::atomic::AtomicUsize,
+}
+
+impl DesignCost<'_> {
+    /// The design point inside the box nearest `x`, and how far outside `x` is (in units of
+    /// each factor's range, squared).
+    fn project(&self, x: &[Real]) -> (Vec<Real>, Real) {
+        let mut outside = 0.0;
+        let inside = x
+            .iter()
+            .zip(self.lower.iter().zip(&self.upper))
+            .map(|(&v, (&lo, &hi))| {
+                let c = v.clamp(lo, hi);
+                let range = (hi - lo).max(1e-12);
+                outside += ((v - c) / range).powi(2);
+                c
+            })
+            .collect();
+        (inside, outside)
+    }
+}
+
+impl argmin::core::CostFunction for DesignCost<'_> {
+    type Param = Vec<Real>;
+    type Output = Real;
+
+    /// Minus the response of the design (clamped into the box, plus a penalty outside it);
+    /// an invalid machine costs 1000.
+    fn cost(&self, x: &Self::Param) -> std::result::Result<Real, argmin::core::Error> {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.evaluations.fetch_add(1, Relaxed);
+        let (inside, outside) = self.project(x);
+        let run = make_run(
+            self.plan,
+            Vec::new(),
+            inside.clone(),
+            evaluate(self.plan, &inside),
+            &self.span_max,
+        );
+        let penalty = 100.0 * outside;
+        Ok(match run.response {
+            Some(r) if r.is_finite() => -r + penalty,
+            _ => {
+                self.invalid.fetch_add(1, Relaxed);
+                1000.0 + penalty
+            }
+        })
+    }
+}
+
+/// Beyond Taguchi: maximises the plan's response (η with the experiment's normalisation
+/// `span_max`, or its S/N ratio) continuously over the box spanned by each factor's lowest
+/// and highest level, with argmin's Nelder-Mead simplex, started from the Taguchi optimum
+/// and from the box centre; the better result is kept. Invalid designs are counted and
+/// steered away from by a penalty, never returned.
+///
+/// # Errors
+/// [`Error::InvalidInput`] when the optimiser fails or finds no valid design.
+pub fn optimise(plan: &Plan, experiment: &Experiment) -> Result<ContinuousOptimum> {
+    use argmin::core::{Executor, State};
+    use argmin::solver::neldermead::NelderMead;
+    let lower: Vec<Real> = plan
+        .factors
+        .iter()
+        .map(|f| f.levels.iter().copied().fold(Real::INFINITY, Real::min))
+        .collect();
+    let upper: Vec<Real> = plan
+        .factors
+        .iter()
+        .map(|f| f.levels.iter().copied().fold(Real::NEG_INFINITY, Real::max))
+        .collect();
+    let fail = |reason: String| Error::InvalidInput {
+        what: "continuous optimisation".into(),
+        reason,
+    };
+    let mut best: Option<(Vec<Real>, Real)> = None;
+    let centre: Vec<Real> = lower
+        .iter()
+        .zip(&upper)
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let evaluated = std::sync::atomic::AtomicUsize::new(0);
+    let rejected = std::sync::atomic::AtomicUsize::new(0);
+    let cost_of = || DesignCost {
+        plan,
+        span_max: experiment.span_max,
+        lower: lower.clone(),
+        upper: upper.clone(),
+        evaluations: &evaluated,
+        invalid: &rejected,
+    };
+    for start in [experiment.optimum_values.clone(), centre] {
+        let cost = cost_of();
+        // A simplex of the start and one step of 15 % of each factor's range inwards.
+        let mut simplex = vec![start.clone()];
+        for k in 0..start.len() {
+            let mut p = start.clone();
+            let step = 0.15 * (upper[k] - lower[k]);
+            p[k] += if p[k] + step <= upper[k] { step } else { -step };
+            simplex.push(p);
+        }
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(1e-9)
+            .map_err(|e| fail(e.to_string()))?;
+        let result = Executor::new(cost, solver)
+            .configure(|s| s.max_iters(400))
+            .run()
+            .map_err(|e| fail(e.to_string()))?;
+        let state = result.state();
+        if let Some(param) = state.get_best_param() {
+            let value = state.get_best_cost();
+            let (inside, _) = cost_of().project(param);
+            if best.as_ref().is_none_or(|(_, b)| value < *b) {
+                best = Some((inside, value));
+            }
+        }
+    }
+    let evaluations = evaluated.into_inner();
+    let invalid = rejected.into_inner();
+    let (values, _) = best.ok_or_else(|| fail("no result".into()))?;
+    let run = make_run(
+        plan,
+        Vec::new(),
+        values.clone(),
+        evaluate(plan, &values),
+        &experiment.span_max,
+    );
+    if run.response.is_none() {
+        return Err(fail("no valid design found in the factor box".into()));
+    }
+    let improvement = match (run.response, experiment.confirmation.response) {
+        (Some(a), Some(b)) => Some(a - b),
+        _ => None,
+    };
+    let shift = values
+        .iter()
+        .zip(&experiment.optimum_values)
+        .map(|(a, b)| a - b)
+        .collect();
+    Ok(ContinuousOptimum {
+        run,
+        improvement,
+        shift,
+        evaluations,
+        invalid_evaluations: invalid,
+    })
+}

@@ -250,3 +250,26 @@ fn signal_to_noise_ratios_in_closed_form() {
     let half = s[5] / 2.0; // yaw is symmetric: plus = minus = span / 2
     assert!((e.runs[0].response.unwrap() - 20.0 * half.log10()).abs() < 1e-9);
 }
+
+/// The continuous optimum is a valid design inside the factor box, never worse than the
+/// Taguchi optimum it starts from, and its reported η is the η of its own spans.
+#[test]
+fn continuous_optimum_beats_or_matches_taguchi() {
+    for plan in [
+        small_plan(),
+        recentre(&paper_plan(), &run_experiment(&paper_plan()).unwrap()),
+    ] {
+        let e = run_experiment(&plan).unwrap();
+        let c = trislide::design::optimise(&plan, &e).unwrap();
+        assert!(c.improvement.unwrap() >= -1e-12, "{:?}", c.improvement);
+        for (f, v) in plan.factors.iter().zip(&c.run.values) {
+            let lo = f.levels.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = f.levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert!(*v >= lo - 1e-12 && *v <= hi + 1e-12);
+        }
+        let s = c.run.outcome.spans().unwrap();
+        let again = trislide::design::eta(&s, &e.span_max, &plan.weights);
+        assert!((again - c.run.eta.unwrap()).abs() < 1e-12);
+        assert!(c.evaluations > 10);
+    }
+}
