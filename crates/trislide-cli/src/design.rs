@@ -32,6 +32,12 @@ pub struct DesignArgs {
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub rounds: usize,
 
+    /// Analyse a standard S/N ratio of one axis instead of η, as AXIS:RATIO with AXIS one of
+    /// x, y, z, roll, pitch, yaw and RATIO larger, smaller or nominal (the axis's plus and
+    /// minus extents are a run's two observations). Overrides the plan's [response].
+    #[arg(long, value_name = "AXIS:RATIO")]
+    pub response: Option<String>,
+
     /// Beyond Taguchi: also maximise the same response continuously over the factor box
     /// (argmin's Nelder-Mead, from the Taguchi optimum and from the box centre) and report how
     /// far the Taguchi optimum is from it.
@@ -139,24 +145,7 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
     let response = match file.response {
         None => Response::Eta,
         Some(r) => {
-            let axis = Axis::ALL
-                .iter()
-                .position(|a| a.name() == r.axis)
-                .ok_or_else(|| {
-                    anyhow!(
-                        "{origin}: key response.axis: unknown axis '{}' (x, y, z, roll, pitch, yaw)",
-                        r.axis
-                    )
-                })?;
-            let ratio = match r.ratio.as_str() {
-                "larger" => SignalToNoise::LargerTheBetter,
-                "smaller" => SignalToNoise::SmallerTheBetter,
-                "nominal" => SignalToNoise::NominalTheBest,
-                other => bail!(
-                    "{origin}: key response.ratio: unknown ratio '{other}' (larger, smaller, nominal)"
-                ),
-            };
-            Response::Axis { axis, ratio }
+            parse_response(&r.axis, &r.ratio).map_err(|e| anyhow!("{origin}: key response: {e}"))?
         }
     };
     let factors = file
@@ -197,6 +186,21 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
         base_name: base.name().to_owned(),
         plan,
     })
+}
+
+/// An S/N response from an axis name and a ratio name.
+fn parse_response(axis: &str, ratio: &str) -> Result<Response> {
+    let axis = Axis::ALL
+        .iter()
+        .position(|a| a.name() == axis)
+        .ok_or_else(|| anyhow!("unknown axis '{axis}' (x, y, z, roll, pitch, yaw)"))?;
+    let ratio = match ratio {
+        "larger" => SignalToNoise::LargerTheBetter,
+        "smaller" => SignalToNoise::SmallerTheBetter,
+        "nominal" => SignalToNoise::NominalTheBest,
+        other => bail!("unknown ratio '{other}' (larger, smaller, nominal)"),
+    };
+    Ok(Response::Axis { axis, ratio })
 }
 
 fn axis_scale(k: usize) -> f64 {
@@ -443,7 +447,14 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
     if args.rounds == 0 || args.rounds > 100 {
         bail!("--rounds: must be between 1 and 100, got {}", args.rounds);
     }
-    let loaded = load_plan(&args.plan)?;
+    let mut loaded = load_plan(&args.plan)?;
+    if let Some(spec) = &args.response {
+        let (axis, ratio) = spec.split_once(':').ok_or_else(|| {
+            anyhow!("--response: expected AXIS:RATIO such as yaw:larger, got '{spec}'")
+        })?;
+        loaded.plan.response =
+            parse_response(axis.trim(), ratio.trim()).map_err(|e| anyhow!("--response: {e}"))?;
+    }
     let mut plan = loaded.plan.clone();
     let mut rounds = Vec::new();
     for round in 1..=args.rounds {

@@ -73,8 +73,8 @@ pub enum Response {
     /// η of eq. 46 (the paper's choice).
     #[default]
     Eta,
-    /// A standard S/N ratio of one axis, its two extents (plus and minus) being the
-    /// observations of a run.
+    /// A standard S/N ratio of one axis, its two extents (plus and minus, in millimetres or
+    /// degrees) being the observations of a run.
     Axis {
         /// Pose index of the axis (0 = X .. 5 = yaw).
         axis: usize,
@@ -354,7 +354,9 @@ fn make_run(
     let response = match (&outcome, plan.response) {
         (_, Response::Eta) => eta,
         (Outcome::Reach { plus, minus }, Response::Axis { axis, ratio }) => {
-            Some(ratio.of(&[plus[axis], minus[axis]]))
+            // Observed in the units people read: millimetres or degrees.
+            let unit = if axis >= 3 { 1f64.to_degrees() } else { 1000.0 };
+            Some(ratio.of(&[plus[axis] * unit, minus[axis] * unit]))
         }
         (Outcome::Invalid(_), _) => None,
     };

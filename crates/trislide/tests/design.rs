@@ -247,7 +247,7 @@ fn signal_to_noise_ratios_in_closed_form() {
     };
     let e = run_experiment(&plan).unwrap();
     let s = spans_of(0.28, 0.30);
-    let half = s[5] / 2.0; // yaw is symmetric: plus = minus = span / 2
+    let half = s[5].to_degrees() / 2.0; // yaw is symmetric: plus = minus = span / 2, in degrees
     assert!((e.runs[0].response.unwrap() - 20.0 * half.log10()).abs() < 1e-9);
 }
 
