@@ -60,10 +60,39 @@ struct PlanFile {
     #[allow(dead_code)]
     description: Option<String>,
     array: String,
-    base: Option<String>,
-    weights: Option<WeightsTable>,
+    #[serde(alias = "base_platform", alias = "platform")]
+    base: Option<BaseSpec>,
+    weights: Option<Weights>,
     response: Option<ResponseTable>,
+    #[serde(alias = "factor")]
     factors: Vec<FactorTable>,
+}
+
+/// The base machine: a built-in name or a description file, or its `[geometry]` keys inline.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum BaseSpec {
+    Named(String),
+    Inline(InlineBase),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InlineBase {
+    platform_height_mm: f64,
+    base_height_mm: f64,
+    home_height_mm: f64,
+    leg_stroke_mm: f64,
+    slide_range_mm: f64,
+    leg_min_length_mm: Option<f64>,
+}
+
+/// Weights of eq. 46: a table by axis name, or six numbers in pose order.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum Weights {
+    Table(WeightsTable),
+    List([f64; 6]),
 }
 
 #[derive(Debug, Deserialize)]
@@ -122,26 +151,53 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
             STANDARD_ARRAYS.join(", ")
         )
     })?;
-    let base_ref = file.base.as_deref().unwrap_or("paper-optimum");
-    let base_path = if BUILT_IN.iter().any(|(n, _)| *n == base_ref) {
-        PathBuf::from(base_ref)
-    } else {
-        path.parent().unwrap_or(Path::new(".")).join(base_ref)
+    let (base, base_name) = match file.base {
+        Some(BaseSpec::Inline(g)) => {
+            let geometry = trislide::SymmetricGeometry {
+                platform_height: g.platform_height_mm / 1000.0,
+                base_height: g.base_height_mm / 1000.0,
+                home_height: g.home_height_mm / 1000.0,
+                leg_stroke: g.leg_stroke_mm / 1000.0,
+                slide_range: g.slide_range_mm / 1000.0,
+                leg_min_length: g.leg_min_length_mm.map(|v| v / 1000.0),
+            };
+            let platform = trislide::Platform::from_geometry(
+                "plan base",
+                geometry,
+                trislide::Limits::default(),
+            )
+            .map_err(|e| anyhow!("{origin}: key base: {e}"))?;
+            (platform, "inline".to_owned())
+        }
+        named => {
+            let base_ref = match &named {
+                Some(BaseSpec::Named(n)) => n.as_str(),
+                _ => "paper-optimum",
+            };
+            // A built-in name, else a file relative to the plan, else relative to here.
+            let beside_plan = path.parent().unwrap_or(Path::new(".")).join(base_ref);
+            let base_path = if BUILT_IN.iter().any(|(n, _)| *n == base_ref) || !beside_plan.exists()
+            {
+                PathBuf::from(base_ref)
+            } else {
+                beside_plan
+            };
+            let platform = load_platform(Some(&base_path))
+                .with_context(|| format!("{origin}: key base: the base machine '{base_ref}'"))?;
+            let name = platform.name().to_owned();
+            (platform, name)
+        }
     };
-    let base = load_platform(Some(&base_path))
-        .with_context(|| format!("{origin}: key base: the base machine '{base_ref}'"))?;
     let geometry = *base.symmetric_geometry().ok_or_else(|| {
-        anyhow!("{origin}: key base: '{base_ref}' is in explicit form; a plan varies the [geometry] keys of a symmetric machine")
+        anyhow!("{origin}: key base: '{base_name}' is in explicit form; a plan varies the [geometry] keys of a symmetric machine")
     })?;
-    let w = file.weights.unwrap_or(WeightsTable {
-        x: None,
-        y: None,
-        z: None,
-        roll: None,
-        pitch: None,
-        yaw: None,
-    });
-    let weights = [w.x, w.y, w.z, w.roll, w.pitch, w.yaw].map(|v| v.unwrap_or(1.0));
+    let weights = match file.weights {
+        None => [1.0; 6],
+        Some(Weights::List(list)) => list,
+        Some(Weights::Table(w)) => {
+            [w.x, w.y, w.z, w.roll, w.pitch, w.yaw].map(|v| v.unwrap_or(1.0))
+        }
+    };
     let response = match file.response {
         None => Response::Eta,
         Some(r) => {
@@ -183,7 +239,7 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
             path.file_stem()
                 .map_or("plan".into(), |s| s.to_string_lossy().into_owned())
         }),
-        base_name: base.name().to_owned(),
+        base_name,
         plan,
     })
 }
