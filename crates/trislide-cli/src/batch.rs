@@ -455,6 +455,10 @@ pub fn echo_poses(
     Ok(report)
 }
 
+/// Largest change of any joint (mm) from one row to the next for which a batch FK row starts
+/// from the previous row's pose rather than from the guess.
+pub const WARM_START_MM: f64 = 10.0;
+
 /// How a batch FK solves: the first guess and Newton's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FkSettings {
@@ -467,10 +471,11 @@ pub struct FkSettings {
 /// Batch forward kinematics: reads joint vectors (header `d1_mm..l3_mm`) and writes one pose
 /// per row (header [`FK_OUTPUT_HEADER`], or JSON lines).
 ///
-/// Each row starts Newton's method from the previous row's pose, so a smooth trajectory is
-/// followed on one assembly branch; the first row, and any row after a failed one, starts
-/// from `guess`. A row whose joints are outside their ranges is solved and flagged
-/// unreachable.
+/// A row whose joint vector is within [`WARM_START_MM`] of the previous row's (a smooth
+/// trajectory) starts Newton's method from the previous row's pose, so the trajectory is
+/// followed on one assembly branch; any other row (the first, one after a failed row, or a
+/// jump) starts from `settings.guess`, so unrelated rows are solved independently of their
+/// order. A row whose joints are outside their ranges is solved and flagged unreachable.
 ///
 /// # Errors
 /// When the header lacks a column, or reading or writing fails.
@@ -489,7 +494,8 @@ pub fn fk_batch(
     let mut report = BatchReport::default();
     let guess = &settings.guess;
     let options = &settings.options;
-    let mut start = *guess;
+    // The previous row's joints and pose, when it was solved.
+    let mut previous: Option<(JointVector, Pose)> = None;
     while let Some(record) = reader
         .next_line()
         .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
@@ -502,9 +508,20 @@ pub fn fk_batch(
                 report.bad += 1;
                 diagnostics(format_args!("{input_name} line {line}: {message}"));
                 sink.write_failure(line, &message, None)?;
-                start = *guess;
+                previous = None;
                 continue;
             }
+        };
+        let start = match &previous {
+            Some((q, pose))
+                if q.to_mm()
+                    .iter()
+                    .zip(joints.to_mm())
+                    .all(|(a, b)| (a - b).abs() <= WARM_START_MM) =>
+            {
+                *pose
+            }
+            _ => *guess,
         };
         let solved = forward_kinematics_with(platform, &joints, &start, options).and_then(|fk| {
             let placement = fk.placement;
@@ -512,7 +529,7 @@ pub fn fk_batch(
         });
         match solved {
             Ok((fk, ik)) => {
-                start = fk.pose;
+                previous = Some((joints, fk.pose));
                 if !ik.is_reachable() {
                     report.failed += 1;
                     diagnostics(format_args!(
@@ -536,7 +553,7 @@ pub fn fk_batch(
                 }
             }
             Err(error) => {
-                start = *guess;
+                previous = None;
                 let message = error.to_string();
                 diagnostics(format_args!("{input_name} line {line}: {message}"));
                 match &error {

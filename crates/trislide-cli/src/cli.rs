@@ -89,9 +89,10 @@ Examples:
   trislide fk 150,120,135,580,560,575 --guess 0,0,10,0,0,0 --json
   trislide fk --input joints.csv --output poses.csv
 
-Batch input has the header d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm. Each row is solved from the
-previous row's pose (from --guess, or home, for the first row and after a failed row), so a
-smooth trajectory stays on one assembly branch. The output header is
+Batch input has the header d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm. A row within 10 mm (every
+joint) of the previous row is solved from the previous row's pose, so a smooth trajectory
+stays on one assembly branch; any other row is solved from --guess (default home). The
+output header is
 x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,iterations,residual,reachable,violations
 (residual in mm: the largest joint error left).";
 

@@ -509,3 +509,47 @@ fn explicit_description_is_the_same_machine() {
     assert_eq!(describe["limits"]["leg_clearance_mm"], 50.0);
     assert!(describe["geometry"].is_null());
 }
+
+/// Unrelated rows (random reachable poses far apart) are each solved from home, so every
+/// pose comes back whatever the order; a smooth run of rows is solved warm.
+#[test]
+fn fk_batch_of_unrelated_rows_returns_each_pose() {
+    use rand::{Rng, SeedableRng};
+    let machine = Platform::paper_optimum();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let mut poses = Vec::new();
+    while poses.len() < 60 {
+        let p = [
+            rng.random_range(-150.0..150.0),
+            rng.random_range(-130.0..130.0),
+            rng.random_range(-150.0..150.0),
+            rng.random_range(-40.0..40.0),
+            rng.random_range(-40.0..40.0),
+            rng.random_range(-40.0..40.0),
+        ];
+        if inverse_kinematics(&machine, &Pose::from_mm_deg(p))
+            .unwrap()
+            .is_reachable()
+        {
+            poses.push(p);
+        }
+    }
+    let mut csv = String::from("d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm\n");
+    for p in &poses {
+        let q = inverse_kinematics(&machine, &Pose::from_mm_deg(*p))
+            .unwrap()
+            .joints
+            .to_mm();
+        csv.push_str(&q.map(|v| format!("{v:.17}")).join(","));
+        csv.push('\n');
+    }
+    let out = trislide(&["fk", "-i", "-"], Some(&csv));
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let mut reader = csv::Reader::from_reader(out.stdout.as_slice());
+    for (row, p) in reader.records().map(Result::unwrap).zip(&poses) {
+        for k in 0..6 {
+            let v: f64 = row[k].parse().unwrap();
+            assert!((v - p[k]).abs() < 1e-6, "{row:?} vs {p:?}");
+        }
+    }
+}
