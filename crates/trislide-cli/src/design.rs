@@ -34,7 +34,7 @@ pub struct DesignArgs {
 
     /// Analyse a standard S/N ratio of one axis instead of η, as AXIS:RATIO with AXIS one of
     /// x, y, z, roll, pitch, yaw and RATIO larger, smaller or nominal (the axis's plus and
-    /// minus extents are a run's two observations). Overrides the plan's [response].
+    /// minus extents are a run's two observations). Overrides the plan's `[response]` table.
     #[arg(long, value_name = "AXIS:RATIO")]
     pub response: Option<String>,
 
