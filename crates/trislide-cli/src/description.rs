@@ -34,15 +34,31 @@ struct Description {
     limits: Option<LimitsTable>,
 }
 
+/// The `[geometry]` table of a description (millimetres), also a plan's inline `base`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct GeometryTable {
+pub struct GeometryTable {
     platform_height_mm: f64,
     base_height_mm: f64,
     home_height_mm: f64,
     leg_stroke_mm: f64,
     slide_range_mm: f64,
     leg_min_length_mm: Option<f64>,
+}
+
+impl GeometryTable {
+    /// The parameters in metres.
+    #[must_use]
+    pub fn to_geometry(&self) -> SymmetricGeometry {
+        SymmetricGeometry {
+            platform_height: self.platform_height_mm / 1000.0,
+            base_height: self.base_height_mm / 1000.0,
+            home_height: self.home_height_mm / 1000.0,
+            leg_stroke: self.leg_stroke_mm / 1000.0,
+            slide_range: self.slide_range_mm / 1000.0,
+            leg_min_length: self.leg_min_length_mm.map(|l| l / 1000.0),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -97,17 +113,7 @@ pub fn parse_description(text: &str, origin: &str, default_name: &str) -> Result
                 "{origin}: missing table [geometry] (or [explicit]): the machine has no geometry"
             ));
         }
-        (Some(g), None) => {
-            let geometry = SymmetricGeometry {
-                platform_height: g.platform_height_mm / 1000.0,
-                base_height: g.base_height_mm / 1000.0,
-                home_height: g.home_height_mm / 1000.0,
-                leg_stroke: g.leg_stroke_mm / 1000.0,
-                slide_range: g.slide_range_mm / 1000.0,
-                leg_min_length: g.leg_min_length_mm.map(|l| l / 1000.0),
-            };
-            Platform::from_geometry(name, geometry, limits)
-        }
+        (Some(g), None) => Platform::from_geometry(name, g.to_geometry(), limits),
         (None, Some(e)) => {
             let starts = e.slideway_starts_mm.map(point_m);
             let ends = e.slideway_ends_mm.map(point_m);

@@ -18,7 +18,7 @@ use trislide::design::{
 };
 use trislide::workspace::Axis;
 
-use crate::description::{BUILT_IN, load_platform};
+use crate::description::{BUILT_IN, GeometryTable, load_platform};
 
 /// Options of `trislide design`.
 #[derive(Debug, Args)]
@@ -73,18 +73,7 @@ struct PlanFile {
 #[serde(untagged)]
 enum BaseSpec {
     Named(String),
-    Inline(InlineBase),
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct InlineBase {
-    platform_height_mm: f64,
-    base_height_mm: f64,
-    home_height_mm: f64,
-    leg_stroke_mm: f64,
-    slide_range_mm: f64,
-    leg_min_length_mm: Option<f64>,
+    Inline(GeometryTable),
 }
 
 /// Weights of eq. 46: a table by axis name, or six numbers in pose order.
@@ -153,17 +142,9 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
     })?;
     let (base, base_name) = match file.base {
         Some(BaseSpec::Inline(g)) => {
-            let geometry = trislide::SymmetricGeometry {
-                platform_height: g.platform_height_mm / 1000.0,
-                base_height: g.base_height_mm / 1000.0,
-                home_height: g.home_height_mm / 1000.0,
-                leg_stroke: g.leg_stroke_mm / 1000.0,
-                slide_range: g.slide_range_mm / 1000.0,
-                leg_min_length: g.leg_min_length_mm.map(|v| v / 1000.0),
-            };
             let platform = trislide::Platform::from_geometry(
                 "plan base",
-                geometry,
+                g.to_geometry(),
                 trislide::Limits::default(),
             )
             .map_err(|e| anyhow!("{origin}: key base: {e}"))?;

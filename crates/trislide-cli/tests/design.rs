@@ -197,3 +197,25 @@ fn optimise_reports_the_continuous_optimum() {
     );
     assert!(c["taguchi_shift"]["A"].is_number());
 }
+
+/// A plan may give its base machine inline and its weights as a list of six.
+#[test]
+fn inline_base_and_weight_list() {
+    let path = temp_plan(
+        "inline.toml",
+        "array = \"L4\"\nweights = [1, 1, 1, 1, 1, 0.5]\n[base]\nplatform_height_mm = 300\n\
+         base_height_mm = 1050\nhome_height_mm = 550\nleg_stroke_mm = 330\nslide_range_mm = 270\n\
+         [[factors]]\nname = \"rho\"\nkey = \"platform_height_mm\"\nlevels = [280, 320]\n",
+    );
+    let out = trislide(&["design", path.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["weights"][5], 0.5);
+    assert_eq!(v["runs"].as_array().unwrap().len(), 4);
+    assert_eq!(v["runs"][2]["factors"]["rho"], 320.0);
+}
