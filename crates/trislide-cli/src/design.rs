@@ -61,27 +61,28 @@ struct PlanFile {
     description: Option<String>,
     array: String,
     #[serde(alias = "base_platform", alias = "platform")]
-    base: Option<BaseSpec>,
-    weights: Option<Weights>,
+    base: Option<toml::Value>,
+    weights: Option<toml::Value>,
     response: Option<ResponseTable>,
     #[serde(alias = "factor")]
     factors: Vec<FactorTable>,
 }
 
 /// The base machine: a built-in name or a description file, or its `[geometry]` keys inline.
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
 enum BaseSpec {
     Named(String),
     Inline(GeometryTable),
 }
 
-/// Weights of eq. 46: a table by axis name, or six numbers in pose order.
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
-enum Weights {
-    Table(WeightsTable),
-    List([f64; 6]),
+/// Reads a value of a plan that may take two forms, naming the key in errors.
+fn from_value<T: serde::de::DeserializeOwned>(
+    value: toml::Value,
+    origin: &str,
+    key: &str,
+) -> Result<T> {
+    value
+        .try_into()
+        .map_err(|e: toml::de::Error| anyhow!("{origin}: key {key}: {}", e.to_string().trim_end()))
 }
 
 #[derive(Debug, Deserialize)]
@@ -140,7 +141,17 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
             STANDARD_ARRAYS.join(", ")
         )
     })?;
-    let (base, base_name) = match file.base {
+    let base_spec = match file.base {
+        None => None,
+        Some(toml::Value::String(name)) => Some(BaseSpec::Named(name)),
+        Some(table @ toml::Value::Table(_)) => {
+            Some(BaseSpec::Inline(from_value(table, &origin, "base")?))
+        }
+        Some(_) => bail!(
+            "{origin}: key base: expected a machine's name or file, or a table of [geometry] keys"
+        ),
+    };
+    let (base, base_name) = match base_spec {
         Some(BaseSpec::Inline(g)) => {
             let platform = trislide::Platform::from_geometry(
                 "plan base",
@@ -174,8 +185,9 @@ pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
     })?;
     let weights = match file.weights {
         None => [1.0; 6],
-        Some(Weights::List(list)) => list,
-        Some(Weights::Table(w)) => {
+        Some(list @ toml::Value::Array(_)) => from_value::<[f64; 6]>(list, &origin, "weights")?,
+        Some(table) => {
+            let w: WeightsTable = from_value(table, &origin, "weights")?;
             [w.x, w.y, w.z, w.roll, w.pitch, w.yaw].map(|v| v.unwrap_or(1.0))
         }
     };
