@@ -41,6 +41,9 @@ pub enum Command {
     /// Workspace: single-axis ranges (default), volume, orientations, dexterity.
     #[command(after_help = WORKSPACE_EXAMPLES)]
     Workspace(crate::workspace::WorkspaceArgs),
+    /// Singularity analysis of a pose: distance to a singularity, its kind, and the motion
+    /// the platform would make uncontrolled (exit status 1 unless the pose is regular).
+    Singularity(SingularityArgs),
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = DESIGN_EXAMPLES)]
     Design(crate::design::DesignArgs),
@@ -126,6 +129,18 @@ pub struct IkArgs {
     pub output: Option<PathBuf>,
 
     /// Print JSON: one object, or one per line for a batch.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Options of `trislide singularity`.
+#[derive(Debug, Args)]
+pub struct SingularityArgs {
+    /// The pose X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative).
+    #[arg(value_name = "POSE", allow_hyphen_values = true)]
+    pub pose: String,
+
+    /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }

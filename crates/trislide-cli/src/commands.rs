@@ -312,3 +312,73 @@ pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
     }
     Ok(u8::from(!ik.is_reachable()))
 }
+
+/// `trislide singularity`.
+///
+/// # Errors
+/// On a bad pose or when writing fails.
+pub fn singularity(platform: &Platform, args: &crate::cli::SingularityArgs) -> Result<u8> {
+    use trislide::singularity::{SingularityKind, singularity};
+    let pose = Pose::from_mm_deg(parse_six(
+        std::slice::from_ref(&args.pose),
+        "pose",
+        POSE_NAMES,
+    )?);
+    let s = singularity(platform, &pose)?;
+    let kind = match &s.kind {
+        SingularityKind::Regular => "regular".to_string(),
+        SingularityKind::NearParallel => "near_parallel".to_string(),
+        SingularityKind::Parallel => "parallel".to_string(),
+        SingularityKind::Serial(legs) => format!(
+            "serial (legs {})",
+            legs.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let m = &s.weakest_motion;
+    let mut out = io::stdout().lock();
+    if args.json {
+        let value = json!({
+            "machine": platform.name(),
+            "pose": report::pose_json(&pose),
+            "kind": kind,
+            "determinant": s.determinant,
+            "condition": s.condition,
+            "inverse_condition": s.inverse_condition,
+            "smallest_singular_value": s.smallest_singular_value,
+            "weakest_motion": {
+                "v": [m.linear.x, m.linear.y, m.linear.z],
+                "omega": [m.angular.x, m.angular.y, m.angular.z],
+            },
+            "weakest_rates_mm_s": s.weakest_rates.map(|r| r * 1000.0),
+        });
+        writeln!(out, "{value:#}")?;
+    } else {
+        writeln!(out, "machine            {}", platform.name())?;
+        writeln!(
+            out,
+            "pose               {} (from home)",
+            report::pose_text(&pose)
+        )?;
+        writeln!(out, "kind               {kind}")?;
+        writeln!(out, "det J              {:.6e}", s.determinant)?;
+        writeln!(
+            out,
+            "1/cond             {:.6} (condition {:.4e}; J's angular columns divided by r_p)",
+            s.inverse_condition, s.condition
+        )?;
+        writeln!(
+            out,
+            "weakest motion     v ({:.4}, {:.4}, {:.4}) m/s, omega ({:.4}, {:.4}, {:.4}) rad/s (|v|² + (r_p |omega|)² = 1)",
+            m.linear.x, m.linear.y, m.linear.z, m.angular.x, m.angular.y, m.angular.z
+        )?;
+        writeln!(
+            out,
+            "                   needs joint rates of {:.4e} m/s (0 at a parallel singularity)",
+            s.smallest_singular_value
+        )?;
+    }
+    Ok(u8::from(!matches!(s.kind, SingularityKind::Regular)))
+}

@@ -35,5 +35,6 @@ where
         cli::Command::Fk(a) => commands::fk(&platform, a),
         cli::Command::Workspace(a) => workspace::run(&platform, a),
         cli::Command::Design(a) => design::run(a),
+        cli::Command::Singularity(a) => commands::singularity(&platform, a),
     }
 }

@@ -116,3 +116,18 @@ fn orientation_and_dexterity_run() {
     let slice = d["slice_least"]["inverse_condition"].as_f64().unwrap();
     assert!(least > 0.0 && least <= slice && slice <= 1.0);
 }
+
+#[test]
+fn singularity_command_classifies() {
+    let home = trislide(&["singularity", "0,0,0,0,0,0", "--json"]);
+    assert_eq!(home.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&home.stdout).unwrap();
+    assert_eq!(v["kind"], "regular");
+    assert!(v["inverse_condition"].as_f64().unwrap() > 0.1);
+    let flat = trislide(&["singularity", "0,0,-550,0,0,0", "--json"]);
+    assert_eq!(flat.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&flat.stdout).unwrap();
+    assert_eq!(v["kind"], "parallel");
+    let bad = trislide(&["singularity", "0,0,nan,0,0,0"]);
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -10,6 +10,7 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod math;
 pub mod pose;
+pub mod singularity;
 pub mod workspace;
 
 pub use error::{Error, Result};
