@@ -173,6 +173,11 @@ pub struct FkArgs {
     #[arg(long, default_value_t = 50, value_name = "N")]
     pub max_iterations: usize,
 
+    /// Every assembly mode of the joint vector (all real solutions), nearest the guess first,
+    /// each with its residual, reachability and the sign of det J (its branch).
+    #[arg(long, conflicts_with = "input")]
+    pub all: bool,
+
     /// Print JSON: one object, or one per line for a batch.
     #[arg(long)]
     pub json: bool,

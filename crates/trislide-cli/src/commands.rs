@@ -270,6 +270,9 @@ pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
         return Ok(report.exit_status());
     }
     let joints = JointVector::from_mm(parse_six(args.joints.as_slice(), "joints", JOINT_NAMES)?);
+    if args.all {
+        return fk_all(platform, &joints, &guess, args.json);
+    }
     let fk = match forward_kinematics_with(platform, &joints, &guess, &options) {
         Ok(fk) => fk,
         Err(e @ trislide::Error::InvalidInput { .. }) => return Err(e.into()),
@@ -381,4 +384,74 @@ pub fn singularity(platform: &Platform, args: &crate::cli::SingularityArgs) -> R
         )?;
     }
     Ok(u8::from(!matches!(s.kind, SingularityKind::Regular)))
+}
+
+/// `trislide fk --all`: every assembly mode.
+fn fk_all(
+    platform: &Platform,
+    joints: &JointVector,
+    reference: &Pose,
+    as_json: bool,
+) -> Result<u8> {
+    let modes = match trislide::assembly_modes::assembly_modes(platform, joints, reference) {
+        Ok(m) => m,
+        Err(e @ trislide::Error::InvalidInput { .. }) if joints.first_non_finite().is_some() => {
+            return Err(e.into());
+        }
+        Err(e) => {
+            if as_json {
+                println!("{:#}", json!({"solutions": [], "error": e.to_string()}));
+            } else {
+                eprintln!("trislide: {e}");
+            }
+            return Ok(1);
+        }
+    };
+    let mut out = io::stdout().lock();
+    let mut solutions = Vec::new();
+    for m in &modes {
+        let ik = inverse_kinematics(platform, &m.pose)?;
+        solutions.push((m, ik));
+    }
+    if as_json {
+        let list: Vec<_> = solutions
+            .iter()
+            .map(|(m, ik)| {
+                json!({
+                    "pose": report::pose_json(&m.pose),
+                    "residual_mm": m.residual * 1000.0,
+                    "reachable": ik.is_reachable(),
+                    "det_sign": m.det_sign,
+                    "violations": ik.violations.iter().map(report::violation_json).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        writeln!(
+            out,
+            "{:#}",
+            json!({"machine": platform.name(), "solutions": list})
+        )?;
+    } else {
+        writeln!(
+            out,
+            "{} assembly modes (nearest the guess first)",
+            modes.len()
+        )?;
+        for (k, (m, ik)) in solutions.iter().enumerate() {
+            writeln!(
+                out,
+                "{:>2}  {}  residual {:.1e} mm  det {}  {}",
+                k + 1,
+                report::pose_text(&m.pose),
+                m.residual * 1000.0,
+                if m.det_sign > 0 { "+" } else { "-" },
+                if ik.is_reachable() {
+                    "reachable"
+                } else {
+                    "unreachable"
+                }
+            )?;
+        }
+    }
+    Ok(0)
 }

@@ -553,3 +553,30 @@ fn fk_batch_of_unrelated_rows_returns_each_pose() {
         }
     }
 }
+
+#[test]
+fn fk_all_lists_every_assembly_mode() {
+    let q = inverse_kinematics(&Platform::paper_optimum(), &Pose::HOME)
+        .unwrap()
+        .joints
+        .to_mm()
+        .map(|v| format!("{v:.17}"))
+        .join(",");
+    let out = trislide(&["fk", &q, "--all", "--json"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    let solutions = v["solutions"].as_array().unwrap();
+    assert_eq!(solutions.len(), 16);
+    for s in solutions {
+        for key in ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"] {
+            assert!(s["pose"][key].is_number());
+        }
+        assert!(s["residual_mm"].as_f64().unwrap() < 1e-9);
+        assert!(s["reachable"].is_boolean());
+        assert!(s["det_sign"] == 1 || s["det_sign"] == -1);
+    }
+    assert!(
+        solutions[0]["pose"]["z_mm"].as_f64().unwrap().abs() < 1e-6,
+        "nearest home first"
+    );
+}

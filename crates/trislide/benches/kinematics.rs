@@ -121,5 +121,25 @@ fn bench_fk(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_ik, bench_fk);
+fn bench_assembly_modes(c: &mut Criterion) {
+    let machine = Platform::paper_optimum();
+    let poses = random_poses(&machine);
+    let joints: Vec<JointVector> = poses
+        .iter()
+        .take(64)
+        .map(|p| joint_vector(&machine, p).expect("reachable"))
+        .collect();
+    let mut group = c.benchmark_group("fk");
+    group.throughput(Throughput::Elements(joints.len() as u64));
+    group.bench_function("all_assembly_modes_64_joint_vectors", |b| {
+        b.iter(|| {
+            for q in &joints {
+                black_box(trislide::assembly_modes::assembly_modes(&machine, q, &Pose::HOME).ok());
+            }
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_ik, bench_fk, bench_assembly_modes);
 criterion_main!(benches);

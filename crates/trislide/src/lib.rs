@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod arrays;
+pub mod assembly_modes;
 pub mod design;
 pub mod error;
 pub mod forward_kinematics;
