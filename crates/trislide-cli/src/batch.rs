@@ -530,11 +530,11 @@ pub fn fk_batch(
         match solved {
             Ok((fk, ik)) => {
                 previous = Some((joints, fk.pose));
+                let cell = violations_cell(&ik.violations);
                 if !ik.is_reachable() {
                     report.failed += 1;
                     diagnostics(format_args!(
-                        "{input_name} line {line}: joints outside their limits: {}",
-                        violations_cell(&ik.violations)
+                        "{input_name} line {line}: joints outside their limits: {cell}"
                     ));
                 }
                 match &mut sink {
@@ -543,7 +543,7 @@ pub fn fk_batch(
                         fk.iterations,
                         fk.residual * 1000.0,
                         ik.is_reachable(),
-                        violations_cell(&ik.violations),
+                        cell,
                     ))?,
                     Sink::Json(w) => {
                         let mut value = fk_json(platform, &joints, &fk, &ik);

@@ -149,26 +149,23 @@ pub fn ik_text(platform: &Platform, ik: &InverseKinematics) -> String {
         "{:<6}{:>12}{:>12}{:>12}{:>12}",
         "joint", "value mm", "min mm", "max mm", "margin mm"
     );
-    for i in 0..3 {
+    // Carriages d1..d3 over [0, S_i], then legs l1..l3 over [l_min, l_max].
+    for k in 0..6 {
+        let i = k % 3;
+        let (name, value, lo, hi, margin) = if k < 3 {
+            let s_max = platform.slideways()[i].length;
+            ("d", ik.joints.slide[i], 0.0, s_max, ik.slide_margin[i])
+        } else {
+            ("l", ik.joints.leg[i], l_min, l_max, ik.leg_margin[i])
+        };
         let _ = writeln!(
             out,
             "{:<6}{:>12.3}{:>12.3}{:>12.3}{:>12.3}",
-            format!("d{}", i + 1),
-            ik.joints.slide[i] * 1000.0,
-            0.0,
-            platform.slideways()[i].length * 1000.0,
-            ik.slide_margin[i] * 1000.0
-        );
-    }
-    for i in 0..3 {
-        let _ = writeln!(
-            out,
-            "{:<6}{:>12.3}{:>12.3}{:>12.3}{:>12.3}",
-            format!("l{}", i + 1),
-            ik.joints.leg[i] * 1000.0,
-            l_min * 1000.0,
-            l_max * 1000.0,
-            ik.leg_margin[i] * 1000.0
+            format!("{name}{}", i + 1),
+            value * 1000.0,
+            lo * 1000.0,
+            hi * 1000.0,
+            tidy(margin * 1000.0)
         );
     }
     let _ = writeln!(out);

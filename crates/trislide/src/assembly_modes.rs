@@ -302,12 +302,7 @@ pub fn assembly_modes(
     joints: &JointVector,
     reference: &Pose,
 ) -> Result<Vec<AssemblyMode>> {
-    if let Some(name) = joints.first_non_finite() {
-        return Err(Error::InvalidInput {
-            what: format!("joints.{name}"),
-            reason: "must be a finite number".into(),
-        });
-    }
+    joints.ensure_finite("joints")?;
     let circles = Circles::new(platform, joints);
     let m12 = circles.biquadratic(0, 1);
     let m23 = circles.biquadratic(1, 2);

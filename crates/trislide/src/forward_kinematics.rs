@@ -143,18 +143,8 @@ pub fn forward_kinematics_with(
     guess: &Pose,
     options: &FkOptions,
 ) -> Result<ForwardKinematics> {
-    if let Some(name) = joints.first_non_finite() {
-        return Err(Error::InvalidInput {
-            what: format!("joints.{name}"),
-            reason: "must be a finite number".into(),
-        });
-    }
-    if let Some(name) = guess.first_non_finite() {
-        return Err(Error::InvalidInput {
-            what: format!("guess.{name}"),
-            reason: "must be a finite number".into(),
-        });
-    }
+    joints.ensure_finite("joints")?;
+    guess.ensure_finite("guess")?;
     let target = joints.to_vector();
     let mut placement = Placement::from_pose(guess, platform.home_height());
     let mut previous = Real::INFINITY;

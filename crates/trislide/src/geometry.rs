@@ -172,6 +172,16 @@ pub struct Limits {
     pub leg_clearance: Option<Real>,
 }
 
+impl Limits {
+    /// Whether any optional limit is set.
+    #[must_use]
+    pub fn has_optional(&self) -> bool {
+        self.spherical_joint_cone.is_some()
+            || self.leg_tilt_range.is_some()
+            || self.leg_clearance.is_some()
+    }
+}
+
 /// One slideway: a straight segment of the base along which a carriage travels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slideway {

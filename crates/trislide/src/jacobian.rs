@@ -116,12 +116,7 @@ pub fn inverse_velocity(platform: &Platform, pose: &Pose, twist: &Twist) -> Resu
 /// (the joint rates do not determine the twist there), [`Error::InvalidInput`] for a
 /// non-finite pose or rates.
 pub fn forward_velocity(platform: &Platform, pose: &Pose, rates: &JointVector) -> Result<Twist> {
-    if let Some(name) = rates.first_non_finite() {
-        return Err(Error::InvalidInput {
-            what: format!("rates.{name}"),
-            reason: "must be a finite number".into(),
-        });
-    }
+    rates.ensure_finite("rates")?;
     let j = jacobian(platform, pose)?;
     let condition = condition_number(&j);
     if condition > SINGULAR_CONDITION {

@@ -353,16 +353,7 @@ pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
 /// [`Error::InvalidInput`] naming the first non-finite component of a pose.
 #[inline]
 pub(crate) fn check_pose(pose: &Pose) -> Result<()> {
-    if pose.to_array().iter().all(|v| v.is_finite()) {
-        return Ok(());
-    }
-    match pose.first_non_finite() {
-        Some(name) => Err(Error::InvalidInput {
-            what: format!("pose.{name}"),
-            reason: "must be a finite number".into(),
-        }),
-        None => Ok(()),
-    }
+    pose.ensure_finite("pose")
 }
 
 #[inline]
@@ -388,11 +379,7 @@ fn check_joints(q: &JointVector) -> Result<()> {
 #[inline]
 #[must_use]
 pub fn joint_margin(platform: &Platform, pose: &Pose) -> Option<Real> {
-    let limits = platform.limits();
-    if limits.spherical_joint_cone.is_some()
-        || limits.leg_tilt_range.is_some()
-        || limits.leg_clearance.is_some()
-    {
+    if platform.limits().has_optional() {
         return None;
     }
     let q = joint_vector(platform, pose).ok()?;
@@ -416,11 +403,7 @@ pub fn joint_margin(platform: &Platform, pose: &Pose) -> Option<Real> {
 #[inline]
 #[must_use]
 pub fn is_reachable(platform: &Platform, pose: &Pose) -> bool {
-    let limits = platform.limits();
-    if limits.spherical_joint_cone.is_some()
-        || limits.leg_tilt_range.is_some()
-        || limits.leg_clearance.is_some()
-    {
+    if platform.limits().has_optional() {
         return inverse_kinematics(platform, pose).is_ok_and(|ik| ik.is_reachable());
     }
     let Ok(q) = joint_vector(platform, pose) else {

@@ -1,5 +1,6 @@
 //! Poses of the platform and joint vectors of the machine.
 
+use crate::error::{Error, Result};
 use crate::math::{Matrix3, Real, Vector3, Vector6, rotation_from_euler};
 
 /// A platform pose relative to home (SPEC.md "Frames, angles, units"): metres and radians.
@@ -99,6 +100,19 @@ impl Pose {
         Vector3::new(self.x, self.y, home_height + self.z)
     }
 
+    /// [`Error::InvalidInput`] naming `what.component` for the first component that is not
+    /// finite.
+    ///
+    /// # Errors
+    /// As said.
+    #[inline]
+    pub fn ensure_finite(&self, what: &str) -> Result<()> {
+        if self.to_array().iter().all(|v| v.is_finite()) {
+            return Ok(());
+        }
+        non_finite_error(what, self.first_non_finite())
+    }
+
     /// The name of the first component that is not finite, if any.
     #[must_use]
     pub fn first_non_finite(&self) -> Option<&'static str> {
@@ -172,6 +186,15 @@ impl JointVector {
         Self::from_array([v[0], v[1], v[2], v[3], v[4], v[5]])
     }
 
+    /// [`Error::InvalidInput`] naming `what.component` for the first component that is not
+    /// finite.
+    ///
+    /// # Errors
+    /// As said.
+    pub fn ensure_finite(&self, what: &str) -> Result<()> {
+        non_finite_error(what, self.first_non_finite())
+    }
+
     /// The name (`d1`..`l3`) of the first component that is not finite, if any.
     #[must_use]
     pub fn first_non_finite(&self) -> Option<&'static str> {
@@ -180,5 +203,15 @@ impl JointVector {
             .iter()
             .position(|v| !v.is_finite())
             .map(|i| NAMES[i])
+    }
+}
+
+fn non_finite_error(what: &str, name: Option<&'static str>) -> Result<()> {
+    match name {
+        Some(name) => Err(Error::InvalidInput {
+            what: format!("{what}.{name}"),
+            reason: "must be a finite number".into(),
+        }),
+        None => Ok(()),
     }
 }
