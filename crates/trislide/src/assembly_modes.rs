@@ -15,7 +15,7 @@
 //! constraints), and candidates that do not satisfy them are dropped. A tilt of 180° (the root
 //! at infinity of the half-angle substitution) is tried separately.
 
-use nalgebra::{Complex, DMatrix, Matrix6};
+use nalgebra::Complex;
 
 use crate::error::{Error, Result};
 use crate::forward_kinematics::{FkOptions, forward_kinematics_with};
@@ -45,6 +45,8 @@ struct Circles {
     upright: [Vector3; 3],
     outward: [Vector3; 3],
     side: [[Real; 3]; 3],
+    /// A length of the problem's size (metres): the largest radius, side or centre distance.
+    size: Real,
 }
 
 impl Circles {
@@ -57,18 +59,39 @@ impl Circles {
                 side[i][j] = (p[i] - p[j]).norm();
             }
         }
+        let centre: [Vector3; 3] = std::array::from_fn(|i| s[i].point_at(q.slide[i]));
+        let size = (0..3)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| side[i][j].max((centre[i] - centre[j]).norm()))
+            .chain(q.leg.iter().map(|l| l.abs()))
+            .fold(Real::MIN_POSITIVE, Real::max);
         Self {
-            centre: std::array::from_fn(|i| s[i].point_at(q.slide[i])),
+            centre,
             radius: q.leg,
             upright: std::array::from_fn(|i| s[i].upright),
             outward: std::array::from_fn(|i| s[i].tilt_reference),
             side,
+            size,
         }
     }
 
-    fn point(&self, i: usize, theta: Real) -> Vector3 {
-        let (s, c) = theta.sin_cos();
+    fn point_at(&self, i: usize, h: HalfAngle) -> Vector3 {
+        let (c, s) = h.full();
         self.centre[i] + (self.upright[i] * c + self.outward[i] * s) * self.radius[i]
+    }
+
+    /// The three joint points at the angles, given as `(cos θ_i, sin θ_i)`, and their
+    /// derivatives `dP_i/dθ_i`.
+    fn points_and_tangents(&self, cs: &[(Real, Real); 3]) -> ([Vector3; 3], [Vector3; 3]) {
+        let mut pts = [Vector3::zeros(); 3];
+        let mut tangents = [Vector3::zeros(); 3];
+        for i in 0..3 {
+            let (c, s) = cs[i];
+            let r = self.radius[i];
+            pts[i] = self.centre[i] + (self.upright[i] * c + self.outward[i] * s) * r;
+            tangents[i] = (self.outward[i] * c - self.upright[i] * s) * r;
+        }
+        (pts, tangents)
     }
 
     /// The biquadratic `Σ m[p][q] t_i^p t_j^q` of `|P_i - P_j|² - D²` times
@@ -112,20 +135,20 @@ impl Circles {
         m
     }
 
-    /// `|P_i - P_j|² - D²` at the angles.
-    fn residuals(&self, theta: &[Real; 3]) -> [Real; 3] {
-        let pts = [0, 1, 2].map(|i| self.point(i, theta[i]));
-        [(0, 1), (1, 2), (2, 0)]
-            .map(|(i, j)| (pts[i] - pts[j]).norm_squared() - self.side[i][j].powi(2))
-    }
 }
 
 fn poly(c: &[Real], t: C) -> C {
     c.iter().rev().fold(C::new(0.0, 0.0), |acc, &k| acc * t + k)
 }
 
-/// The univariate resultant polynomial in t1 evaluated at a complex point.
-fn resultant_at(m12: &[[Real; 3]; 3], m23: &[[Real; 3]; 3], m31: &[[Real; 3]; 3], t1: C) -> C {
+/// The univariate resultant polynomial in t1 evaluated at a complex point, and Hadamard's
+/// bound on its size (the product of the Sylvester matrix's row norms).
+fn resultant_at(
+    m12: &[[Real; 3]; 3],
+    m23: &[[Real; 3]; 3],
+    m31: &[[Real; 3]; 3],
+    t1: C,
+) -> (C, Real) {
     // E12 as a quadratic in t2: A_q(t1) = Σ_p m12[p][q] t1^p.
     let a: [C; 3] = std::array::from_fn(|q| poly(&[m12[0][q], m12[1][q], m12[2][q]], t1));
     // E23 = Σ_p Σ_q m23[p][q] t2^p t3^q: B_p(t3) polynomials in t3 (coefficients real).
@@ -152,24 +175,246 @@ fn resultant_at(m12: &[[Real; 3]; 3], m23: &[[Real; 3]; 3], m31: &[[Real; 3]; 3]
     let xx = mul(&x, &x);
     let yz = mul(&y, &z);
     let r: [C; 5] = std::array::from_fn(|k| xx[k] - yz[k]);
-    // Sylvester matrix of r (degree 4 in t3) and e (degree 2 in t3): 6×6.
-    let mut s = Matrix6::<C>::zeros();
+    // Sylvester matrix of r (degree 4 in t3) and e (degree 2 in t3): 6×6; Hadamard's bound
+    // is the product of its row norms, |r|² |e|⁴.
+    let zero = C::new(0.0, 0.0);
+    let mut s = [[zero; 6]; 6];
     for row in 0..2 {
         for k in 0..5 {
-            s[(row, row + k)] = r[4 - k];
+            s[row][row + k] = r[4 - k];
         }
     }
     for row in 0..4 {
         for k in 0..3 {
-            s[(2 + row, row + k)] = e[2 - k];
+            s[2 + row][row + k] = e[2 - k];
         }
     }
-    s.determinant()
+    let norm = |v: &[C]| v.iter().map(|z| z.norm_sqr()).sum::<Real>();
+    let bound = norm(&r) * norm(&e).powi(2);
+    (determinant(&mut s), bound)
 }
 
-/// The real roots of `Σ c_k t^k` (coefficients from low to high degree), by the eigenvalues of
-/// the companion matrix; leading coefficients negligible against the largest are dropped
-/// (those roots are at infinity).
+/// The determinant of a 6×6 complex matrix by Gaussian elimination with partial pivoting
+/// (the matrix is overwritten).
+fn determinant(a: &mut [[C; 6]; 6]) -> C {
+    let mut det = C::new(1.0, 0.0);
+    for k in 0..6 {
+        let mut pivot = k;
+        for row in k + 1..6 {
+            if a[row][k].norm_sqr() > a[pivot][k].norm_sqr() {
+                pivot = row;
+            }
+        }
+        if a[pivot][k].norm_sqr() == 0.0 {
+            return C::new(0.0, 0.0);
+        }
+        if pivot != k {
+            a.swap(pivot, k);
+            det = -det;
+        }
+        let head = a[k][k];
+        det *= head;
+        let inverse = head.conj() * head.norm_sqr().recip();
+        for row in k + 1..6 {
+            let factor = a[row][k] * inverse;
+            if factor.re == 0.0 && factor.im == 0.0 {
+                continue;
+            }
+            for col in k + 1..6 {
+                let v = a[k][col];
+                a[row][col] -= factor * v;
+            }
+        }
+    }
+    det
+}
+
+
+/// A real polynomial prepared for evaluating `p`, `p'` and the rounding bound
+/// `Σ |c_k| |z|^k` at complex points quickly: split into even and odd parts,
+/// `p(z) = A(z²) + z B(z²)`, so that `p' = 2z A'(z²) + B(z²) + 2z² B'(z²)`, and the four
+/// polynomials `A, B, A', B'` (and the two bound sums) are run through Clenshaw's recurrence
+/// ([`evaluate_real`]) side by side: six short independent chains instead of two long
+/// ones, which is what the time of an evaluation depends on.
+struct Evaluator {
+    /// Per power `j` of `w = z²`, the coefficients of `A, B, A', B'`.
+    coefficients: Vec<[Real; 4]>,
+    /// Per power `j`, `|a_j|` and `|b_j|`.
+    magnitudes: Vec<[Real; 2]>,
+}
+
+impl Evaluator {
+    fn new(c: &[Real]) -> Self {
+        let m = c.len().div_ceil(2) + 1;
+        let at = |k: usize| c.get(k).copied().unwrap_or(0.0);
+        let coefficients = (0..m)
+            .map(|j| {
+                [
+                    at(2 * j),
+                    at(2 * j + 1),
+                    (j + 1) as Real * at(2 * j + 2),
+                    (j + 1) as Real * at(2 * j + 3),
+                ]
+            })
+            .collect();
+        let magnitudes = (0..m)
+            .map(|j| [at(2 * j).abs(), at(2 * j + 1).abs()])
+            .collect();
+        Self {
+            coefficients,
+            magnitudes,
+        }
+    }
+
+    /// `(p(z), p'(z), Σ |c_k| |z|^k)`.
+    fn evaluate(&self, z: C) -> (C, C, Real) {
+        let w = z * z;
+        let (s, t) = (2.0 * w.re, -w.norm_sqr());
+        let r2 = z.norm_sqr();
+        let mut b1 = [0.0; 4];
+        let mut b2 = [0.0; 4];
+        let mut bound = [0.0; 2];
+        for (k, m) in self.coefficients[1..]
+            .iter()
+            .zip(&self.magnitudes[1..])
+            .rev()
+        {
+            for lane in 0..4 {
+                let b = k[lane] + s * b1[lane] + t * b2[lane];
+                b2[lane] = b1[lane];
+                b1[lane] = b;
+            }
+            bound[0] = bound[0] * r2 + m[0];
+            bound[1] = bound[1] * r2 + m[1];
+        }
+        let k0 = self.coefficients[0];
+        let value = |lane: usize| {
+            C::new(b1[lane] * w.re + k0[lane] + t * b2[lane], b1[lane] * w.im)
+        };
+        let (a, b, da, db) = (value(0), value(1), value(2), value(3));
+        let m0 = self.magnitudes[0];
+        let bound = (bound[0] * r2 + m0[0]) + r2.sqrt() * (bound[1] * r2 + m0[1]);
+        (a + z * b, z * da * 2.0 + b + w * db * 2.0, bound)
+    }
+}
+
+/// Starting points for [`polynomial_roots`]: circles whose radii come from the upper convex
+/// hull of `(k, ln |c_k|)` (the Newton polygon; Bini 1996), so that roots of very different
+/// sizes each get a start of their own size.
+fn initial_roots(c: &[Real]) -> Vec<C> {
+    let n = c.len() - 1;
+    let points: Vec<(usize, Real)> = c
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(k, v)| (k, v.abs().ln()))
+        .collect();
+    let mut hull: Vec<(usize, Real)> = Vec::with_capacity(points.len());
+    for &p in &points {
+        while hull.len() >= 2 {
+            let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // Drop b when it lies on or below the chord from a to p.
+            let cross = (b.0 - a.0) as Real * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0) as Real;
+            if cross >= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(p);
+    }
+    let mut roots = Vec::with_capacity(n);
+    for (segment, pair) in hull.windows(2).enumerate() {
+        let ((a, la), (b, lb)) = (pair[0], pair[1]);
+        let count = b - a;
+        let radius = ((la - lb) / count as Real).exp();
+        for j in 0..count {
+            let angle = std::f64::consts::TAU * (j as Real / count as Real)
+                + std::f64::consts::TAU * segment as Real / n as Real
+                + 0.4;
+            roots.push(C::from_polar(radius, angle));
+        }
+    }
+    roots
+}
+
+/// A root of [`polynomial_roots`] stops moving once its step is below this, relative: the
+/// iteration converges cubically, so the root is then far more exact than this, and every
+/// root is polished on the mechanism's own equations afterwards.
+const STEP_TOLERANCE: Real = 1e-9;
+
+/// Every complex root of `Σ c_k z^k` (coefficients from low to high degree, the last one not
+/// zero) by the Aberth-Ehrlich iteration (Gauss-Seidel form: each approximation moves by
+/// `p / (p' - p Σ_j 1/(z_i - z_j))` using the others' newest values). A root stops moving once
+/// `|p(z)| ≤ 8 ε Σ |c_k| |z|^k` or its step is below [`STEP_TOLERANCE`].
+fn polynomial_roots(c: &[Real]) -> Vec<C> {
+    let mut low = 0;
+    while low < c.len() && c[low] == 0.0 {
+        low += 1;
+    }
+    let mut roots = vec![C::new(0.0, 0.0); low];
+    let c = &c[low..];
+    if c.len() < 2 {
+        return roots;
+    }
+    let z = initial_roots(c);
+    let n = z.len();
+    let mut re: Vec<Real> = z.iter().map(|z| z.re).collect();
+    let mut im: Vec<Real> = z.iter().map(|z| z.im).collect();
+    let evaluator = Evaluator::new(c);
+    let mut done = vec![false; n];
+    for _ in 0..500 {
+        let mut moving = false;
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            let zi = C::new(re[i], im[i]);
+            let (p, dp, bound) = evaluator.evaluate(zi);
+            if p.norm_sqr() <= (8.0 * Real::EPSILON * bound).powi(2) {
+                done[i] = true;
+                continue;
+            }
+            moving = true;
+            let ratio = p / dp;
+            let (mut sr, mut si) = (0.0, 0.0);
+            for (j, (xr, xi)) in re.iter().zip(&im).enumerate() {
+                if j != i {
+                    let (dx, dy) = (zi.re - xr, zi.im - xi);
+                    let w = (dx * dx + dy * dy).recip();
+                    sr += dx * w;
+                    si -= dy * w;
+                }
+            }
+            let step = ratio / (C::new(1.0, 0.0) - ratio * C::new(sr, si));
+            if step.re.is_finite() && step.im.is_finite() {
+                re[i] -= step.re;
+                im[i] -= step.im;
+                let size = re[i] * re[i] + im[i] * im[i];
+                if step.norm_sqr() <= STEP_TOLERANCE * STEP_TOLERANCE * size {
+                    done[i] = true;
+                }
+            } else {
+                // p'(z) vanished: nudge the point off the critical point.
+                let nudged = zi * C::from_polar(1.0 + 1e-7, 1e-3);
+                (re[i], im[i]) = (nudged.re, nudged.im);
+            }
+        }
+        if !moving {
+            break;
+        }
+    }
+    let z: Vec<C> = (0..n).map(|i| C::new(re[i], im[i])).collect();
+    roots.extend(z);
+    roots
+}
+
+/// The real roots of `Σ c_k t^k` (coefficients from low to high degree); leading coefficients
+/// negligible against the largest are dropped (those roots are at infinity). Roots with an
+/// imaginary part below `1e-2 (1 + |t|)` count as real: a multiple root (two assembly modes
+/// sharing a tilt of leg 1, as symmetric machines have at home) splits into a cluster that
+/// wide, and every candidate is polished and checked on the original equations anyway; each
+/// cluster's mean is a candidate too.
 fn real_roots(c: &[Real]) -> Vec<Real> {
     let scale = c.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
     if scale == 0.0 {
@@ -179,57 +424,92 @@ fn real_roots(c: &[Real]) -> Vec<Real> {
     while degree > 0 && c[degree].abs() <= 1e-11 * scale {
         degree -= 1;
     }
-    if degree == 0 {
-        return Vec::new();
-    }
-    let lead = c[degree];
-    let mut companion = DMatrix::<Real>::zeros(degree, degree);
-    for k in 0..degree {
-        companion[(0, k)] = -c[degree - 1 - k] / lead;
-        if k + 1 < degree {
-            companion[(k + 1, k)] = 1.0;
+    let all = polynomial_roots(&c[..=degree]);
+    let near_real = |z: &&C, width: Real| z.im.abs() <= width * (1.0 + z.re.abs());
+    let mut roots: Vec<Real> = all
+        .iter()
+        .filter(|z| near_real(z, 1e-2))
+        .map(|z| z.re)
+        .collect();
+    // A root of multiplicity m (the platform at a singularity, where m modes meet) is smeared
+    // by rounding into a cluster of radius ~ε^(1/m) whose mean is far more exact than any
+    // member: add the mean of each cluster of near-real roots as a further candidate.
+    let mut cluster: Vec<Real> = all
+        .iter()
+        .filter(|z| near_real(z, 5e-2))
+        .map(|z| z.re)
+        .collect();
+    cluster.sort_by(Real::total_cmp);
+    let mut start = 0;
+    for k in 1..=cluster.len() {
+        let gap = k == cluster.len()
+            || cluster[k] - cluster[k - 1] > 5e-2 * (1.0 + cluster[k].abs());
+        if gap {
+            if k - start >= 2 {
+                roots.push(cluster[start..k].iter().sum::<Real>() / (k - start) as Real);
+            }
+            start = k;
         }
     }
-    let Some(schur) = nalgebra::linalg::Schur::try_new(companion, 1e-14, 10_000) else {
-        return Vec::new();
-    };
-    schur
-        .complex_eigenvalues()
-        .iter()
-        .filter(|z| z.im.abs() <= 1e-4 * (1.0 + z.re.abs()))
-        .map(|z| z.re)
-        .collect()
+    roots.sort_by(Real::total_cmp);
+    roots.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * (1.0 + a.abs()));
+    roots
 }
 
-/// The roots in t of `m0 + m1 t + m2 t²` (real), as angles `2 atan t`; a vanishing `m2`
-/// adds the root at infinity (180°).
-fn quadratic_angles(m: [Real; 3]) -> Vec<Real> {
+/// An angle θ held as `(sin θ/2, cos θ/2)` with `cos θ/2 ≥ 0`, so that the root at infinity
+/// of the half-angle substitution (θ = 180°) is an ordinary value and no trigonometric
+/// function is needed to go from `t = tan θ/2` to the joint point.
+#[derive(Debug, Clone, Copy)]
+struct HalfAngle {
+    sin: Real,
+    cos: Real,
+}
+
+impl HalfAngle {
+    const HALF_TURN: Self = Self { sin: 1.0, cos: 0.0 };
+
+    fn from_tan(t: Real) -> Self {
+        let r = (1.0 + t * t).sqrt().recip();
+        Self { sin: t * r, cos: r }
+    }
+
+    /// `(cos θ, sin θ)`.
+    fn full(self) -> (Real, Real) {
+        (
+            self.cos * self.cos - self.sin * self.sin,
+            2.0 * self.sin * self.cos,
+        )
+    }
+}
+
+/// The roots `t` of `m0 + m1 t + m2 t²` (real); a vanishing `m2` gives the root at infinity
+/// (180°). A slightly negative discriminant counts as a double root: the coefficients come
+/// from an approximate angle, and Newton settles the rest.
+fn quadratic_roots(m: [Real; 3]) -> ([HalfAngle; 2], usize) {
     let scale = m.iter().fold(0.0, |a: Real, v| a.max(v.abs())).max(1e-300);
-    let mut out = Vec::new();
+    let none = HalfAngle::HALF_TURN;
     if m[2].abs() <= 1e-10 * scale {
-        out.push(std::f64::consts::PI);
         if m[1].abs() > 1e-12 * scale {
-            out.push(2.0 * (-m[0] / m[1]).atan());
+            return ([none, HalfAngle::from_tan(-m[0] / m[1])], 2);
         }
-        return out;
+        return ([none, none], 1);
     }
     let disc = m[1] * m[1] - 4.0 * m[2] * m[0];
-    // Near-double roots: accept a slightly negative discriminant, Newton will settle it.
-    if disc < -1e-9 * scale * scale {
-        return out;
+    if disc < -1e-4 * (m[1] * m[1] + (4.0 * m[2] * m[0]).abs()) {
+        return ([none, none], 0);
     }
     let sq = disc.max(0.0).sqrt();
-    for t in [(-m[1] + sq) / (2.0 * m[2]), (-m[1] - sq) / (2.0 * m[2])] {
-        out.push(2.0 * t.atan());
-    }
-    out
+    // The larger root without cancellation, the other from the product of the roots.
+    let big = -(m[1] + sq.copysign(m[1])) / (2.0 * m[2]);
+    let small = if big != 0.0 { m[0] / (m[2] * big) } else { 0.0 };
+    ([HalfAngle::from_tan(big), HalfAngle::from_tan(small)], 2)
 }
 
-fn coefficient_of(m: &[[Real; 3]; 3], fixed_first: bool, value: Real) -> [Real; 3] {
-    // The biquadratic as a quadratic in the other variable with the first (or second) fixed.
-    let (s, c) = (value / 2.0).sin_cos();
-    // t = tan(value/2), handled by homogenising: t^p = s^p c^(2-p) (times 1/c² overall).
-    let w = [c * c, s * c, s * s];
+/// The biquadratic `Σ m[p][q] a^p b^q` as a quadratic in the free variable, with the first
+/// (`fixed_first`) or the second variable fixed at `tan(h)`; homogenised by `cos² h`
+/// (`t^p = sin^p cos^(2-p)`), so that a fixed value of 180° works too.
+fn coefficient_of(m: &[[Real; 3]; 3], fixed_first: bool, h: HalfAngle) -> [Real; 3] {
+    let w = [h.cos * h.cos, h.sin * h.cos, h.sin * h.sin];
     std::array::from_fn(|k| {
         (0..3)
             .map(|p| {
@@ -243,35 +523,61 @@ fn coefficient_of(m: &[[Real; 3]; 3], fixed_first: bool, value: Real) -> [Real; 
     })
 }
 
-/// Newton on the three tilt angles for the three side-length equations.
-fn polish_angles(circles: &Circles, mut theta: [Real; 3]) -> Option<[Real; 3]> {
-    for _ in 0..50 {
-        let f = circles.residuals(&theta);
-        if f.iter().all(|v| v.abs() < 1e-22) {
-            return Some(theta);
-        }
-        let h = 1e-7;
+/// `(cos θ, sin θ)` turned on by a small angle `δ` (radians), renormalised; the Taylor
+/// series stands in for `sin_cos` when `|δ| < 0.01` (error below `δ⁷/5040`).
+fn turn(cs: (Real, Real), delta: Real) -> (Real, Real) {
+    let (cd, sd) = if delta.abs() < 1e-2 {
+        let d2 = delta * delta;
+        (
+            1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0)),
+            delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+        )
+    } else {
+        let (s, c) = delta.sin_cos();
+        (c, s)
+    };
+    let (c, s) = (cs.0 * cd - cs.1 * sd, cs.1 * cd + cs.0 * sd);
+    let norm = (c * c + s * s).sqrt().recip();
+    (c * norm, s * norm)
+}
+
+/// Newton on the three tilt angles for the three side-length equations, with their analytic
+/// Jacobian: `∂f_ij/∂θ_i = 2 (P_i - P_j)·P_i'(θ_i)`, `∂f_ij/∂θ_j = -2 (P_i - P_j)·P_j'(θ_j)`.
+/// The angles are held as `(cos θ, sin θ)` and turned by each step. Gives the three joint
+/// points, or `None` when it does not settle on a real solution.
+fn polish_angles(circles: &Circles, start: [HalfAngle; 3]) -> Option<[Vector3; 3]> {
+    let pairs = [(0, 1), (1, 2), (2, 0)];
+    let tolerance = 1e-15 * circles.size * circles.size;
+    let mut cs = start.map(HalfAngle::full);
+    let residual = |pts: &[Vector3; 3], row: usize| {
+        let (a, b) = pairs[row];
+        (pts[a] - pts[b]).norm_squared() - circles.side[a][b].powi(2)
+    };
+    for _ in 0..30 {
+        let (pts, tangents) = circles.points_and_tangents(&cs);
+        let mut f = Vector3::zeros();
         let mut j = Matrix3::zeros();
-        for k in 0..3 {
-            let mut tp = theta;
-            let mut tm = theta;
-            tp[k] += h;
-            tm[k] -= h;
-            let (fp, fm) = (circles.residuals(&tp), circles.residuals(&tm));
-            for r in 0..3 {
-                j[(r, k)] = (fp[r] - fm[r]) / (2.0 * h);
-            }
+        for (row, &(a, b)) in pairs.iter().enumerate() {
+            let e = pts[a] - pts[b];
+            f[row] = residual(&pts, row);
+            j[(row, a)] = 2.0 * e.dot(&tangents[a]);
+            j[(row, b)] = -2.0 * e.dot(&tangents[b]);
         }
-        let step = j.lu().solve(&Vector3::new(-f[0], -f[1], -f[2]))?;
-        for k in 0..3 {
-            theta[k] += step[k];
+        if f.amax() <= tolerance {
+            return Some(pts);
         }
-        if step.amax() < 1e-15 {
-            break;
+        let step = j.try_inverse()? * f;
+        if !step.amax().is_finite() {
+            return None;
+        }
+        for k in 0..3 {
+            cs[k] = turn(cs[k], -step[k]);
         }
     }
-    let f = circles.residuals(&theta);
-    f.iter().all(|v| v.abs() < 1e-12).then_some(theta)
+    let (pts, _) = circles.points_and_tangents(&cs);
+    (0..3)
+        .all(|row| residual(&pts, row).abs() <= 1e3 * tolerance)
+        .then_some(pts)
 }
 
 /// The platform placement that puts joint `i` at `pts[i]` (exact when the distances agree).
@@ -285,18 +591,61 @@ fn placement_from_points(platform: &Platform, pts: &[Vector3; 3]) -> Option<Plac
     let fb = frame(&pts[0], &pts[1], &pts[2])?;
     let fp = frame(&p[0], &p[1], &p[2])?;
     let rotation = fb * fp.transpose();
-    Some(Placement {
-        origin: pts[0] - rotation * p[0],
-        rotation,
-    })
+    // The centroid of the three fits is the least-squares origin.
+    let origin = (0..3).map(|i| pts[i] - rotation * p[i]).sum::<Vector3>() / 3.0;
+    Some(Placement { origin, rotation })
+}
+
+/// Largest `|q(pose) - q|`, metres.
+fn joint_residual(platform: &Platform, pose: &Pose, joints: &JointVector) -> Result<Real> {
+    let q = joint_vector(platform, pose)?.to_array();
+    let want = joints.to_array();
+    Ok((0..6).map(|k| (q[k] - want[k]).abs()).fold(0.0, Real::max))
+}
+
+/// The coefficients (low to high degree) of the degree-16 resultant polynomial in `t_1`, by
+/// interpolation on the 17th roots of unity; `None` when it vanishes identically (the circles
+/// are degenerate, e.g. coaxial, and the loop does not fix the pose).
+fn resultant_polynomial(circles: &Circles) -> Option<[Real; 17]> {
+    const N: usize = 17;
+    let m12 = circles.biquadratic(0, 1);
+    let m23 = circles.biquadratic(1, 2);
+    let m31 = circles.biquadratic(2, 0);
+    let unit = C::from_polar(1.0, std::f64::consts::TAU / N as Real);
+    let mut roots_of_unity = [C::new(1.0, 0.0); N];
+    for k in 1..N {
+        roots_of_unity[k] = roots_of_unity[k - 1] * unit;
+    }
+    // The polynomial has real coefficients: its values at conjugate points are conjugate, so
+    // half the circle gives the rest.
+    let mut values = [C::new(0.0, 0.0); N];
+    let mut vanishes = true;
+    for k in 0..=N / 2 {
+        let (value, bound) = resultant_at(&m12, &m23, &m31, roots_of_unity[k]);
+        values[k] = value;
+        if k > 0 {
+            values[N - k] = value.conj();
+        }
+        vanishes &= value.norm() <= 1e-12 * bound;
+    }
+    if vanishes {
+        return None;
+    }
+    Some(std::array::from_fn(|d| {
+        let sum: C = (0..N)
+            .map(|k| values[k] * roots_of_unity[(k * d) % N].conj())
+            .sum();
+        sum.re / N as Real
+    }))
 }
 
 /// Every real assembly mode of a joint vector, sorted by distance from `reference` (a sum of
 /// metres and radians over the pose components).
 ///
 /// # Errors
-/// [`Error::InvalidInput`] for a non-finite joint vector, and when no real assembly exists
-/// (the legs cannot close the loop).
+/// [`Error::InvalidInput`] for a non-finite joint vector, when no real assembly exists (the
+/// legs cannot close the loop), and when the joint vector does not fix a finite set of
+/// poses (degenerate circles, such as three slideways on one line).
 pub fn assembly_modes(
     platform: &Platform,
     joints: &JointVector,
@@ -304,97 +653,79 @@ pub fn assembly_modes(
 ) -> Result<Vec<AssemblyMode>> {
     joints.ensure_finite("joints")?;
     let circles = Circles::new(platform, joints);
+    let Some(coefficients) = resultant_polynomial(&circles) else {
+        return Err(Error::InvalidInput {
+            what: "joints".into(),
+            reason: "the side-length equations are dependent (the three joint circles are \
+                     degenerate, e.g. coaxial): the joint vector does not fix the pose"
+                .into(),
+        });
+    };
+    let mut theta1: Vec<HalfAngle> = real_roots(&coefficients)
+        .into_iter()
+        .map(HalfAngle::from_tan)
+        .collect();
+    theta1.push(HalfAngle::HALF_TURN);
     let m12 = circles.biquadratic(0, 1);
-    let m23 = circles.biquadratic(1, 2);
     let m31 = circles.biquadratic(2, 0);
-    // Interpolate the degree-16 polynomial on 17 points of the unit circle (DFT).
-    const N: usize = 17;
-    let values: Vec<C> = (0..N)
-        .map(|k| {
-            let z = C::from_polar(1.0, 2.0 * std::f64::consts::PI * k as Real / N as Real);
-            resultant_at(&m12, &m23, &m31, z)
-        })
-        .collect();
-    let coefficients: Vec<Real> = (0..N)
-        .map(|d| {
-            let sum: C = (0..N)
-                .map(|k| {
-                    values[k]
-                        * C::from_polar(
-                            1.0,
-                            -2.0 * std::f64::consts::PI * (k * d) as Real / N as Real,
-                        )
-                })
-                .sum();
-            sum.re / N as Real
-        })
-        .collect();
-    let mut theta1: Vec<Real> = real_roots(&coefficients)
-        .iter()
-        .map(|t| 2.0 * t.atan())
-        .collect();
-    theta1.push(std::f64::consts::PI);
-    let mut candidates: Vec<[Real; 3]> = Vec::new();
-    for &a in &theta1 {
-        for c3 in quadratic_angles(coefficient_of(&m31, false, a)) {
-            for c2 in quadratic_angles(coefficient_of(&m12, true, a)) {
-                candidates.push([a, c2, c3]);
+    let coarse = 1e-3 * circles.size * circles.size;
+    let side23 = circles.side[1][2].powi(2);
+    let mut found: Vec<(Placement, Pose, Real)> = Vec::new();
+    for &h1 in &theta1 {
+        let (h3, n3) = quadratic_roots(coefficient_of(&m31, false, h1));
+        let (h2, n2) = quadratic_roots(coefficient_of(&m12, true, h1));
+        let p3 = h3.map(|h| circles.point_at(2, h));
+        let p2 = h2.map(|h| circles.point_at(1, h));
+        for (a3, b3) in h3.iter().zip(&p3).take(n3) {
+            for (a2, b2) in h2.iter().zip(&p2).take(n2) {
+                // The pairing of t2 and t3 roots is not known: keep the pairs that (nearly)
+                // satisfy the third equation, then polish them on all three.
+                if ((b2 - b3).norm_squared() - side23).abs() > coarse {
+                    continue;
+                }
+                let Some(pts) = polish_angles(&circles, [h1, *a2, *a3]) else {
+                    continue;
+                };
+                let Some(placement) = placement_from_points(platform, &pts) else {
+                    continue;
+                };
+                if found.iter().any(|(p, _, _)| {
+                    (p.origin - placement.origin).amax() < 1e-7
+                        && (p.rotation - placement.rotation).amax() < 1e-7
+                }) {
+                    continue;
+                }
+                let mut pose = placement.to_pose(platform.home_height());
+                let mut residual = joint_residual(platform, &pose, joints)?;
+                if residual > 1e-12 {
+                    // Rounding in the angles: one Newton solve on the six constraints.
+                    let options = FkOptions::default();
+                    let Ok(fk) = forward_kinematics_with(platform, joints, &pose, &options)
+                    else {
+                        continue;
+                    };
+                    pose = fk.pose;
+                    residual = joint_residual(platform, &pose, joints)?;
+                }
+                if residual <= 1e-9 {
+                    found.push((placement, pose, residual));
+                }
             }
         }
     }
-    let options = FkOptions::default();
-    let mut modes: Vec<AssemblyMode> = Vec::new();
-    candidates.dedup_by(|a, b| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-9));
-    for candidate in candidates {
-        // The pairing of t2 and t3 roots is not known: keep those that satisfy all three.
-        let f = circles.residuals(&candidate);
-        let scale = circles
-            .side
-            .iter()
-            .flatten()
-            .fold(1.0, |m: Real, v| m.max(v * v));
-        if f.iter().any(|v| v.abs() > 1e-3 * scale) {
-            continue;
-        }
-        // Polish on the six joint constraints from the candidate's pose; should Newton fail
-        // there, polish the angles on the side equations first and try again.
-        let solve = |theta: &[Real; 3]| {
-            let pts = [0, 1, 2].map(|i| circles.point(i, theta[i]));
-            let placement = placement_from_points(platform, &pts)?;
-            let guess = placement.to_pose(platform.home_height());
-            forward_kinematics_with(platform, joints, &guess, &options).ok()
-        };
-        let Some(fk) = solve(&candidate)
-            .or_else(|| polish_angles(&circles, candidate).and_then(|t| solve(&t)))
-        else {
-            continue;
-        };
-        let q = joint_vector(platform, &fk.pose)?;
-        let residual = (0..6)
-            .map(|k| (q.to_array()[k] - joints.to_array()[k]).abs())
-            .fold(0.0, Real::max);
-        if residual > 1e-9 {
-            continue;
-        }
-        let same = |m: &AssemblyMode| {
-            let a = Placement::from_pose(&m.pose, platform.home_height());
-            (a.origin - fk.placement.origin).amax() < 1e-7
-                && (a.rotation - fk.placement.rotation).amax() < 1e-7
-        };
-        if modes.iter().any(same) {
-            continue;
-        }
-        let j = jacobian(platform, &fk.pose)?;
-        modes.push(AssemblyMode {
-            pose: fk.pose,
-            residual,
-            det_sign: if j.determinant() >= 0.0 { 1 } else { -1 },
-        });
-    }
-    if modes.is_empty() {
+    if found.is_empty() {
         return Err(Error::InvalidInput {
             what: "joints".into(),
             reason: "no real assembly: the legs cannot hold a platform of this size".into(),
+        });
+    }
+    let mut modes = Vec::with_capacity(found.len());
+    for (_, pose, residual) in found {
+        let j = jacobian(platform, &pose)?;
+        modes.push(AssemblyMode {
+            pose,
+            residual,
+            det_sign: if j.determinant() >= 0.0 { 1 } else { -1 },
         });
     }
     let distance = |p: &Pose| {
@@ -403,4 +734,155 @@ pub fn assembly_modes(
     };
     modes.sort_by(|a, b| distance(&a.pose).total_cmp(&distance(&b.pose)));
     Ok(modes)
+}
+
+/// Why [`assembly_modes`] found an odd number of solutions.
+///
+/// Real solutions of the degree-16 polynomial (counting the root at infinity, a tilt of
+/// 180°) come in an even number when each is counted with its multiplicity; an odd count
+/// means a solution counted twice by the polynomial was returned once.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OddCount {
+    /// This solution (index into the list) lies on or next to a parallel singularity (its
+    /// inverse condition number is given): two assembly modes meet there, a double root.
+    SingularMode {
+        /// Index of the mode in the list.
+        index: usize,
+        /// Its distance to the singularity, [`crate::singularity::SingularityReport::inverse_condition`].
+        inverse_condition: Real,
+    },
+    /// No returned solution is near a singularity: two solutions closer than the
+    /// de-duplication tolerance (1e-7 m and 1e-7 in the rotation matrix) were merged, or one
+    /// was lost to rounding.
+    Unexplained,
+}
+
+impl std::fmt::Display for OddCount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::SingularMode {
+                index,
+                inverse_condition,
+            } => write!(
+                f,
+                "solution {} lies at a parallel singularity (inverse condition {inverse_condition:.3e}): \
+                 two assembly modes meet there and count once",
+                index + 1
+            ),
+            Self::Unexplained => f.write_str(
+                "no solution is singular: two nearly coincident solutions were merged or one \
+                 was lost to rounding",
+            ),
+        }
+    }
+}
+
+/// `None` when `modes` has an even number of solutions, else the reason it is odd: the most
+/// singular mode when its inverse condition number is below
+/// [`crate::singularity::NEAR_SINGULAR_INVERSE_CONDITION`], else [`OddCount::Unexplained`].
+///
+/// # Errors
+/// Only from [`crate::singularity::singularity`] (non-finite poses cannot come from
+/// [`assembly_modes`]).
+pub fn odd_count_reason(platform: &Platform, modes: &[AssemblyMode]) -> Result<Option<OddCount>> {
+    if modes.len() % 2 == 0 {
+        return Ok(None);
+    }
+    let mut worst: Option<(usize, Real)> = None;
+    for (index, mode) in modes.iter().enumerate() {
+        let d = crate::singularity::singularity(platform, &mode.pose)?.inverse_condition;
+        if worst.is_none_or(|(_, w)| d < w) {
+            worst = Some((index, d));
+        }
+    }
+    Ok(Some(match worst {
+        Some((index, inverse_condition))
+            if inverse_condition < crate::singularity::NEAR_SINGULAR_INVERSE_CONDITION =>
+        {
+            OddCount::SingularMode {
+                index,
+                inverse_condition,
+            }
+        }
+        _ => OddCount::Unexplained,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn from_roots(roots: &[Real]) -> Vec<Real> {
+        // Π (t - r), low to high degree.
+        let mut c = vec![1.0];
+        for &r in roots {
+            let mut next = vec![0.0; c.len() + 1];
+            for (k, v) in c.iter().enumerate() {
+                next[k + 1] += v;
+                next[k] -= r * v;
+            }
+            c = next;
+        }
+        c
+    }
+
+    #[test]
+    fn aberth_finds_real_roots_of_very_different_sizes() {
+        let want = [-17.0, -3.5, -0.75, -0.05, 0.02, 0.4, 2.0, 9.0, 120.0];
+        let got = real_roots(&from_roots(&want));
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-9 * w.abs().max(1.0), "{g} vs {w}");
+        }
+    }
+
+    #[test]
+    fn complex_pairs_are_not_real_roots_and_zero_roots_are() {
+        // (t² + 1)(t² + 0.25)(t - 3) t²: real roots 3 and the double root 0.
+        let mut c = vec![0.0, 0.0];
+        c.extend(from_roots(&[3.0]));
+        let quadratic = |c: &[Real], a: Real| {
+            let mut out = vec![0.0; c.len() + 2];
+            for (k, v) in c.iter().enumerate() {
+                out[k] += a * v;
+                out[k + 2] += v;
+            }
+            out
+        };
+        let c = quadratic(&quadratic(&c, 1.0), 0.25);
+        let got = real_roots(&c);
+        assert_eq!(got.len(), 2, "{got:?}");
+        assert_eq!(got[0], 0.0);
+        assert!((got[1] - 3.0).abs() < 1e-12, "{got:?}");
+    }
+
+    #[test]
+    fn a_vanishing_leading_coefficient_lowers_the_degree() {
+        let mut c = from_roots(&[1.0, -2.0, 5.0]);
+        c.push(1e-30);
+        let got = real_roots(&c);
+        assert_eq!(got.len(), 3, "{got:?}");
+    }
+
+    #[test]
+    fn half_angles_cover_the_half_turn() {
+        let (c, s) = HalfAngle::HALF_TURN.full();
+        assert!((c + 1.0).abs() < 1e-15 && s.abs() < 1e-15);
+        let (c, s) = HalfAngle::from_tan(1.0).full();
+        assert!(c.abs() < 1e-15 && (s - 1.0).abs() < 1e-15);
+        // A vanishing t² coefficient: the root at infinity (180°) and the linear one.
+        let (roots, n) = quadratic_roots([2.0, 1.0, 0.0]);
+        assert_eq!(n, 2);
+        assert!(roots[0].cos.abs() < 1e-15);
+        assert!((roots[1].sin / roots[1].cos + 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turning_matches_sin_cos() {
+        for delta in [1e-9, 3e-3, -9.9e-3, 0.2, -2.5] {
+            let (c, s) = turn((0.6, 0.8), delta);
+            let angle = 0.8f64.atan2(0.6) + delta;
+            assert!((c - angle.cos()).abs() < 1e-15 && (s - angle.sin()).abs() < 1e-15);
+        }
+    }
 }

@@ -72,3 +72,139 @@ fn impossible_joints_are_an_error() {
     let q = JointVector::from_array([0.135, f64::NAN, 0.135, 0.5, 0.5, 0.5]);
     assert!(assembly_modes(&machine, &q, &Pose::HOME).is_err());
 }
+
+/// The nearest solution to `pose` of its own joint vector, and how far it is.
+fn nearest(machine: &Platform, pose: &Pose) -> (usize, f64) {
+    let q = joint_vector(machine, pose).unwrap();
+    let modes = assembly_modes(machine, &q, pose).unwrap();
+    let (a, b) = (modes[0].pose.to_array(), pose.to_array());
+    let d = (0..6).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max);
+    for m in &modes {
+        assert!(m.residual < 1e-9);
+    }
+    (modes.len(), d)
+}
+
+/// A tilt of exactly 180° (the leg hangs straight down from its carriage) is the root at
+/// infinity of the half-angle substitution: for leg 1 the degree-16 coefficient vanishes,
+/// for legs 2 and 3 a quadratic's leading coefficient does. The pose is still found.
+#[test]
+fn a_leg_hanging_straight_down_is_found() {
+    let machine = Platform::paper_optimum();
+    for leg in 0..3 {
+        // Joint `leg` directly under the centre of its slideway, 0.5 m below it.
+        let n = trislide::geometry::radial_direction(leg) * 0.15;
+        let pose = Pose::new(n.x, n.y, -0.55 - 0.5, 0.0, 0.0, 0.0);
+        let ik = inverse_kinematics(&machine, &pose).unwrap();
+        assert!((ik.legs[leg].tilt().abs() - std::f64::consts::PI).abs() < 1e-12);
+        let (count, d) = nearest(&machine, &pose);
+        assert!(d < 1e-9, "leg {}: {d} ({count} modes)", leg + 1);
+    }
+}
+
+/// A machine whose slideways 1 and 2 are parallel (their circles lie in parallel planes with
+/// parallel axes): a special structure of the side equations, still solved.
+#[test]
+fn parallel_slideways_are_solved() {
+    use nalgebra::Vector3;
+    let geometry = trislide::geometry::ExplicitGeometry {
+        slideway_starts: [
+            Vector3::new(0.35, -0.135, 0.0),
+            Vector3::new(-0.35, -0.135, 0.0),
+            Vector3::new(-0.135, -0.35, 0.0),
+        ],
+        slideway_ends: [
+            Vector3::new(0.35, 0.135, 0.0),
+            Vector3::new(-0.35, 0.135, 0.0),
+            Vector3::new(0.135, -0.35, 0.0),
+        ],
+        platform_joints: [
+            Vector3::new(0.2, 0.0, 0.0),
+            Vector3::new(-0.2, 0.0, 0.0),
+            Vector3::new(0.0, -0.2, 0.0),
+        ],
+        home_height: 0.55,
+        leg_min_length: 0.405,
+        leg_stroke: 0.33,
+    };
+    let machine = Platform::from_explicit("parallel", geometry, Default::default()).unwrap();
+    for k in 0..40 {
+        let f = f64::from(k);
+        let pose = Pose::new(
+            0.05 * (f * 0.37).sin(),
+            0.08 * (f * 0.71).sin(),
+            0.06 * (f * 1.3).sin(),
+            0.2 * (f * 0.53).sin(),
+            0.2 * (f * 0.91).sin(),
+            0.3 * (f * 0.23).sin(),
+        );
+        let (count, d) = nearest(&machine, &pose);
+        assert!(d < 1e-9, "pose {k}: {d} ({count} modes)");
+    }
+}
+
+/// Three slideways on one line: every circle has the same axis, the platform can turn about
+/// it, and no finite set of poses exists. That is said, not solved wrongly.
+#[test]
+fn coaxial_circles_are_an_error_that_says_why() {
+    use nalgebra::Vector3;
+    let geometry = trislide::geometry::ExplicitGeometry {
+        slideway_starts: [
+            Vector3::new(0.2, 0.0, 0.0),
+            Vector3::new(-0.135, 0.0, 0.0),
+            Vector3::new(-0.5, 0.0, 0.0),
+        ],
+        slideway_ends: [
+            Vector3::new(0.5, 0.0, 0.0),
+            Vector3::new(0.135, 0.0, 0.0),
+            Vector3::new(-0.2, 0.0, 0.0),
+        ],
+        platform_joints: [
+            Vector3::new(0.35, 0.1, 0.0),
+            Vector3::new(0.0, -0.1, 0.0),
+            Vector3::new(-0.35, 0.05, 0.0),
+        ],
+        home_height: 0.55,
+        leg_min_length: 0.4,
+        leg_stroke: 0.33,
+    };
+    let machine = Platform::from_explicit("coaxial", geometry, Default::default()).unwrap();
+    let q = joint_vector(&machine, &Pose::HOME).unwrap();
+    let error = assembly_modes(&machine, &q, &Pose::HOME).unwrap_err().to_string();
+    assert!(error.contains("does not fix the pose"), "{error}");
+}
+
+#[test]
+fn no_real_solution_says_so() {
+    let machine = Platform::paper_optimum();
+    // Legs of 10 mm cannot reach a platform 346 mm across from slideways 700 mm apart.
+    let q = JointVector::from_array([0.135, 0.135, 0.135, 0.01, 0.01, 0.01]);
+    let error = assembly_modes(&machine, &q, &Pose::HOME).unwrap_err().to_string();
+    assert!(error.contains("no real assembly"), "{error}");
+}
+
+/// Flat in the slideways' plane, the platform is at a parallel singularity where it meets
+/// its own mirror image: a double root, returned once.
+#[test]
+fn a_singular_pose_is_found_and_an_odd_count_is_explained() {
+    use trislide::assembly_modes::{OddCount, odd_count_reason};
+    let machine = Platform::paper_optimum();
+    let flat = Pose::new(0.0, 0.0, -0.55, 0.0, 0.0, 0.0);
+    let q = joint_vector(&machine, &flat).unwrap();
+    let modes = assembly_modes(&machine, &q, &flat).unwrap();
+    let d = (0..6)
+        .map(|k| (modes[0].pose.to_array()[k] - flat.to_array()[k]).abs())
+        .fold(0.0, f64::max);
+    assert!(d < 1e-6, "{d}");
+    // The mirror pair has merged into one solution: the count is odd, and the reason names it.
+    assert_eq!(modes.len() % 2, 1, "{} modes", modes.len());
+    let reason = odd_count_reason(&machine, &modes).unwrap();
+    assert!(
+        matches!(reason, Some(OddCount::SingularMode { index: 0, inverse_condition }) if inverse_condition < 1e-6),
+        "{reason:?}"
+    );
+    // Home has an even count, so no reason.
+    let q = joint_vector(&machine, &Pose::HOME).unwrap();
+    let modes = assembly_modes(&machine, &q, &Pose::HOME).unwrap();
+    assert_eq!(odd_count_reason(&machine, &modes).unwrap(), None);
+}
