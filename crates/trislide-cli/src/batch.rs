@@ -9,9 +9,8 @@ use std::io::{BufRead, Write};
 
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
-use trislide::{
-    Error, FkOptions, JointVector, Platform, Pose, forward_kinematics_with, inverse_kinematics,
-};
+use trislide::tracking::{TrackOptions, Tracker};
+use trislide::{Error, FkOptions, JointVector, Platform, Pose, inverse_kinematics};
 
 use crate::report::{fk_json, ik_json, violations_cell};
 
@@ -371,6 +370,22 @@ pub fn ik_batch(
     if format == OutputFormat::Csv {
         writeln!(output, "{}", IK_OUTPUT_HEADER.join(","))?;
     }
+    let report = run_blocks(&mut reader, input_name, &mut output, |block| {
+        ik_block(platform, &columns, block, format, input_name)
+    }, diagnostics)?;
+    output.flush()?;
+    Ok(report)
+}
+
+/// Reads the data rows in chunks, solves each chunk's blocks on all cores with `solve`, and
+/// writes the blocks' output and diagnostics in the input's order.
+fn run_blocks(
+    reader: &mut LineReader<impl BufRead>,
+    input_name: &str,
+    output: &mut impl Write,
+    solve: impl Fn(&[RawRow]) -> BlockOutput + Sync,
+    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
+) -> Result<BatchReport> {
     let mut report = BatchReport::default();
     let mut rows: Vec<RawRow> = Vec::with_capacity(CHUNK);
     loop {
@@ -388,10 +403,7 @@ pub fn ik_batch(
             break;
         }
         report.rows += rows.len();
-        let blocks: Vec<BlockOutput> = rows
-            .par_chunks(BLOCK)
-            .map(|block| ik_block(platform, &columns, block, format, input_name))
-            .collect();
+        let blocks: Vec<BlockOutput> = rows.par_chunks(BLOCK).map(&solve).collect();
         for block in blocks {
             output.write_all(&block.bytes)?;
             for message in &block.diagnostics {
@@ -401,6 +413,162 @@ pub fn ik_batch(
             report.bad += block.bad;
         }
     }
+    Ok(report)
+}
+
+/// Header of a batch `fk --all` output: one row per solution (`line` is the input line,
+/// `mode` counts from 1, nearest the guess first, `count` is how many the row has).
+pub const FK_ALL_OUTPUT_HEADER: [&str; 13] = [
+    "line",
+    "mode",
+    "count",
+    "x_mm",
+    "y_mm",
+    "z_mm",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "residual_mm",
+    "reachable",
+    "det_sign",
+    "violations",
+];
+
+/// One block of `fk --all` rows.
+fn fk_all_block(
+    platform: &Platform,
+    columns: &Columns,
+    rows: &[RawRow],
+    format: OutputFormat,
+    reference: &Pose,
+    input_name: &str,
+) -> BlockOutput {
+    let mut block = BlockOutput::default();
+    let mut buffer = ryu::Buffer::new();
+    for (line, text) in rows {
+        let line = *line;
+        let parsed = parse_row(text.as_deref().map_err(Clone::clone), columns);
+        // A row with no solution has failed; a row that cannot be read is bad input.
+        let solved = match parsed {
+            Err(message) => Err((message, true)),
+            Ok(v) => trislide::assembly_modes::assembly_modes(
+                platform,
+                &JointVector::from_mm(v),
+                reference,
+            )
+            .map_err(|e| {
+                let bad = !matches!(e, Error::NoAssembly { .. });
+                (e.to_string(), bad)
+            }),
+        };
+        let out = &mut block.bytes;
+        let modes = match solved {
+            Ok(modes) => modes,
+            Err((message, bad)) => {
+                if bad {
+                    block.bad += 1;
+                } else {
+                    block.failed += 1;
+                }
+                block
+                    .diagnostics
+                    .push(format!("{input_name} line {line}: {message}"));
+                match format {
+                    OutputFormat::Csv => {
+                        out.extend_from_slice(format!("{line},,0,,,,,,,,false,,").as_bytes());
+                        push_field(out, &format!("error: {message}"));
+                        out.push(b'\n');
+                    }
+                    OutputFormat::JsonLines => {
+                        let value = serde_json::json!({
+                            "line": line, "count": 0, "solutions": [], "error": message,
+                        });
+                        out.extend_from_slice(value.to_string().as_bytes());
+                        out.push(b'\n');
+                    }
+                }
+                continue;
+            }
+        };
+        match trislide::assembly_modes::odd_count_reason(platform, &modes) {
+            Ok(Some(reason)) => block.diagnostics.push(format!(
+                "{input_name} line {line}: {} solutions, an odd count: {reason}",
+                modes.len()
+            )),
+            Ok(None) => {}
+            Err(e) => block
+                .diagnostics
+                .push(format!("{input_name} line {line}: {e}")),
+        }
+        match format {
+            OutputFormat::Csv => {
+                for (k, m) in modes.iter().enumerate() {
+                    let ik = match inverse_kinematics(platform, &m.pose) {
+                        Ok(ik) => ik,
+                        Err(e) => {
+                            block
+                                .diagnostics
+                                .push(format!("{input_name} line {line}: {e}"));
+                            continue;
+                        }
+                    };
+                    out.extend_from_slice(format!("{line},{},{},", k + 1, modes.len()).as_bytes());
+                    for v in m.pose.to_mm_deg() {
+                        push_float(out, v, &mut buffer);
+                        out.push(b',');
+                    }
+                    push_float(out, m.residual * 1000.0, &mut buffer);
+                    out.extend_from_slice(if ik.is_reachable() { b",true," } else { b",false," });
+                    out.extend_from_slice(format!("{},", m.det_sign).as_bytes());
+                    push_field(out, &violations_cell(&ik.violations));
+                    out.push(b'\n');
+                }
+            }
+            OutputFormat::JsonLines => match crate::report::assembly_modes_json(platform, &modes) {
+                Ok(mut value) => {
+                    value["line"] = line.into();
+                    out.extend_from_slice(value.to_string().as_bytes());
+                    out.push(b'\n');
+                }
+                Err(e) => block
+                    .diagnostics
+                    .push(format!("{input_name} line {line}: {e}")),
+            },
+        }
+    }
+    block
+}
+
+/// Batch `fk --all`: reads joint vectors (header `d1_mm..l3_mm`) and writes every assembly
+/// mode of each (header [`FK_ALL_OUTPUT_HEADER`], one row per solution; or one JSON object
+/// per input row, shaped as `trislide fk --all --json`). A row with no real solution, or a
+/// bad row, gives one row with `count` 0 and its error; an odd count is reported with its
+/// reason through `diagnostics`. Rows are solved on all cores, output in input order.
+///
+/// # Errors
+/// When the header lacks a column, or reading or writing fails.
+pub fn fk_all_batch(
+    platform: &Platform,
+    input: impl BufRead,
+    input_name: &str,
+    output: impl Write,
+    format: OutputFormat,
+    reference: &Pose,
+    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
+) -> Result<BatchReport> {
+    let mut reader = LineReader::new(input);
+    let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
+    let mut output = std::io::BufWriter::with_capacity(1 << 16, output);
+    if format == OutputFormat::Csv {
+        writeln!(output, "{}", FK_ALL_OUTPUT_HEADER.join(","))?;
+    }
+    let report = run_blocks(
+        &mut reader,
+        input_name,
+        &mut output,
+        |block| fk_all_block(platform, &columns, block, format, reference, input_name),
+        diagnostics,
+    )?;
     output.flush()?;
     Ok(report)
 }
@@ -472,10 +640,13 @@ pub struct FkSettings {
 /// per row (header [`FK_OUTPUT_HEADER`], or JSON lines).
 ///
 /// A row whose joint vector is within [`WARM_START_MM`] of the previous row's (a smooth
-/// trajectory) starts Newton's method from the previous row's pose, so the trajectory is
-/// followed on one assembly branch; any other row (the first, one after a failed row, or a
-/// jump) starts from `settings.guess`, so unrelated rows are solved independently of their
-/// order. A row whose joints are outside their ranges is solved and flagged unreachable.
+/// trajectory) is tracked from the previous row's pose ([`trislide::tracking::Tracker`]), so
+/// the trajectory is followed on one assembly branch, and a row where it may have left that
+/// branch (near a singularity, a change of the sign of det J, or a jump) gets a warning
+/// through `diagnostics` (and in the JSON line's `warnings`, beside its `det_sign`); any
+/// other row (the first, one after a failed row, or a jump) starts from `settings.guess`, so
+/// unrelated rows are solved independently of their order. A row whose joints are outside
+/// their ranges is solved and flagged unreachable.
 ///
 /// # Errors
 /// When the header lacks a column, or reading or writing fails.
@@ -492,10 +663,16 @@ pub fn fk_batch(
     let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
     let mut sink = Sink::new(output, format, &FK_OUTPUT_HEADER)?;
     let mut report = BatchReport::default();
-    let guess = &settings.guess;
-    let options = &settings.options;
-    // The previous row's joints and pose, when it was solved.
-    let mut previous: Option<(JointVector, Pose)> = None;
+    let mut tracker = Tracker::new(
+        platform,
+        settings.guess,
+        TrackOptions {
+            fk: settings.options,
+            ..TrackOptions::default()
+        },
+    );
+    // The previous row's joints, when it was solved.
+    let mut previous: Option<JointVector> = None;
     while let Some(record) = reader
         .next_line()
         .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
@@ -512,24 +689,26 @@ pub fn fk_batch(
                 continue;
             }
         };
-        let start = match &previous {
-            Some((q, pose))
-                if q.to_mm()
-                    .iter()
-                    .zip(joints.to_mm())
-                    .all(|(a, b)| (a - b).abs() <= WARM_START_MM) =>
-            {
-                *pose
-            }
-            _ => *guess,
-        };
-        let solved = forward_kinematics_with(platform, &joints, &start, options).and_then(|fk| {
-            let placement = fk.placement;
-            trislide::inverse_kinematics_at(platform, &placement).map(|ik| (fk, ik))
+        let continues = previous.is_some_and(|q| {
+            q.to_mm()
+                .iter()
+                .zip(joints.to_mm())
+                .all(|(a, b)| (a - b).abs() <= WARM_START_MM)
+        });
+        if !continues {
+            tracker.restart();
+        }
+        let solved = tracker.step(&joints).and_then(|tracked| {
+            let placement = tracked.fk.placement;
+            trislide::inverse_kinematics_at(platform, &placement).map(|ik| (tracked, ik))
         });
         match solved {
-            Ok((fk, ik)) => {
-                previous = Some((joints, fk.pose));
+            Ok((tracked, ik)) => {
+                previous = Some(joints);
+                let fk = tracked.fk;
+                for warning in &tracked.warnings {
+                    diagnostics(format_args!("{input_name} line {line}: warning: {warning}"));
+                }
                 let cell = violations_cell(&ik.violations);
                 if !ik.is_reachable() {
                     report.failed += 1;
@@ -548,6 +727,12 @@ pub fn fk_batch(
                     Sink::Json(w) => {
                         let mut value = fk_json(platform, &joints, &fk, &ik);
                         value["line"] = line.into();
+                        value["det_sign"] = tracked.det_sign.into();
+                        value["warnings"] = tracked
+                            .warnings
+                            .iter()
+                            .map(|w| serde_json::Value::from(w.to_string()))
+                            .collect();
                         writeln!(w, "{value}")?;
                     }
                 }

@@ -174,8 +174,10 @@ pub struct FkArgs {
     pub max_iterations: usize,
 
     /// Every assembly mode of the joint vector (all real solutions), nearest the guess first,
-    /// each with its residual, reachability and the sign of det J (its branch).
-    #[arg(long, conflicts_with = "input")]
+    /// each with its residual, reachability and the sign of det J (its branch). With
+    /// --input: one output row per solution (header line,mode,count,x_mm,..,yaw_deg,
+    /// residual_mm,reachable,det_sign,violations).
+    #[arg(long)]
     pub all: bool,
 
     /// Print JSON: one object, or one per line for a batch.

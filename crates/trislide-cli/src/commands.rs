@@ -258,15 +258,28 @@ pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
     if let Some(input) = &args.input {
         let (reader, name) = open_input(input)?;
         let writer = open_output(args.output.as_deref())?;
-        let report = batch::fk_batch(
-            platform,
-            reader,
-            &name,
-            writer,
-            format_of(args.json),
-            &batch::FkSettings { guess, options },
-            &mut stderr_diagnostics(),
-        )?;
+        let settings = batch::FkSettings { guess, options };
+        let report = if args.all {
+            batch::fk_all_batch(
+                platform,
+                reader,
+                &name,
+                writer,
+                format_of(args.json),
+                &guess,
+                &mut stderr_diagnostics(),
+            )?
+        } else {
+            batch::fk_batch(
+                platform,
+                reader,
+                &name,
+                writer,
+                format_of(args.json),
+                &settings,
+                &mut stderr_diagnostics(),
+            )?
+        };
         return Ok(report.exit_status());
     }
     let joints = JointVector::from_mm(parse_six(args.joints.as_slice(), "joints", JOINT_NAMES)?);
@@ -395,12 +408,15 @@ fn fk_all(
 ) -> Result<u8> {
     let modes = match trislide::assembly_modes::assembly_modes(platform, joints, reference) {
         Ok(m) => m,
-        Err(e @ trislide::Error::InvalidInput { .. }) if joints.first_non_finite().is_some() => {
+        Err(e @ trislide::Error::InvalidInput { .. }) => {
             return Err(e.into());
         }
         Err(e) => {
             if as_json {
-                println!("{:#}", json!({"solutions": [], "error": e.to_string()}));
+                println!(
+                    "{:#}",
+                    json!({"machine": platform.name(), "count": 0, "solutions": [], "error": e.to_string()})
+                );
             } else {
                 eprintln!("trislide: {e}");
             }
@@ -408,50 +424,38 @@ fn fk_all(
         }
     };
     let mut out = io::stdout().lock();
-    let mut solutions = Vec::new();
-    for m in &modes {
-        let ik = inverse_kinematics(platform, &m.pose)?;
-        solutions.push((m, ik));
-    }
     if as_json {
-        let list: Vec<_> = solutions
-            .iter()
-            .map(|(m, ik)| {
-                json!({
-                    "pose": report::pose_json(&m.pose),
-                    "residual_mm": m.residual * 1000.0,
-                    "reachable": ik.is_reachable(),
-                    "det_sign": m.det_sign,
-                    "violations": ik.violations.iter().map(report::violation_json).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        writeln!(
-            out,
-            "{:#}",
-            json!({"machine": platform.name(), "solutions": list})
-        )?;
-    } else {
-        writeln!(
-            out,
-            "{} assembly modes (nearest the guess first)",
-            modes.len()
-        )?;
-        for (k, (m, ik)) in solutions.iter().enumerate() {
-            writeln!(
-                out,
-                "{:>2}  {}  residual {:.1e} mm  det {}  {}",
-                k + 1,
-                report::pose_text(&m.pose),
-                m.residual * 1000.0,
-                if m.det_sign > 0 { "+" } else { "-" },
-                if ik.is_reachable() {
-                    "reachable"
-                } else {
-                    "unreachable"
-                }
-            )?;
+        let mut value = json!({"machine": platform.name()});
+        let modes_value = report::assembly_modes_json(platform, &modes)?;
+        if let (Some(target), Some(source)) = (value.as_object_mut(), modes_value.as_object()) {
+            target.extend(source.clone());
         }
+        writeln!(out, "{value:#}")?;
+        return Ok(0);
+    }
+    writeln!(
+        out,
+        "{} assembly modes (nearest the guess first)",
+        modes.len()
+    )?;
+    for (k, m) in modes.iter().enumerate() {
+        let ik = inverse_kinematics(platform, &m.pose)?;
+        writeln!(
+            out,
+            "{:>2}  {}  residual {:.1e} mm  det {}  {}",
+            k + 1,
+            report::pose_text(&m.pose),
+            m.residual * 1000.0,
+            if m.det_sign > 0 { "+" } else { "-" },
+            if ik.is_reachable() {
+                "reachable"
+            } else {
+                "unreachable"
+            }
+        )?;
+    }
+    if let Some(reason) = trislide::assembly_modes::odd_count_reason(platform, &modes)? {
+        writeln!(out, "odd count: {reason}")?;
     }
     Ok(0)
 }

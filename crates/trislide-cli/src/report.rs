@@ -122,6 +122,34 @@ pub fn fk_json(
     value
 }
 
+/// Every assembly mode as JSON: `{"count", "solutions": [{"pose", "residual_mm",
+/// "reachable", "det_sign", "violations"}], "odd_count_reason"}` (`null` for an even count).
+///
+/// # Errors
+/// Only for a pose the library rejects (not from [`trislide::assembly_modes::assembly_modes`]).
+pub fn assembly_modes_json(
+    platform: &Platform,
+    modes: &[trislide::assembly_modes::AssemblyMode],
+) -> trislide::Result<Value> {
+    let mut list = Vec::with_capacity(modes.len());
+    for m in modes {
+        let ik = trislide::inverse_kinematics(platform, &m.pose)?;
+        list.push(serde_json::json!({
+            "pose": pose_json(&m.pose),
+            "residual_mm": m.residual * 1000.0,
+            "reachable": ik.is_reachable(),
+            "det_sign": m.det_sign,
+            "violations": ik.violations.iter().map(violation_json).collect::<Vec<_>>(),
+        }));
+    }
+    let reason = trislide::assembly_modes::odd_count_reason(platform, modes)?;
+    Ok(serde_json::json!({
+        "count": modes.len(),
+        "solutions": list,
+        "odd_count_reason": reason.map(|r| r.to_string()),
+    }))
+}
+
 /// `v` rounded to 3 decimals for a table, without a sign on a value that rounds to zero.
 #[must_use]
 pub fn tidy(v: f64) -> f64 {

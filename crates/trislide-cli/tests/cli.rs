@@ -580,3 +580,110 @@ fn fk_all_lists_every_assembly_mode() {
         "nearest home first"
     );
 }
+
+/// `fk --all` in batch: one CSV row per solution, each solving its input row's joints; a row
+/// with no solution and a bad row keep their place; the exit status ranks bad input first.
+#[test]
+fn fk_all_batch_lists_every_solution_of_every_row() {
+    let machine = Platform::paper_optimum();
+    let poses = [Pose::HOME, Pose::new(0.05, -0.03, 0.02, 0.1, -0.05, 0.2)];
+    let mut input = String::from("d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm\n");
+    for p in &poses {
+        let q = inverse_kinematics(&machine, p).unwrap().joints.to_mm();
+        input.push_str(&q.map(|v| format!("{v:.17}")).join(","));
+        input.push('\n');
+    }
+    input.push_str("135,135,135,10,10,10\n135,nan,135,500,500,500\n");
+    let file = temp_file("fk-all.csv", &input);
+    let out = trislide(&["fk", "--input", file.to_str().unwrap(), "--all"], None);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let text = stdout(&out);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "line,mode,count,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,residual_mm,reachable,det_sign,violations"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    for (line, pose) in [(2, poses[0]), (3, poses[1])] {
+        let mine: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == line.to_string()).collect();
+        let count: usize = mine[0][2].parse().unwrap();
+        assert_eq!(mine.len(), count);
+        assert!(count >= 2 && count % 2 == 0, "{count}");
+        let q = inverse_kinematics(&machine, &pose).unwrap().joints.to_mm();
+        for (k, r) in mine.iter().enumerate() {
+            assert_eq!(r[1], (k + 1).to_string());
+            let v: Vec<f64> = r[3..9].iter().map(|s| s.parse().unwrap()).collect();
+            let qk = inverse_kinematics(&machine, &Pose::from_mm_deg([v[0], v[1], v[2], v[3], v[4], v[5]]))
+                .unwrap()
+                .joints
+                .to_mm();
+            for j in 0..6 {
+                assert!((qk[j] - q[j]).abs() < 1e-8, "line {line} mode {}", k + 1);
+            }
+            assert!(r[11] == "1" || r[11] == "-1");
+        }
+        // The nearest to the guess (home) first: for home itself, home.
+        if line == 2 {
+            assert!(mine[0][3..9].iter().all(|s| s.parse::<f64>().unwrap().abs() < 1e-6));
+        }
+    }
+    let no_solution = rows.iter().find(|r| r[0] == "4").unwrap();
+    assert_eq!(no_solution[2], "0");
+    assert!(no_solution.join(",").contains("no real solution"));
+    let bad = rows.iter().find(|r| r[0] == "5").unwrap();
+    assert!(bad.join(",").contains("error"), "{bad:?}");
+    assert!(stderr(&out).contains("line 4") && stderr(&out).contains("line 5"));
+
+    // JSON lines: one object per input row, shaped as the single fk --all --json.
+    let out = trislide(&["fk", "--input", file.to_str().unwrap(), "--all", "--json"], None);
+    let objects: Vec<serde_json::Value> = stdout(&out)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(objects.len(), 4);
+    assert_eq!(objects[0]["line"], 2);
+    assert_eq!(
+        objects[0]["count"].as_u64().unwrap() as usize,
+        objects[0]["solutions"].as_array().unwrap().len()
+    );
+    assert!(objects[0]["odd_count_reason"].is_null());
+    assert_eq!(objects[2]["count"], 0);
+}
+
+/// A trajectory through the flat-platform singularity, FK in batch: the rows near it carry
+/// warnings (on standard error, and in the JSON lines), the rows far from it none.
+#[test]
+fn fk_batch_warns_near_a_singularity() {
+    let machine = Platform::paper_optimum();
+    let mut input = String::from("d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm\n");
+    let heights: Vec<f64> = (0..=40).map(|k| -0.40 - f64::from(k) * 0.005).collect();
+    for z in &heights {
+        let q = inverse_kinematics(&machine, &Pose::new(0.01, -0.005, *z, 0.02, -0.01, 0.05))
+            .unwrap()
+            .joints
+            .to_mm();
+        input.push_str(&q.map(|v| format!("{v:.17}")).join(","));
+        input.push('\n');
+    }
+    let file = temp_file("through-singularity.csv", &input);
+    let guess = "10,-5,-400,1.1459,-0.5730,2.8648";
+    let out = trislide(
+        &["fk", "--input", file.to_str().unwrap(), "--guess", guess, "--json"],
+        None,
+    );
+    let objects: Vec<serde_json::Value> = stdout(&out)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(objects.len(), heights.len());
+    for (o, z) in objects.iter().zip(&heights) {
+        let warned = o["warnings"].as_array().is_some_and(|w| !w.is_empty());
+        if *z > -0.52 {
+            assert!(!warned, "z {z}: {o}");
+        }
+        if (z + 0.55).abs() < 0.003 && o["error"].is_null() {
+            assert!(warned, "z {z}: {o}");
+        }
+    }
+    assert!(stderr(&out).contains("warning: near a singularity"), "{}", stderr(&out));
+}

@@ -643,9 +643,9 @@ fn resultant_polynomial(circles: &Circles) -> Option<[Real; 17]> {
 /// metres and radians over the pose components).
 ///
 /// # Errors
-/// [`Error::InvalidInput`] for a non-finite joint vector, when no real assembly exists (the
-/// legs cannot close the loop), and when the joint vector does not fix a finite set of
-/// poses (degenerate circles, such as three slideways on one line).
+/// [`Error::InvalidInput`] for a non-finite joint vector; [`Error::NoAssembly`] when no real
+/// assembly exists (the legs cannot close the loop), and when the joint vector does not fix a
+/// finite set of poses (degenerate circles, such as three slideways on one line).
 pub fn assembly_modes(
     platform: &Platform,
     joints: &JointVector,
@@ -654,8 +654,7 @@ pub fn assembly_modes(
     joints.ensure_finite("joints")?;
     let circles = Circles::new(platform, joints);
     let Some(coefficients) = resultant_polynomial(&circles) else {
-        return Err(Error::InvalidInput {
-            what: "joints".into(),
+        return Err(Error::NoAssembly {
             reason: "the side-length equations are dependent (the three joint circles are \
                      degenerate, e.g. coaxial): the joint vector does not fix the pose"
                 .into(),
@@ -714,9 +713,8 @@ pub fn assembly_modes(
         }
     }
     if found.is_empty() {
-        return Err(Error::InvalidInput {
-            what: "joints".into(),
-            reason: "no real assembly: the legs cannot hold a platform of this size".into(),
+        return Err(Error::NoAssembly {
+            reason: "no real solution: the legs cannot hold a platform of this size".into(),
         });
     }
     let mut modes = Vec::with_capacity(found.len());

@@ -28,6 +28,13 @@ pub enum Error {
         /// Why it is wrong.
         reason: String,
     },
+    /// The joint vector has no forward-kinematics solution at all, or not a finite set of
+    /// them (see [`crate::assembly_modes::assembly_modes`]).
+    #[error("no assembly: {reason}")]
+    NoAssembly {
+        /// Why, in words.
+        reason: String,
+    },
     /// The pose or joint vector is outside the machine's limits.
     #[error("unreachable: {}", format_violations(.violations))]
     Unreachable {

@@ -12,6 +12,7 @@ pub mod kinematics;
 pub mod math;
 pub mod pose;
 pub mod singularity;
+pub mod tracking;
 pub mod workspace;
 
 pub use error::{Error, Result};

@@ -180,7 +180,7 @@ fn no_real_solution_says_so() {
     // Legs of 10 mm cannot reach a platform 346 mm across from slideways 700 mm apart.
     let q = JointVector::from_array([0.135, 0.135, 0.135, 0.01, 0.01, 0.01]);
     let error = assembly_modes(&machine, &q, &Pose::HOME).unwrap_err().to_string();
-    assert!(error.contains("no real assembly"), "{error}");
+    assert!(error.contains("no real solution"), "{error}");
 }
 
 /// Flat in the slideways' plane, the platform is at a parallel singularity where it meets
