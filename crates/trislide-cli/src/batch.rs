@@ -370,9 +370,13 @@ pub fn ik_batch(
     if format == OutputFormat::Csv {
         writeln!(output, "{}", IK_OUTPUT_HEADER.join(","))?;
     }
-    let report = run_blocks(&mut reader, input_name, &mut output, |block| {
-        ik_block(platform, &columns, block, format, input_name)
-    }, diagnostics)?;
+    let report = run_blocks(
+        &mut reader,
+        input_name,
+        &mut output,
+        |block| ik_block(platform, &columns, block, format, input_name),
+        diagnostics,
+    )?;
     output.flush()?;
     Ok(report)
 }
@@ -518,7 +522,11 @@ fn fk_all_block(
                         out.push(b',');
                     }
                     push_float(out, m.residual * 1000.0, &mut buffer);
-                    out.extend_from_slice(if ik.is_reachable() { b",true," } else { b",false," });
+                    out.extend_from_slice(if ik.is_reachable() {
+                        b",true,"
+                    } else {
+                        b",false,"
+                    });
                     out.extend_from_slice(format!("{},", m.det_sign).as_bytes());
                     push_field(out, &violations_cell(&ik.violations));
                     out.push(b'\n');

@@ -42,7 +42,8 @@ pub enum Command {
     #[command(after_help = WORKSPACE_EXAMPLES)]
     Workspace(crate::workspace::WorkspaceArgs),
     /// Singularity analysis of a pose: distance to a singularity, its kind, and the motion
-    /// the platform would make uncontrolled (exit status 1 unless the pose is regular).
+    /// the platform would make uncontrolled (exit status 1 unless the pose is regular); or,
+    /// with --map/--output, that distance over a slice of poses.
     Singularity(SingularityArgs),
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = DESIGN_EXAMPLES)]
@@ -136,9 +137,53 @@ pub struct IkArgs {
 /// Options of `trislide singularity`.
 #[derive(Debug, Args)]
 pub struct SingularityArgs {
-    /// The pose X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative).
-    #[arg(value_name = "POSE", allow_hyphen_values = true)]
-    pub pose: String,
+    /// The pose X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative). Without it, --map and
+    /// --output map a slice instead.
+    #[arg(
+        value_name = "POSE",
+        allow_hyphen_values = true,
+        required_unless_present_any = ["map", "output"]
+    )]
+    pub pose: Option<String>,
+
+    /// Draw the distance to a singularity over a slice of poses (`.svg` or `.png`):
+    /// log-scaled from red (singular) to green, faded where the pose is unreachable.
+    #[arg(long, value_name = "FILE", conflicts_with = "pose")]
+    pub map: Option<PathBuf>,
+
+    /// Write the slice as CSV: x_mm,y_mm,z_mm,inverse_condition,determinant,reachable.
+    #[arg(long, short = 'o', value_name = "FILE", conflicts_with = "pose")]
+    pub output: Option<PathBuf>,
+
+    /// The slice's plane: xy, xz or yz.
+    #[arg(long, default_value = "xz", value_parser = ["xy", "xz", "yz"])]
+    pub plane: String,
+
+    /// The value of the third position axis (mm from home).
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        value_name = "MM"
+    )]
+    pub at: f64,
+
+    /// Platform orientation ROLL,PITCH,YAW of the slice, degrees.
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub orientation: String,
+
+    /// Range LO,HI of the first axis of the plane, mm (default ±400).
+    #[arg(long, allow_hyphen_values = true, value_name = "LO,HI")]
+    pub range1: Option<String>,
+
+    /// Range LO,HI of the second axis of the plane, mm (default ±400, and for z -800,300: down
+    /// through the slideways' plane).
+    #[arg(long, allow_hyphen_values = true, value_name = "LO,HI")]
+    pub range2: Option<String>,
+
+    /// Grid spacing of the slice, mm.
+    #[arg(long, default_value_t = 5.0, value_name = "MM")]
+    pub resolution: f64,
 
     /// Print one JSON object instead of text.
     #[arg(long)]

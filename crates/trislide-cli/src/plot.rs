@@ -112,10 +112,14 @@ pub struct Panel {
     pub x_label: String,
     /// Vertical axis label.
     pub y_label: String,
-    /// Cell centres and their value in [0, 1] (for the colour), in axis units.
+    /// Cell centres and their value in [0, 1] (for the colour; NaN draws the cell grey, for
+    /// "outside the workspace"), in axis units.
     pub cells: Vec<(f64, f64, f64)>,
     /// Cell size, axis units.
     pub cell: f64,
+    /// Per cell, whether it lies outside the region of interest (drawn faded); empty when
+    /// none does.
+    pub outside: Vec<bool>,
 }
 
 /// Panels of filled cells on a grid of `columns` columns.
@@ -190,9 +194,20 @@ where
             .draw(),
     )?;
     let h = panel.cell / 2.0;
-    drawing(chart.draw_series(panel.cells.iter().map(|&(u, v, t)| {
-        Rectangle::new([(u - h, v - h), (u + h, v + h)], green_to_red(t).filled())
-    })))?;
+    drawing(
+        chart.draw_series(panel.cells.iter().enumerate().map(|(k, &(u, v, t))| {
+            let mut colour = if t.is_nan() {
+                RGBColor(215, 215, 215)
+            } else {
+                green_to_red(t)
+            };
+            if panel.outside.get(k).copied().unwrap_or(false) {
+                let fade = |c: u8| (f64::from(c) * 0.35 + 255.0 * 0.65) as u8;
+                colour = RGBColor(fade(colour.0), fade(colour.1), fade(colour.2));
+            }
+            Rectangle::new([(u - h, v - h), (u + h, v + h)], colour.filled())
+        })),
+    )?;
     if panel.cells.is_empty() {
         drawing(area.draw_text(
             "no reachable point",

@@ -398,6 +398,7 @@ fn dexterity(platform: &Platform, args: &DexterityArgs) -> Result<u8> {
                 x_label: "x (mm)".into(),
                 y_label: "y (mm)".into(),
                 cell: args.resolution,
+                outside: Vec::new(),
                 cells: slice
                     .iter()
                     .map(|s| {
@@ -509,6 +510,7 @@ fn slices_figure(
             x_label: x.into(),
             y_label: y.into(),
             cell: h * 1e3,
+            outside: Vec::new(),
             cells: w
                 .points
                 .iter()
@@ -548,7 +550,7 @@ fn slices_figure(
     }
 }
 
-fn create(path: &Path) -> Result<BufWriter<File>> {
+pub(crate) fn create(path: &Path) -> Result<BufWriter<File>> {
     Ok(BufWriter::new(File::create(path).with_context(|| {
         format!("cannot create {}", path.display())
     })?))

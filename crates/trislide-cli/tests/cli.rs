@@ -608,15 +608,18 @@ fn fk_all_batch_lists_every_solution_of_every_row() {
         let mine: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == line.to_string()).collect();
         let count: usize = mine[0][2].parse().unwrap();
         assert_eq!(mine.len(), count);
-        assert!(count >= 2 && count % 2 == 0, "{count}");
+        assert!(count >= 2 && count.is_multiple_of(2), "{count}");
         let q = inverse_kinematics(&machine, &pose).unwrap().joints.to_mm();
         for (k, r) in mine.iter().enumerate() {
             assert_eq!(r[1], (k + 1).to_string());
             let v: Vec<f64> = r[3..9].iter().map(|s| s.parse().unwrap()).collect();
-            let qk = inverse_kinematics(&machine, &Pose::from_mm_deg([v[0], v[1], v[2], v[3], v[4], v[5]]))
-                .unwrap()
-                .joints
-                .to_mm();
+            let qk = inverse_kinematics(
+                &machine,
+                &Pose::from_mm_deg([v[0], v[1], v[2], v[3], v[4], v[5]]),
+            )
+            .unwrap()
+            .joints
+            .to_mm();
             for j in 0..6 {
                 assert!((qk[j] - q[j]).abs() < 1e-8, "line {line} mode {}", k + 1);
             }
@@ -624,7 +627,11 @@ fn fk_all_batch_lists_every_solution_of_every_row() {
         }
         // The nearest to the guess (home) first: for home itself, home.
         if line == 2 {
-            assert!(mine[0][3..9].iter().all(|s| s.parse::<f64>().unwrap().abs() < 1e-6));
+            assert!(
+                mine[0][3..9]
+                    .iter()
+                    .all(|s| s.parse::<f64>().unwrap().abs() < 1e-6)
+            );
         }
     }
     let no_solution = rows.iter().find(|r| r[0] == "4").unwrap();
@@ -635,7 +642,10 @@ fn fk_all_batch_lists_every_solution_of_every_row() {
     assert!(stderr(&out).contains("line 4") && stderr(&out).contains("line 5"));
 
     // JSON lines: one object per input row, shaped as the single fk --all --json.
-    let out = trislide(&["fk", "--input", file.to_str().unwrap(), "--all", "--json"], None);
+    let out = trislide(
+        &["fk", "--input", file.to_str().unwrap(), "--all", "--json"],
+        None,
+    );
     let objects: Vec<serde_json::Value> = stdout(&out)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -668,7 +678,14 @@ fn fk_batch_warns_near_a_singularity() {
     let file = temp_file("through-singularity.csv", &input);
     let guess = "10,-5,-400,1.1459,-0.5730,2.8648";
     let out = trislide(
-        &["fk", "--input", file.to_str().unwrap(), "--guess", guess, "--json"],
+        &[
+            "fk",
+            "--input",
+            file.to_str().unwrap(),
+            "--guess",
+            guess,
+            "--json",
+        ],
         None,
     );
     let objects: Vec<serde_json::Value> = stdout(&out)
@@ -685,5 +702,77 @@ fn fk_batch_warns_near_a_singularity() {
             assert!(warned, "z {z}: {o}");
         }
     }
-    assert!(stderr(&out).contains("warning: near a singularity"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("warning: near a singularity"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+/// `trislide singularity --map/--output`: a slice through the flat-platform singularity; the
+/// CSV agrees with the library, the least value lies on the singular row, the picture is
+/// written, bad slices are errors naming the flag.
+#[test]
+fn singularity_map_over_a_slice() {
+    let dir = std::env::temp_dir().join(format!("trislide-cli-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("map.csv");
+    let svg = dir.join("map.svg");
+    let out = trislide(
+        &[
+            "singularity",
+            "--plane",
+            "xz",
+            "--range1",
+            "-100,100",
+            "--range2",
+            "-700,100",
+            "--resolution",
+            "25",
+            "--output",
+            csv.to_str().unwrap(),
+            "--map",
+            svg.to_str().unwrap(),
+            "--json",
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["points"], 9 * 33);
+    assert!(
+        (v["least"]["z_mm"].as_f64().unwrap() + 550.0).abs() < 1e-9,
+        "{v}"
+    );
+    assert!(v["least"]["inverse_condition"].as_f64().unwrap() < 1e-9);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "x_mm,y_mm,z_mm,inverse_condition,determinant,reachable"
+    );
+    let machine = Platform::paper_optimum();
+    let mut rows = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let p: Vec<f64> = f[..5].iter().map(|s| s.parse().unwrap()).collect();
+        let pose = Pose::from_mm_deg([p[0], p[1], p[2], 0.0, 0.0, 0.0]);
+        let s = trislide::singularity::singularity(&machine, &pose).unwrap();
+        assert!((s.inverse_condition - p[3]).abs() < 1e-12);
+        assert_eq!(f[5] == "true", trislide::is_reachable(&machine, &pose));
+        rows += 1;
+    }
+    assert_eq!(rows, 9 * 33);
+    for bad in [
+        vec!["singularity", "--map", "x.svg", "--range1", "5,1"],
+        vec!["singularity", "--map", "x.svg", "--resolution", "0"],
+        vec!["singularity", "--map", "x.svg", "--resolution", "0.001"],
+        vec!["singularity", "--map", "x.svg", "--plane", "xw"],
+        vec!["singularity"],
+    ] {
+        let out = trislide(&bad, None);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", stderr(&out));
+        assert!(!stderr(&out).is_empty());
+    }
 }

@@ -134,7 +134,6 @@ impl Circles {
         }
         m
     }
-
 }
 
 fn poly(c: &[Real], t: C) -> C {
@@ -215,20 +214,20 @@ fn determinant(a: &mut [[C; 6]; 6]) -> C {
         let head = a[k][k];
         det *= head;
         let inverse = head.conj() * head.norm_sqr().recip();
-        for row in k + 1..6 {
-            let factor = a[row][k] * inverse;
+        let (top, rest) = a.split_at_mut(k + 1);
+        let pivot_row = &top[k];
+        for row in rest.iter_mut() {
+            let factor = row[k] * inverse;
             if factor.re == 0.0 && factor.im == 0.0 {
                 continue;
             }
-            for col in k + 1..6 {
-                let v = a[k][col];
-                a[row][col] -= factor * v;
+            for (target, v) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                *target -= factor * v;
             }
         }
     }
     det
 }
-
 
 /// A real polynomial prepared for evaluating `p`, `p'` and the rounding bound
 /// `Σ |c_k| |z|^k` at complex points quickly: split into even and odd parts,
@@ -288,9 +287,8 @@ impl Evaluator {
             bound[1] = bound[1] * r2 + m[1];
         }
         let k0 = self.coefficients[0];
-        let value = |lane: usize| {
-            C::new(b1[lane] * w.re + k0[lane] + t * b2[lane], b1[lane] * w.im)
-        };
+        let value =
+            |lane: usize| C::new(b1[lane] * w.re + k0[lane] + t * b2[lane], b1[lane] * w.im);
         let (a, b, da, db) = (value(0), value(1), value(2), value(3));
         let m0 = self.magnitudes[0];
         let bound = (bound[0] * r2 + m0[0]) + r2.sqrt() * (bound[1] * r2 + m0[1]);
@@ -442,8 +440,8 @@ fn real_roots(c: &[Real]) -> Vec<Real> {
     cluster.sort_by(Real::total_cmp);
     let mut start = 0;
     for k in 1..=cluster.len() {
-        let gap = k == cluster.len()
-            || cluster[k] - cluster[k - 1] > 5e-2 * (1.0 + cluster[k].abs());
+        let gap =
+            k == cluster.len() || cluster[k] - cluster[k - 1] > 5e-2 * (1.0 + cluster[k].abs());
         if gap {
             if k - start >= 2 {
                 roots.push(cluster[start..k].iter().sum::<Real>() / (k - start) as Real);
@@ -699,8 +697,7 @@ pub fn assembly_modes(
                 if residual > 1e-12 {
                     // Rounding in the angles: one Newton solve on the six constraints.
                     let options = FkOptions::default();
-                    let Ok(fk) = forward_kinematics_with(platform, joints, &pose, &options)
-                    else {
+                    let Ok(fk) = forward_kinematics_with(platform, joints, &pose, &options) else {
                         continue;
                     };
                     pose = fk.pose;
@@ -783,7 +780,7 @@ impl std::fmt::Display for OddCount {
 /// Only from [`crate::singularity::singularity`] (non-finite poses cannot come from
 /// [`assembly_modes`]).
 pub fn odd_count_reason(platform: &Platform, modes: &[AssemblyMode]) -> Result<Option<OddCount>> {
-    if modes.len() % 2 == 0 {
+    if modes.len().is_multiple_of(2) {
         return Ok(None);
     }
     let mut worst: Option<(usize, Real)> = None;

@@ -151,7 +151,11 @@ fn norm1(m: &Matrix6) -> Real {
 
 fn inverse_condition_of(j: &Matrix6, inverse: &Matrix6) -> Real {
     let k = norm1(j) * norm1(inverse);
-    if k.is_finite() && k > 0.0 { 1.0 / k } else { 0.0 }
+    if k.is_finite() && k > 0.0 {
+        1.0 / k
+    } else {
+        0.0
+    }
 }
 
 /// `1 / (‖J‖₁ ‖J⁻¹‖₁)` of a (scaled) Jacobian: 0 when singular, at most 1. A cheap stand-in
@@ -216,7 +220,10 @@ impl<'a> Tracker<'a> {
         let det_sign: i8 = if lu.determinant() >= 0.0 { 1 } else { -1 };
         let inverse = lu.try_inverse();
         let inverse_condition = inverse.as_ref().map_or(0.0, |inverse| {
-            inverse_condition_of(&scaled(self.platform, &j), &unscaled_inverse(self.platform, inverse))
+            inverse_condition_of(
+                &scaled(self.platform, &j),
+                &unscaled_inverse(self.platform, inverse),
+            )
         });
         let mut warnings = Vec::new();
         if let Some(previous) = &self.previous {
@@ -235,17 +242,12 @@ impl<'a> Tracker<'a> {
                 // R_b R_aᵀ (small), in {B}.
                 let relative = b.rotation() * a.rotation().transpose();
                 let angle = nalgebra::Rotation3::from_matrix_unchecked(relative).scaled_axis();
-                let actual = Vector6::new(
-                    b.x - a.x,
-                    b.y - a.y,
-                    b.z - a.z,
-                    angle.x,
-                    angle.y,
-                    angle.z,
-                );
+                let actual =
+                    Vector6::new(b.x - a.x, b.y - a.y, b.z - a.z, angle.x, angle.y, angle.z);
                 let size = |v: &Vector6| {
-                    (v.fixed_rows::<3>(0).norm_squared() + (v.fixed_rows::<3>(3) * r).norm_squared())
-                        .sqrt()
+                    (v.fixed_rows::<3>(0).norm_squared()
+                        + (v.fixed_rows::<3>(3) * r).norm_squared())
+                    .sqrt()
                 };
                 let off = size(&(actual - predicted));
                 let predicted_size = size(&predicted);

@@ -170,7 +170,9 @@ fn coaxial_circles_are_an_error_that_says_why() {
     };
     let machine = Platform::from_explicit("coaxial", geometry, Default::default()).unwrap();
     let q = joint_vector(&machine, &Pose::HOME).unwrap();
-    let error = assembly_modes(&machine, &q, &Pose::HOME).unwrap_err().to_string();
+    let error = assembly_modes(&machine, &q, &Pose::HOME)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("does not fix the pose"), "{error}");
 }
 
@@ -179,7 +181,9 @@ fn no_real_solution_says_so() {
     let machine = Platform::paper_optimum();
     // Legs of 10 mm cannot reach a platform 346 mm across from slideways 700 mm apart.
     let q = JointVector::from_array([0.135, 0.135, 0.135, 0.01, 0.01, 0.01]);
-    let error = assembly_modes(&machine, &q, &Pose::HOME).unwrap_err().to_string();
+    let error = assembly_modes(&machine, &q, &Pose::HOME)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("no real solution"), "{error}");
 }
 

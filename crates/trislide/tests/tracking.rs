@@ -30,7 +30,11 @@ fn a_smooth_trajectory_is_followed_without_warnings() {
         let q = joint_vector(&machine, &pose).unwrap();
         let tracked = tracker.step(&q).unwrap();
         assert!(same(&tracked.fk.pose, &pose), "sample {k}");
-        assert!(tracked.warnings.is_empty(), "sample {k}: {:?}", tracked.warnings);
+        assert!(
+            tracked.warnings.is_empty(),
+            "sample {k}: {:?}",
+            tracked.warnings
+        );
         assert_eq!(tracked.det_sign, -1, "sample {k}: the branch of home");
     }
 }
@@ -78,22 +82,35 @@ fn passing_a_singularity_is_never_silent() {
         if on_truth && !now_on_truth {
             // Parting from the true motion happens only where a warning was just given.
             assert!(
-                !tracked.warnings.is_empty() || warned_near.last().is_some_and(|z| (z - pose.z).abs() < 0.005),
+                !tracked.warnings.is_empty()
+                    || warned_near
+                        .last()
+                        .is_some_and(|z| (z - pose.z).abs() < 0.005),
                 "sample {k} (z {}): parted from the true motion silently",
                 pose.z
             );
         }
         if pose.z > -0.52 {
             assert!(now_on_truth, "sample {k} far from the singularity");
-            assert!(tracked.warnings.is_empty(), "sample {k}: {:?}", tracked.warnings);
+            assert!(
+                tracked.warnings.is_empty(),
+                "sample {k}: {:?}",
+                tracked.warnings
+            );
         }
         on_truth = now_on_truth;
     }
     // The warnings come where the singularity is (z = -0.55 at zero tilt; these small tilts
     // move it by a few mm).
     assert!(!warned_near.is_empty());
-    assert!(warned_near.iter().all(|z| (z + 0.55).abs() < 0.03), "{warned_near:?}");
-    assert!(warned_near.iter().any(|z| (z + 0.55).abs() < 0.005), "{warned_near:?}");
+    assert!(
+        warned_near.iter().all(|z| (z + 0.55).abs() < 0.03),
+        "{warned_near:?}"
+    );
+    assert!(
+        warned_near.iter().any(|z| (z + 0.55).abs() < 0.005),
+        "{warned_near:?}"
+    );
 }
 
 /// The tracker's inverse condition number is the 1-norm one of the scaled Jacobian, and the
@@ -113,10 +130,17 @@ fn inverse_condition_agrees_with_its_definitions() {
         let mut tracker = Tracker::new(&machine, pose, TrackOptions::default());
         let tracked = tracker.step(&q).unwrap();
         let j = trislide::jacobian(&machine, &pose).unwrap();
-        let scaled = nalgebra::Matrix6::from_fn(|row, c| if c < 3 { j[(row, c)] } else { j[(row, c)] / r });
+        let scaled =
+            nalgebra::Matrix6::from_fn(|row, c| if c < 3 { j[(row, c)] } else { j[(row, c)] / r });
         let direct = inverse_condition_1(&scaled);
-        assert!((tracked.inverse_condition - direct).abs() < 1e-12 * direct, "{pose:?}");
+        assert!(
+            (tracked.inverse_condition - direct).abs() < 1e-12 * direct,
+            "{pose:?}"
+        );
         let two = singularity(&machine, &pose).unwrap().inverse_condition;
-        assert!(direct <= two * 1.000_001 * 6.0 && direct >= two / 6.0 / 1.000_001, "{direct} vs {two}");
+        assert!(
+            direct <= two * 1.000_001 * 6.0 && direct >= two / 6.0 / 1.000_001,
+            "{direct} vs {two}"
+        );
     }
 }
