@@ -1,7 +1,8 @@
 //! Inverse and forward kinematics speed on the default machine (seeded, reproducible).
 //!
 //! Issue targets: IK at most 100 ns per pose; FK at most 2 µs warm-started from the previous
-//! pose of a smooth trajectory, 5 µs from home.
+//! pose of a smooth trajectory, 5 µs from home; every assembly mode at most 50 µs per joint
+//! vector. The tracked trajectory (FK plus the branch checks) has no target of its own.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -115,6 +116,18 @@ fn bench_fk(c: &mut Criterion) {
                     )
                     .ok(),
                 );
+            }
+        });
+    });
+    group.bench_function("tracked_1khz_trajectory_1999_steps", |b| {
+        b.iter(|| {
+            let mut tracker = trislide::tracking::Tracker::new(
+                &machine,
+                trajectory[0],
+                trislide::tracking::TrackOptions::default(),
+            );
+            for q in &trajectory_joints[1..] {
+                black_box(tracker.step(black_box(q)).ok());
             }
         });
     });

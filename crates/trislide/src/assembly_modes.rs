@@ -432,19 +432,25 @@ fn real_roots(c: &[Real]) -> Vec<Real> {
     // A root of multiplicity m (the platform at a singularity, where m modes meet) is smeared
     // by rounding into a cluster of radius ~ε^(1/m) whose mean is far more exact than any
     // member: add the mean of each cluster of near-real roots as a further candidate.
-    let mut cluster: Vec<Real> = all
+    // (Simple real roots come out with imaginary parts at rounding level, so only a cluster
+    // with a visibly complex member counts.)
+    let mut cluster: Vec<C> = all
         .iter()
-        .filter(|z| near_real(z, 5e-2))
-        .map(|z| z.re)
+        .copied()
+        .filter(|z| near_real(&z, 5e-2))
         .collect();
-    cluster.sort_by(Real::total_cmp);
+    cluster.sort_by(|a, b| a.re.total_cmp(&b.re));
     let mut start = 0;
     for k in 1..=cluster.len() {
-        let gap =
-            k == cluster.len() || cluster[k] - cluster[k - 1] > 5e-2 * (1.0 + cluster[k].abs());
+        let gap = k == cluster.len()
+            || cluster[k].re - cluster[k - 1].re > 5e-2 * (1.0 + cluster[k].re.abs());
         if gap {
-            if k - start >= 2 {
-                roots.push(cluster[start..k].iter().sum::<Real>() / (k - start) as Real);
+            let members = &cluster[start..k];
+            let smeared = members
+                .iter()
+                .any(|z| z.im.abs() > 1e-8 * (1.0 + z.re.abs()));
+            if members.len() >= 2 && smeared {
+                roots.push(members.iter().map(|z| z.re).sum::<Real>() / members.len() as Real);
             }
             start = k;
         }
