@@ -4,12 +4,14 @@
 pub mod arrays;
 pub mod assembly_modes;
 pub mod design;
+pub mod dynamics;
 pub mod error;
 pub mod forward_kinematics;
 pub mod geometry;
 pub mod jacobian;
 pub mod kinematics;
 pub mod math;
+pub mod motion;
 pub mod pose;
 pub mod singularity;
 pub mod tracking;

@@ -1,0 +1,864 @@
+//! Inverse dynamics (SPEC.md "Dynamics"; paper Section IV, eqs. 24-45): the efforts of the
+//! three linear motors and the three leg motors, and the joint reactions, for a motion of the
+//! platform; two independent formulations that must agree; the mechanism's energy.
+//!
+//! Bodies (all SI, frames as in SPEC.md):
+//! - the **platform**: mass `m_p`, centre of mass `c_p` in `{P}`, inertia `I_p` about it in
+//!   `{P}`;
+//! - **carriage** `i`: mass `m_c`, translating along `u_i`;
+//! - **leg housing** `i`: mass `m_h`, turning about `u_i` through `b_i` by the tilt `θ_i`,
+//!   centre of mass at `b_i + c_h w_i`, principal inertia `(axial, transverse)` about it;
+//! - **leg rod** `i`: mass `m_r`, turning with the housing and sliding along `w_i`, centre of
+//!   mass at `P_i - c_r w_i`, principal inertia likewise.
+//!
+//! Efforts: `F_slide_i` along `u_i` on carriage `i`, `F_leg_i` along `w_i` on rod `i` (positive
+//! pushing the platform away from the base), each plus its friction (viscous `c q̇` and
+//! Coulomb `F_c sign q̇`, which the actuator must overcome).
+//!
+//! [`inverse_dynamics`] is the Newton-Euler route of the paper, generalised to these bodies:
+//! the moment balance of each leg about its revolute axis (eq. 30) fixes the spherical joint
+//! force's component along the leg's tilt direction `t_i = u_i × w_i` (eq. 36); the platform's
+//! six equations (eqs. 40-42, the matrix `D` of eq. 43) fix the other two components of the
+//! three joint forces; projecting the carriage's and the rod's equations on their actuator
+//! axes gives the efforts (eqs. 44-45). [`inverse_dynamics_virtual_work`] is independent: it
+//! never forms a reaction force, but equates the virtual power of the actuators,
+//! `τ · J δν`, to that of every body's inertia and weight for the six unit twists `δν`, with
+//! each body's velocity map written on its own and its accelerations obtained by forward-mode
+//! automatic differentiation (dual numbers) of that map along the motion.
+
+use crate::error::{Error, Result};
+use crate::geometry::Platform;
+use crate::jacobian::{Twist, euler_rate_matrix_platform};
+use crate::kinematics::Placement;
+use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6};
+use crate::pose::{JointVector, Pose};
+
+/// Standard gravity, m/s².
+pub const STANDARD_GRAVITY: Real = 9.806_65;
+
+/// Mass properties of the moving bodies (SI; see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// Platform (with its payload) mass, kg.
+    pub platform_mass: Real,
+    /// Platform centre of mass in `{P}`, m.
+    pub platform_com: Vector3,
+    /// Platform inertia about its centre of mass, in `{P}`, kg·m² (symmetric).
+    pub platform_inertia: Matrix3,
+    /// Mass of each carriage, kg.
+    pub carriage_mass: Real,
+    /// Mass of each leg housing, kg.
+    pub housing_mass: Real,
+    /// Housing centre of mass: distance from the revolute axis along the leg, m.
+    pub housing_com: Real,
+    /// Housing principal inertia `[axial, transverse]` about its centre of mass, kg·m².
+    pub housing_inertia: [Real; 2],
+    /// Mass of each leg rod, kg.
+    pub rod_mass: Real,
+    /// Rod centre of mass: distance from the spherical joint back along the leg, m.
+    pub rod_com: Real,
+    /// Rod principal inertia `[axial, transverse]` about its centre of mass, kg·m².
+    pub rod_inertia: [Real; 2],
+    /// Gravitational acceleration, m/s², along `-z` of `{B}`.
+    pub gravity: Real,
+}
+
+impl MassProperties {
+    /// Checks that every value is finite, masses and inertias are not negative, the platform
+    /// inertia is symmetric positive semi-definite and the triangle inequality holds for it.
+    ///
+    /// # Errors
+    /// [`Error::InvalidPlatform`] naming the `mass.` key at fault.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |key: &str, reason: &str| Error::InvalidPlatform {
+            field: format!("mass.{key}"),
+            reason: reason.to_owned(),
+        };
+        let scalars = [
+            ("platform_kg", self.platform_mass),
+            ("carriage_kg", self.carriage_mass),
+            ("housing_kg", self.housing_mass),
+            ("rod_kg", self.rod_mass),
+            ("housing_inertia_kgm2", self.housing_inertia[0]),
+            ("housing_inertia_kgm2", self.housing_inertia[1]),
+            ("rod_inertia_kgm2", self.rod_inertia[0]),
+            ("rod_inertia_kgm2", self.rod_inertia[1]),
+        ];
+        for (key, v) in scalars {
+            if !v.is_finite() || v < 0.0 {
+                return Err(bad(key, "must be a finite number, zero or more"));
+            }
+        }
+        for (key, v) in [
+            ("housing_com_mm", self.housing_com),
+            ("rod_com_mm", self.rod_com),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(key, "must be a finite number"));
+            }
+        }
+        if !self.platform_com.iter().all(|v| v.is_finite()) {
+            return Err(bad("platform_com_mm", "must be three finite numbers"));
+        }
+        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
+            return Err(bad("gravity_mps2", "must be a finite number, zero or more"));
+        }
+        let i = &self.platform_inertia;
+        if !i.iter().all(|v| v.is_finite()) || (i - i.transpose()).amax() > 1e-12 * i.amax() {
+            return Err(bad("platform_inertia_kgm2", "must be finite and symmetric"));
+        }
+        let eigen = i.symmetric_eigenvalues();
+        let (a, b, c) = (eigen[0], eigen[1], eigen[2]);
+        let tol = 1e-12 * i.amax().max(1e-300);
+        if eigen.iter().any(|&e| e < -tol) || a + b < c - tol || b + c < a - tol || a + c < b - tol
+        {
+            return Err(bad(
+                "platform_inertia_kgm2",
+                "is not the inertia of a body: its principal moments must be positive and each \
+                 at most the sum of the other two",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The paper's simplified model: a massless rod (the link is one body whose centre of mass
+    /// stays at a fixed distance from the revolute axis).
+    #[must_use]
+    pub fn with_massless_rods(mut self) -> Self {
+        self.rod_mass = 0.0;
+        self.rod_inertia = [0.0; 2];
+        self
+    }
+}
+
+/// Friction of one kind of actuator: `F = viscous · q̇ + coulomb · sign(q̇)` opposing motion.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ActuatorFriction {
+    /// Viscous coefficient, N·s/m.
+    pub viscous: Real,
+    /// Coulomb friction force, N.
+    pub coulomb: Real,
+}
+
+impl ActuatorFriction {
+    /// The force (N) the actuator spends on friction at speed `rate` (m/s).
+    #[must_use]
+    pub fn force(&self, rate: Real) -> Real {
+        let sign = if rate > 0.0 {
+            1.0
+        } else if rate < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        self.viscous * rate + self.coulomb * sign
+    }
+}
+
+/// Friction of the linear motors and of the legs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Friction {
+    /// The linear motors (carriages).
+    pub slide: ActuatorFriction,
+    /// The legs.
+    pub leg: ActuatorFriction,
+}
+
+/// The ratings of one kind of actuator (SI). A value of `f64::INFINITY` means "not rated".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rating {
+    /// Peak force, N.
+    pub peak_force: Real,
+    /// Continuous (RMS) force, N.
+    pub continuous_force: Real,
+    /// Largest speed, m/s.
+    pub max_speed: Real,
+    /// Largest acceleration, m/s².
+    pub max_acceleration: Real,
+}
+
+impl Default for Rating {
+    fn default() -> Self {
+        Self {
+            peak_force: Real::INFINITY,
+            continuous_force: Real::INFINITY,
+            max_speed: Real::INFINITY,
+            max_acceleration: Real::INFINITY,
+        }
+    }
+}
+
+/// Ratings of the linear motors and of the legs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ActuatorRatings {
+    /// The linear motors.
+    pub slide: Rating,
+    /// The legs.
+    pub leg: Rating,
+}
+
+/// Everything the dynamics needs beyond the geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicModel {
+    /// Mass properties.
+    pub mass: MassProperties,
+    /// Friction (zero by default).
+    pub friction: Friction,
+}
+
+/// The platform's motion at one instant: pose, twist and its time derivative.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionState {
+    /// The pose (home-relative).
+    pub pose: Pose,
+    /// Velocity of the platform origin (m/s) and angular velocity (rad/s), in `{B}`.
+    pub twist: Twist,
+    /// Their time derivatives: acceleration of the platform origin (m/s²) and angular
+    /// acceleration (rad/s²), in `{B}`.
+    pub acceleration: Twist,
+}
+
+impl MotionState {
+    /// At rest at a pose.
+    #[must_use]
+    pub fn at_rest(pose: Pose) -> Self {
+        let zero = Twist {
+            linear: Vector3::zeros(),
+            angular: Vector3::zeros(),
+        };
+        Self {
+            pose,
+            twist: zero,
+            acceleration: zero,
+        }
+    }
+
+    /// From the pose and its component rates and accelerations (`[ẋ, ẏ, ż, roll̇, pitcḣ,
+    /// yaẇ]`, m/s and rad/s; likewise the second derivatives): the angular velocity by paper
+    /// eq. 13 in `{B}`, `ω = ψ̇ z + θ̇ Rz y + φ̇ Rz Ry x`, and its derivative
+    /// `α = ψ̈ z + θ̈ Rz y + φ̈ Rz Ry x + ψ̇ z × θ̇ Rz y + (ψ̇ z + θ̇ Rz y) × φ̇ Rz Ry x`.
+    #[must_use]
+    pub fn from_pose_derivatives(pose: Pose, rates: &[Real; 6], accelerations: &[Real; 6]) -> Self {
+        let (roll_rate, pitch_rate, yaw_rate) = (rates[3], rates[4], rates[5]);
+        let (sy, cy) = pose.yaw.sin_cos();
+        let (sp, cp) = pose.pitch.sin_cos();
+        let z = Vector3::z();
+        let y1 = Vector3::new(-sy, cy, 0.0); // Rz ŷ
+        let x2 = Vector3::new(cy * cp, sy * cp, -sp); // Rz Ry x̂
+        let frame = yaw_rate * z + pitch_rate * y1;
+        let omega = frame + roll_rate * x2;
+        let alpha = accelerations[5] * z
+            + accelerations[4] * y1
+            + accelerations[3] * x2
+            + (yaw_rate * z).cross(&(pitch_rate * y1))
+            + frame.cross(&(roll_rate * x2));
+        Self {
+            pose,
+            twist: Twist {
+                linear: Vector3::new(rates[0], rates[1], rates[2]),
+                angular: omega,
+            },
+            acceleration: Twist {
+                linear: Vector3::new(accelerations[0], accelerations[1], accelerations[2]),
+                angular: alpha,
+            },
+        }
+    }
+}
+
+/// The Euler-angle rates of an angular velocity in `{B}` (inverse of paper eq. 13), `None` at
+/// pitch ±90°.
+#[must_use]
+pub fn euler_rates(pose: &Pose, omega: &Vector3) -> Option<Vector3> {
+    let e = euler_rate_matrix_platform(pose.roll, pose.pitch);
+    e.try_inverse()
+        .map(|inverse| inverse * (pose.rotation().transpose() * omega))
+}
+
+/// The state of one leg in a motion (SI, `{B}`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegMotion {
+    /// Carriage coordinate `d_i`, its rate and acceleration.
+    pub slide: [Real; 3],
+    /// Leg length `l_i`, its rate and acceleration.
+    pub length: [Real; 3],
+    /// Tilt rate `θ̇_i` and acceleration `θ̈_i` about `u_i`.
+    pub tilt_rate: [Real; 2],
+    /// Slideway direction `u_i`.
+    pub u: Vector3,
+    /// Leg axis `w_i` (from the revolute axis to the spherical joint).
+    pub w: Vector3,
+    /// Tilt direction `t_i = u_i × w_i = dw_i/dθ_i`.
+    pub t: Vector3,
+    /// The revolute axis point `b_i`.
+    pub b: Vector3,
+    /// The spherical joint `P_i`.
+    pub joint: Vector3,
+}
+
+/// The legs' positions, rates and accelerations for a platform motion: with
+/// `P_i - b_i = l_i w_i`, `P̈ = d̈ u + l̈ w + 2 l̇ θ̇ t + l θ̈ t - l θ̇² w`.
+///
+/// # Errors
+/// [`Error::InvalidInput`] for a non-finite state; [`Error::Singular`] for a leg of zero
+/// length (a serial singularity: its direction is lost).
+pub fn leg_motions(platform: &Platform, state: &MotionState) -> Result<[LegMotion; 3]> {
+    state.pose.ensure_finite("pose")?;
+    let finite = |v: &Vector3| v.iter().all(|x| x.is_finite());
+    if !(finite(&state.twist.linear)
+        && finite(&state.twist.angular)
+        && finite(&state.acceleration.linear)
+        && finite(&state.acceleration.angular))
+    {
+        return Err(Error::InvalidInput {
+            what: "motion".into(),
+            reason: "a rate or acceleration is not a finite number".into(),
+        });
+    }
+    let placement = Placement::from_pose(&state.pose, platform.home_height());
+    let (v, omega) = (state.twist.linear, state.twist.angular);
+    let (a, alpha) = (state.acceleration.linear, state.acceleration.angular);
+    let mut out = [LegMotion {
+        slide: [0.0; 3],
+        length: [0.0; 3],
+        tilt_rate: [0.0; 2],
+        u: Vector3::zeros(),
+        w: Vector3::zeros(),
+        t: Vector3::zeros(),
+        b: Vector3::zeros(),
+        joint: Vector3::zeros(),
+    }; 3];
+    for (i, s) in platform.slideways().iter().enumerate() {
+        let arm = placement.rotation * platform.platform_joints()[i];
+        let joint = placement.origin + arm;
+        let joint_rate = v + omega.cross(&arm);
+        let joint_accel = a + alpha.cross(&arm) + omega.cross(&omega.cross(&arm));
+        let u = s.direction;
+        let d = (joint - s.start).dot(&u);
+        let b = s.start + u * d;
+        let leg = joint - b;
+        let l = leg.norm();
+        if !(l > 1e-12) {
+            return Err(Error::Singular {
+                condition: Real::INFINITY,
+            });
+        }
+        let w = leg / l;
+        let t = u.cross(&w);
+        let (d_rate, l_rate, tilt_rate) = (
+            u.dot(&joint_rate),
+            w.dot(&joint_rate),
+            t.dot(&joint_rate) / l,
+        );
+        let d_accel = u.dot(&joint_accel);
+        let l_accel = w.dot(&joint_accel) + l * tilt_rate * tilt_rate;
+        let tilt_accel = (t.dot(&joint_accel) - 2.0 * l_rate * tilt_rate) / l;
+        out[i] = LegMotion {
+            slide: [d, d_rate, d_accel],
+            length: [l, l_rate, l_accel],
+            tilt_rate: [tilt_rate, tilt_accel],
+            u,
+            w,
+            t,
+            b,
+            joint,
+        };
+    }
+    Ok(out)
+}
+
+/// The actuator efforts and joint reactions of a motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InverseDynamics {
+    /// Joint positions `q` (m).
+    pub joints: JointVector,
+    /// Joint rates `q̇` (m/s).
+    pub rates: JointVector,
+    /// Joint accelerations `q̈` (m/s²).
+    pub accelerations: JointVector,
+    /// Linear motor forces `F_slide_i` along `u_i`, N (friction included).
+    pub slide: [Real; 3],
+    /// Leg forces `F_leg_i` along `w_i`, N (friction included).
+    pub leg: [Real; 3],
+    /// Force of leg `i` on the platform at the spherical joint, N, `{B}`.
+    pub spherical: [Vector3; 3],
+    /// Force of carriage `i` on its leg at the revolute joint, N, `{B}`.
+    pub revolute_force: [Vector3; 3],
+    /// Moment of carriage `i` on its leg about `b_i`, N·m, `{B}` (normal to `u_i`: the joint
+    /// carries no moment about its axis).
+    pub revolute_moment: [Vector3; 3],
+}
+
+impl InverseDynamics {
+    /// The efforts as one vector `(F_slide_1..3, F_leg_1..3)`, N.
+    #[must_use]
+    pub fn efforts(&self) -> [Real; 6] {
+        [
+            self.slide[0],
+            self.slide[1],
+            self.slide[2],
+            self.leg[0],
+            self.leg[1],
+            self.leg[2],
+        ]
+    }
+
+    /// Total actuator power `Σ F q̇`, W.
+    #[must_use]
+    pub fn power(&self) -> Real {
+        let q = self.rates.to_array();
+        self.efforts().iter().zip(q).map(|(f, r)| f * r).sum()
+    }
+}
+
+fn gravity_vector(mass: &MassProperties) -> Vector3 {
+    Vector3::new(0.0, 0.0, -mass.gravity)
+}
+
+/// Inverse dynamics by Newton-Euler (see the module docs; paper eqs. 24-45 generalised).
+///
+/// # Errors
+/// [`Error::InvalidInput`] for a non-finite state; [`Error::Singular`] at a parallel
+/// singularity (the platform equations of eq. 43 cannot be solved) or a zero-length leg.
+pub fn inverse_dynamics(
+    platform: &Platform,
+    model: &DynamicModel,
+    state: &MotionState,
+) -> Result<InverseDynamics> {
+    let legs = leg_motions(platform, state)?;
+    let m = &model.mass;
+    let g = gravity_vector(m);
+    let rotation = state.pose.rotation();
+    let origin = state.pose.origin(platform.home_height());
+    let com = origin + rotation * m.platform_com;
+    let (omega, alpha) = (state.twist.angular, state.acceleration.angular);
+    let inertia = rotation * m.platform_inertia * rotation.transpose();
+    // Platform centre-of-mass acceleration: a + α × r + ω × (ω × r), r = R c_p.
+    let r = com - origin;
+    let com_accel = state.acceleration.linear + alpha.cross(&r) + omega.cross(&omega.cross(&r));
+
+    // Each leg (housing + rod): bodies at distances c from b along w.
+    let mut tangential = [0.0; 3];
+    let mut body_accel = [[Vector3::zeros(); 2]; 3];
+    for (i, leg) in legs.iter().enumerate() {
+        let [_, _, d_accel] = leg.slide;
+        let [l, l_rate, l_accel] = leg.length;
+        let [tilt_rate, tilt_accel] = leg.tilt_rate;
+        let (u, w, t) = (leg.u, leg.w, leg.t);
+        let s = l - m.rod_com;
+        let housing = u * d_accel + (t * tilt_accel - w * (tilt_rate * tilt_rate)) * m.housing_com;
+        let rod = u * d_accel
+            + w * l_accel
+            + t * (2.0 * l_rate * tilt_rate)
+            + (t * tilt_accel - w * (tilt_rate * tilt_rate)) * s;
+        body_accel[i] = [housing, rod];
+        // Moment about the revolute axis u through b (eq. 30): the joint carries none.
+        // u · [l w × (−F_p) + Σ c w × m g] = u · Σ [I α + ω × I ω + c w × m a], with
+        // ω = θ̇ u, α = θ̈ u and I ω ∥ u (u is a transverse principal axis).
+        let bodies = [
+            (m.housing_mass, m.housing_com, m.housing_inertia[1], housing),
+            (m.rod_mass, s, m.rod_inertia[1], rod),
+        ];
+        let mut moment = 0.0;
+        for (mass, c, transverse, accel) in bodies {
+            let arm = w * c;
+            moment += transverse * tilt_accel + u.dot(&arm.cross(&(accel * mass)))
+                - u.dot(&arm.cross(&(g * mass)));
+        }
+        // u · (l w × (−F)) = −l t · F.
+        tangential[i] = -moment / l;
+    }
+
+    // The platform (eqs. 40-43): F_p,i = f_t t + α_i u + β_i w; six equations in (α_i, β_i).
+    let mut matrix = Matrix6::zeros();
+    let mut force = (com_accel - g) * m.platform_mass;
+    let mut torque = inertia * alpha + omega.cross(&(inertia * omega));
+    for (i, leg) in legs.iter().enumerate() {
+        let lever = leg.joint - com;
+        let known = leg.t * tangential[i];
+        force -= known;
+        torque -= lever.cross(&known);
+        for (k, axis) in [leg.u, leg.w].into_iter().enumerate() {
+            let moment = lever.cross(&axis);
+            let column = 2 * i + k;
+            for row in 0..3 {
+                matrix[(row, column)] = axis[row];
+                matrix[(row + 3, column)] = moment[row];
+            }
+        }
+    }
+    let rhs = Vector6::new(force.x, force.y, force.z, torque.x, torque.y, torque.z);
+    let lu = matrix.lu();
+    let solution = lu.solve(&rhs).filter(|x| x.iter().all(|v| v.is_finite()));
+    let Some(x) = solution else {
+        return Err(Error::Singular {
+            condition: Real::INFINITY,
+        });
+    };
+
+    let mut result = InverseDynamics {
+        joints: JointVector::from_array([0.0; 6]),
+        rates: JointVector::from_array([0.0; 6]),
+        accelerations: JointVector::from_array([0.0; 6]),
+        slide: [0.0; 3],
+        leg: [0.0; 3],
+        spherical: [Vector3::zeros(); 3],
+        revolute_force: [Vector3::zeros(); 3],
+        revolute_moment: [Vector3::zeros(); 3],
+    };
+    let (mut q, mut q_rate, mut q_accel) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+    let legs_mass = m.carriage_mass + m.housing_mass + m.rod_mass;
+    for (i, leg) in legs.iter().enumerate() {
+        let (along_u, along_w) = (x[2 * i], x[2 * i + 1]);
+        let spherical = leg.t * tangential[i] + leg.u * along_u + leg.w * along_w;
+        let [housing, rod] = body_accel[i];
+        let [d, d_rate, d_accel] = leg.slide;
+        let [l, l_rate, l_accel] = leg.length;
+        // Carriage and leg along u (eq. 44): F_slide = (m_c + m_h + m_r)(d̈ − g·u) + F_p·u.
+        let slide = legs_mass * (d_accel - g.dot(&leg.u)) + along_u;
+        // Rod along w (eq. 45): F_leg = m_r (a_r − g)·w + F_p·w.
+        let leg_force = m.rod_mass * (rod - g).dot(&leg.w) + along_w;
+        result.slide[i] = slide + model.friction.slide.force(d_rate);
+        result.leg[i] = leg_force + model.friction.leg.force(l_rate);
+        result.spherical[i] = spherical;
+        // The leg assembly's Newton and Euler equations give the revolute joint's reaction.
+        let masses = [m.housing_mass, m.rod_mass];
+        let reaction =
+            (housing * masses[0] + rod * masses[1]) - g * (masses[0] + masses[1]) + spherical;
+        let [tilt_rate, tilt_accel] = leg.tilt_rate;
+        let _ = tilt_rate;
+        let arms = [leg.w * m.housing_com, leg.w * (l - m.rod_com)];
+        let mut moment = leg.u * ((m.housing_inertia[1] + m.rod_inertia[1]) * tilt_accel)
+            - (leg.w * l).cross(&(-spherical));
+        for k in 0..2 {
+            let accel = if k == 0 { housing } else { rod };
+            moment += arms[k].cross(&(accel * masses[k])) - arms[k].cross(&(g * masses[k]));
+        }
+        result.revolute_force[i] = reaction;
+        result.revolute_moment[i] = moment;
+        q[i] = d;
+        q[3 + i] = l;
+        q_rate[i] = d_rate;
+        q_rate[3 + i] = l_rate;
+        q_accel[i] = d_accel;
+        q_accel[3 + i] = l_accel;
+    }
+    result.joints = JointVector::from_array(q);
+    result.rates = JointVector::from_array(q_rate);
+    result.accelerations = JointVector::from_array(q_accel);
+    Ok(result)
+}
+
+// ---------------------------------------------------------------------------------------
+// The second formulation: virtual power, with accelerations by dual numbers.
+
+/// A dual number `v + d ε` (`ε² = 0`): its `d` part carries a time derivative through the
+/// velocity maps below.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Dual {
+    v: Real,
+    d: Real,
+}
+
+impl Dual {
+    fn new(v: Real, d: Real) -> Self {
+        Self { v, d }
+    }
+    fn constant(v: Real) -> Self {
+        Self { v, d: 0.0 }
+    }
+    fn sqrt(self) -> Self {
+        let r = self.v.sqrt();
+        Self::new(r, self.d / (2.0 * r))
+    }
+}
+
+impl std::ops::Add for Dual {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self::new(self.v + o.v, self.d + o.d)
+    }
+}
+impl std::ops::Sub for Dual {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Self::new(self.v - o.v, self.d - o.d)
+    }
+}
+impl std::ops::Mul for Dual {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        Self::new(self.v * o.v, self.v * o.d + self.d * o.v)
+    }
+}
+impl std::ops::Div for Dual {
+    type Output = Self;
+    fn div(self, o: Self) -> Self {
+        Self::new(self.v / o.v, (self.d * o.v - self.v * o.d) / (o.v * o.v))
+    }
+}
+
+type D3 = [Dual; 3];
+
+fn d3(v: &Vector3, d: &Vector3) -> D3 {
+    [
+        Dual::new(v.x, d.x),
+        Dual::new(v.y, d.y),
+        Dual::new(v.z, d.z),
+    ]
+}
+fn d3c(v: &Vector3) -> D3 {
+    d3(v, &Vector3::zeros())
+}
+fn add(a: D3, b: D3) -> D3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn sub(a: D3, b: D3) -> D3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn scale(a: D3, k: Dual) -> D3 {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+fn dot(a: D3, b: D3) -> Dual {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: D3, b: D3) -> D3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn value(a: D3) -> Vector3 {
+    Vector3::new(a[0].v, a[1].v, a[2].v)
+}
+fn derivative(a: D3) -> Vector3 {
+    Vector3::new(a[0].d, a[1].d, a[2].d)
+}
+
+/// Velocities of every body for a platform twist: the velocity map whose derivative along the
+/// motion gives the accelerations. Positions enter as `(value, rate)` duals, the twist as
+/// `(value, derivative)` duals. Returns per leg `(ḋ, l̇, v_carriage, v_housing, v_rod,
+/// ω_leg)` and the platform's `(v_com, ω)`.
+struct BodyVelocities {
+    joint_rates: [Dual; 6],
+    carriage: [D3; 3],
+    housing: [D3; 3],
+    rod: [D3; 3],
+    leg_omega: [D3; 3],
+    /// Unit leg axis per leg (real part), for the inertia tensors.
+    axes: [Vector3; 3],
+    platform: D3,
+    platform_omega: D3,
+}
+
+fn body_velocities(
+    platform: &Platform,
+    mass: &MassProperties,
+    origin: D3,
+    rotation: &[D3; 3],
+    linear: D3,
+    angular: D3,
+) -> BodyVelocities {
+    // rotation[c] is column c of R (as duals).
+    let rotate = |p: &Vector3| -> D3 {
+        add(
+            add(
+                scale(rotation[0], Dual::constant(p.x)),
+                scale(rotation[1], Dual::constant(p.y)),
+            ),
+            scale(rotation[2], Dual::constant(p.z)),
+        )
+    };
+    let mut out = BodyVelocities {
+        joint_rates: [Dual::constant(0.0); 6],
+        carriage: [[Dual::constant(0.0); 3]; 3],
+        housing: [[Dual::constant(0.0); 3]; 3],
+        rod: [[Dual::constant(0.0); 3]; 3],
+        leg_omega: [[Dual::constant(0.0); 3]; 3],
+        axes: [Vector3::zeros(); 3],
+        platform: [Dual::constant(0.0); 3],
+        platform_omega: angular,
+    };
+    for (i, s) in platform.slideways().iter().enumerate() {
+        let u = d3c(&s.direction);
+        let arm = rotate(&platform.platform_joints()[i]);
+        let joint = add(origin, arm);
+        let joint_velocity = add(linear, cross(angular, arm));
+        let along = dot(sub(joint, d3c(&s.start)), u);
+        let b = add(d3c(&s.start), scale(u, along));
+        let leg = sub(joint, b);
+        let length = dot(leg, leg).sqrt();
+        let w = scale(leg, Dual::constant(1.0) / length);
+        let t = cross(u, w);
+        let slide_rate = dot(u, joint_velocity);
+        let length_rate = dot(w, joint_velocity);
+        let tilt_rate = dot(t, joint_velocity) / length;
+        let carriage = scale(u, slide_rate);
+        out.joint_rates[i] = slide_rate;
+        out.joint_rates[3 + i] = length_rate;
+        out.carriage[i] = carriage;
+        out.housing[i] = add(
+            carriage,
+            scale(t, tilt_rate * Dual::constant(mass.housing_com)),
+        );
+        let s_rod = length - Dual::constant(mass.rod_com);
+        out.rod[i] = add(
+            add(carriage, scale(w, length_rate)),
+            scale(t, tilt_rate * s_rod),
+        );
+        out.leg_omega[i] = scale(u, tilt_rate);
+        out.axes[i] = value(w);
+    }
+    let com_arm = rotate(&mass.platform_com);
+    out.platform = add(linear, cross(angular, com_arm));
+    out
+}
+
+/// Inverse dynamics by virtual power (the second, independent formulation; see the module
+/// docs). Friction is added as in [`inverse_dynamics`].
+///
+/// # Errors
+/// As [`inverse_dynamics`].
+pub fn inverse_dynamics_virtual_work(
+    platform: &Platform,
+    model: &DynamicModel,
+    state: &MotionState,
+) -> Result<[Real; 6]> {
+    let m = &model.mass;
+    let legs = leg_motions(platform, state)?; // validation and the serial check only
+    let _ = legs;
+    let g = gravity_vector(m);
+    let rotation = state.pose.rotation();
+    let origin = state.pose.origin(platform.home_height());
+    let (v, omega) = (state.twist.linear, state.twist.angular);
+    let (a, alpha) = (state.acceleration.linear, state.acceleration.angular);
+    // Positions move at the twist: Ṫ = v, Ṙ = [ω]× R; the twist moves at (a, α).
+    let rotation_rate = omega.cross_matrix() * rotation;
+    let columns: [D3; 3] = std::array::from_fn(|c| {
+        d3(
+            &rotation.column(c).into_owned(),
+            &rotation_rate.column(c).into_owned(),
+        )
+    });
+    let actual = body_velocities(
+        platform,
+        m,
+        d3(&origin, &v),
+        &columns,
+        d3(&v, &a),
+        d3(&omega, &alpha),
+    );
+    let still: [D3; 3] = std::array::from_fn(|c| d3c(&rotation.column(c).into_owned()));
+    // Inertial and weight "forces" of each body: m (a − g) and I α + ω × I ω.
+    let leg_inertia = |w: &Vector3, [axial, transverse]: [Real; 2]| {
+        Matrix3::identity() * transverse + w * w.transpose() * (axial - transverse)
+    };
+    let platform_inertia = rotation * m.platform_inertia * rotation.transpose();
+    let torque = |inertia: &Matrix3, w: D3| {
+        let (omega, alpha) = (value(w), derivative(w));
+        inertia * alpha + omega.cross(&(inertia * omega))
+    };
+    let mut j_transpose = Matrix6::zeros();
+    let mut rhs = Vector6::zeros();
+    for k in 0..6 {
+        let mut unit = Vector6::zeros();
+        unit[k] = 1.0;
+        let virtual_velocity = body_velocities(
+            platform,
+            m,
+            d3c(&origin),
+            &still,
+            d3c(&Vector3::new(unit[0], unit[1], unit[2])),
+            d3c(&Vector3::new(unit[3], unit[4], unit[5])),
+        );
+        for j in 0..6 {
+            j_transpose[(k, j)] = virtual_velocity.joint_rates[j].v;
+        }
+        let mut power = (derivative(actual.platform) - g).dot(&value(virtual_velocity.platform))
+            * m.platform_mass
+            + torque(&platform_inertia, actual.platform_omega)
+                .dot(&value(virtual_velocity.platform_omega));
+        for i in 0..3 {
+            let bodies = [
+                (
+                    m.carriage_mass,
+                    actual.carriage[i],
+                    virtual_velocity.carriage[i],
+                ),
+                (
+                    m.housing_mass,
+                    actual.housing[i],
+                    virtual_velocity.housing[i],
+                ),
+                (m.rod_mass, actual.rod[i], virtual_velocity.rod[i]),
+            ];
+            for (mass, velocity, virtual_v) in bodies {
+                power += (derivative(velocity) - g).dot(&value(virtual_v)) * mass;
+            }
+            let w = actual.axes[i];
+            let inertia = leg_inertia(&w, m.housing_inertia) + leg_inertia(&w, m.rod_inertia);
+            power +=
+                torque(&inertia, actual.leg_omega[i]).dot(&value(virtual_velocity.leg_omega[i]));
+        }
+        rhs[k] = power;
+    }
+    let tau = j_transpose
+        .lu()
+        .solve(&rhs)
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .ok_or(Error::Singular {
+            condition: Real::INFINITY,
+        })?;
+    let rates: [Real; 6] = std::array::from_fn(|j| actual.joint_rates[j].v);
+    Ok(std::array::from_fn(|j| {
+        let friction = if j < 3 {
+            model.friction.slide
+        } else {
+            model.friction.leg
+        };
+        tau[j] + friction.force(rates[j])
+    }))
+}
+
+/// Kinetic and potential energy of the mechanism in a motion state, J (potential zero at
+/// `z = 0` of `{B}`): `Σ ½ m |v|² + ½ ω·I ω + m g z` over the platform, carriages, housings
+/// and rods.
+///
+/// # Errors
+/// As [`leg_motions`].
+pub fn energy(
+    platform: &Platform,
+    mass: &MassProperties,
+    state: &MotionState,
+) -> Result<(Real, Real)> {
+    let legs = leg_motions(platform, state)?;
+    let rotation = state.pose.rotation();
+    let origin = state.pose.origin(platform.home_height());
+    let (v, omega) = (state.twist.linear, state.twist.angular);
+    let com = origin + rotation * mass.platform_com;
+    let v_com = v + omega.cross(&(com - origin));
+    let inertia = rotation * mass.platform_inertia * rotation.transpose();
+    let mut kinetic =
+        0.5 * mass.platform_mass * v_com.norm_squared() + 0.5 * omega.dot(&(inertia * omega));
+    let mut potential = mass.platform_mass * mass.gravity * com.z;
+    for leg in &legs {
+        let [_, d_rate, _] = leg.slide;
+        let [l, l_rate, _] = leg.length;
+        let [tilt_rate, _] = leg.tilt_rate;
+        let carriage = leg.u * d_rate;
+        let housing = carriage + leg.t * (tilt_rate * mass.housing_com);
+        let s = l - mass.rod_com;
+        let rod = carriage + leg.w * l_rate + leg.t * (tilt_rate * s);
+        kinetic += 0.5
+            * (mass.carriage_mass * carriage.norm_squared()
+                + mass.housing_mass * housing.norm_squared()
+                + mass.rod_mass * rod.norm_squared()
+                + (mass.housing_inertia[1] + mass.rod_inertia[1]) * tilt_rate * tilt_rate);
+        potential += mass.gravity
+            * (mass.carriage_mass * leg.b.z
+                + mass.housing_mass * (leg.b + leg.w * mass.housing_com).z
+                + mass.rod_mass * (leg.b + leg.w * s).z);
+    }
+    Ok((kinetic, potential))
+}
