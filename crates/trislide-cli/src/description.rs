@@ -2,14 +2,18 @@
 //!
 //! A description has a `name`, an optional `description`, exactly one of a `[geometry]`
 //! table (the symmetric parameters of SPEC.md) or an `[explicit]` table (three slideway
-//! segments and three platform joint points), and an optional `[limits]` table. Unknown keys
-//! are errors; every error names the file and the key.
+//! segments and three platform joint points), an optional `[limits]` table, and for the
+//! dynamics optional `[mass]`, `[friction]` and `[actuators]` tables. Unknown keys are errors;
+//! every error names the file and the key.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
 use serde::Deserialize;
-use trislide::math::Vector3;
+use trislide::dynamics::{
+    ActuatorFriction, ActuatorRatings, DynamicModel, Friction, MassProperties, Rating,
+};
+use trislide::math::{Matrix3, Vector3};
 use trislide::{ExplicitGeometry, Limits, Platform, SymmetricGeometry};
 
 /// The built-in default machine's description (the paper's optimum), embedded in the binary.
@@ -32,6 +36,181 @@ struct Description {
     geometry: Option<GeometryTable>,
     explicit: Option<ExplicitTable>,
     limits: Option<LimitsTable>,
+    mass: Option<MassTable>,
+    friction: Option<FrictionTable>,
+    actuators: Option<ActuatorsTable>,
+}
+
+/// `[mass]`: kg, mm, kg·m² (see SPEC.md "Dynamics").
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MassTable {
+    platform_kg: f64,
+    platform_com_mm: [f64; 3],
+    platform_inertia_kgm2: Vec<f64>,
+    carriage_kg: f64,
+    housing_kg: f64,
+    housing_com_mm: f64,
+    housing_inertia_kgm2: [f64; 2],
+    rod_kg: f64,
+    rod_com_mm: f64,
+    rod_inertia_kgm2: [f64; 2],
+    gravity_mps2: Option<f64>,
+}
+
+/// `[friction]`: viscous N·s/m and Coulomb N per actuator kind (each absent key is 0).
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FrictionTable {
+    #[serde(rename = "slide_viscous_N_s_per_m")]
+    slide_viscous_n_s_per_m: Option<f64>,
+    #[serde(rename = "slide_coulomb_N")]
+    slide_coulomb_n: Option<f64>,
+    #[serde(rename = "leg_viscous_N_s_per_m")]
+    leg_viscous_n_s_per_m: Option<f64>,
+    #[serde(rename = "leg_coulomb_N")]
+    leg_coulomb_n: Option<f64>,
+}
+
+/// `[actuators]`: ratings, N, mm/s, mm/s² (each absent key: not rated).
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct ActuatorsTable {
+    #[serde(rename = "slide_peak_force_N")]
+    slide_peak_force_n: Option<f64>,
+    #[serde(rename = "slide_continuous_force_N")]
+    slide_continuous_force_n: Option<f64>,
+    slide_max_speed_mm_s: Option<f64>,
+    slide_max_acceleration_mm_s2: Option<f64>,
+    #[serde(rename = "leg_peak_force_N")]
+    leg_peak_force_n: Option<f64>,
+    #[serde(rename = "leg_continuous_force_N")]
+    leg_continuous_force_n: Option<f64>,
+    leg_max_speed_mm_s: Option<f64>,
+    leg_max_acceleration_mm_s2: Option<f64>,
+}
+
+/// A machine with what its description says beyond the geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Machine {
+    /// The kinematic machine.
+    pub platform: Platform,
+    /// Mass properties and friction, when the description has a `[mass]` table.
+    pub dynamics: Option<DynamicModel>,
+    /// Actuator ratings (unrated where the `[actuators]` table is silent).
+    pub ratings: ActuatorRatings,
+    /// Where the description came from, for messages.
+    pub origin: String,
+}
+
+impl Machine {
+    /// The dynamic model, or an error saying the description lacks `[mass]`.
+    ///
+    /// # Errors
+    /// When the description has no `[mass]` table.
+    pub fn dynamics(&self) -> Result<&DynamicModel> {
+        self.dynamics.as_ref().ok_or_else(|| {
+            anyhow!(
+                "{}: no [mass] table: the dynamics needs the bodies' masses (keys platform_kg, \
+                 platform_com_mm, platform_inertia_kgm2, carriage_kg, housing_kg, housing_com_mm, \
+                 housing_inertia_kgm2, rod_kg, rod_com_mm, rod_inertia_kgm2; see \
+                 platforms/paper-optimum.toml)",
+                self.origin
+            )
+        })
+    }
+}
+
+fn mass_properties(t: &MassTable, origin: &str) -> Result<MassProperties> {
+    let i = &t.platform_inertia_kgm2;
+    let inertia = match i.len() {
+        3 => Matrix3::from_diagonal(&Vector3::new(i[0], i[1], i[2])),
+        6 => Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2]),
+        n => {
+            return Err(anyhow!(
+                "{origin}: key mass.platform_inertia_kgm2: expected [Ixx, Iyy, Izz] or [Ixx, Iyy, \
+                 Izz, Ixy, Ixz, Iyz], got {n} numbers"
+            ));
+        }
+    };
+    let mass = MassProperties {
+        platform_mass: t.platform_kg,
+        platform_com: point_m(t.platform_com_mm),
+        platform_inertia: inertia,
+        carriage_mass: t.carriage_kg,
+        housing_mass: t.housing_kg,
+        housing_com: t.housing_com_mm / 1000.0,
+        housing_inertia: t.housing_inertia_kgm2,
+        rod_mass: t.rod_kg,
+        rod_com: t.rod_com_mm / 1000.0,
+        rod_inertia: t.rod_inertia_kgm2,
+        gravity: t
+            .gravity_mps2
+            .unwrap_or(trislide::dynamics::STANDARD_GRAVITY),
+    };
+    mass.validate()
+        .map_err(|e| anyhow!("{origin}: {}", describe_error(&e)))?;
+    Ok(mass)
+}
+
+fn non_negative(origin: &str, key: &str, v: Option<f64>, default: f64) -> Result<f64> {
+    match v {
+        None => Ok(default),
+        Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Some(x) => Err(anyhow!(
+            "{origin}: key {key}: must be a finite number, zero or more, got {x}"
+        )),
+    }
+}
+
+fn positive(origin: &str, key: &str, v: Option<f64>, scale: f64) -> Result<f64> {
+    match v {
+        None => Ok(f64::INFINITY),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x * scale),
+        Some(x) => Err(anyhow!(
+            "{origin}: key {key}: must be a positive finite number, got {x}"
+        )),
+    }
+}
+
+fn friction(t: &FrictionTable, origin: &str) -> Result<Friction> {
+    let f = |key: &str, v| non_negative(origin, &format!("friction.{key}"), v, 0.0);
+    Ok(Friction {
+        slide: ActuatorFriction {
+            viscous: f("slide_viscous_N_s_per_m", t.slide_viscous_n_s_per_m)?,
+            coulomb: f("slide_coulomb_N", t.slide_coulomb_n)?,
+        },
+        leg: ActuatorFriction {
+            viscous: f("leg_viscous_N_s_per_m", t.leg_viscous_n_s_per_m)?,
+            coulomb: f("leg_coulomb_N", t.leg_coulomb_n)?,
+        },
+    })
+}
+
+fn ratings(t: &ActuatorsTable, origin: &str) -> Result<ActuatorRatings> {
+    let r = |key: &str, v, scale| positive(origin, &format!("actuators.{key}"), v, scale);
+    Ok(ActuatorRatings {
+        slide: Rating {
+            peak_force: r("slide_peak_force_N", t.slide_peak_force_n, 1.0)?,
+            continuous_force: r("slide_continuous_force_N", t.slide_continuous_force_n, 1.0)?,
+            max_speed: r("slide_max_speed_mm_s", t.slide_max_speed_mm_s, 1e-3)?,
+            max_acceleration: r(
+                "slide_max_acceleration_mm_s2",
+                t.slide_max_acceleration_mm_s2,
+                1e-3,
+            )?,
+        },
+        leg: Rating {
+            peak_force: r("leg_peak_force_N", t.leg_peak_force_n, 1.0)?,
+            continuous_force: r("leg_continuous_force_N", t.leg_continuous_force_n, 1.0)?,
+            max_speed: r("leg_max_speed_mm_s", t.leg_max_speed_mm_s, 1e-3)?,
+            max_acceleration: r(
+                "leg_max_acceleration_mm_s2",
+                t.leg_max_acceleration_mm_s2,
+                1e-3,
+            )?,
+        },
+    })
 }
 
 /// The `[geometry]` table of a description (millimetres), also a plan's inline `base`.
@@ -91,8 +270,37 @@ fn point_m(p: [f64; 3]) -> Vector3 {
 /// A message naming `origin`, the key and the reason, for TOML syntax errors, unknown or
 /// missing keys, wrong types, and every validation failure of [`Platform`].
 pub fn parse_description(text: &str, origin: &str, default_name: &str) -> Result<Platform> {
+    parse_machine(text, origin, default_name).map(|m| m.platform)
+}
+
+/// Parses a description with its `[mass]`, `[friction]` and `[actuators]` tables.
+///
+/// # Errors
+/// As [`parse_description`], and for invalid values in those tables (naming the key).
+pub fn parse_machine(text: &str, origin: &str, default_name: &str) -> Result<Machine> {
     let d: Description =
         toml::from_str(text).map_err(|e| anyhow!("{origin}: {}", e.to_string().trim_end()))?;
+    let dynamics = match &d.mass {
+        None => {
+            if d.friction.is_some() {
+                return Err(anyhow!(
+                    "{origin}: [friction] is given without [mass]: the dynamics needs both"
+                ));
+            }
+            None
+        }
+        Some(m) => Some(DynamicModel {
+            mass: mass_properties(m, origin)?,
+            friction: friction(
+                d.friction.as_ref().unwrap_or(&FrictionTable::default()),
+                origin,
+            )?,
+        }),
+    };
+    let ratings = ratings(
+        d.actuators.as_ref().unwrap_or(&ActuatorsTable::default()),
+        origin,
+    )?;
     let name = d.name.unwrap_or_else(|| default_name.to_owned());
     let limits = match d.limits {
         None => Limits::default(),
@@ -135,7 +343,13 @@ pub fn parse_description(text: &str, origin: &str, default_name: &str) -> Result
             Platform::from_explicit(name, geometry, limits)
         }
     };
-    platform.map_err(|e| anyhow!("{origin}: {}", describe_error(&e)))
+    let platform = platform.map_err(|e| anyhow!("{origin}: {}", describe_error(&e)))?;
+    Ok(Machine {
+        platform,
+        dynamics,
+        ratings,
+        origin: origin.to_owned(),
+    })
 }
 
 /// Without `leg_min_length_mm`, an explicit machine's home sits at mid-stroke on average: the
@@ -172,8 +386,16 @@ fn describe_error(e: &trislide::Error) -> String {
 /// # Errors
 /// When the file cannot be read or its description is invalid (see [`parse_description`]).
 pub fn load_platform(path: Option<&Path>) -> Result<Platform> {
+    load_machine(path).map(|m| m.platform)
+}
+
+/// Loads the machine with its dynamics tables, as [`load_platform`] finds it.
+///
+/// # Errors
+/// As [`load_platform`].
+pub fn load_machine(path: Option<&Path>) -> Result<Machine> {
     let Some(path) = path else {
-        return parse_description(
+        return parse_machine(
             PAPER_OPTIMUM_TOML,
             "built-in paper-optimum",
             "paper-optimum",
@@ -182,7 +404,7 @@ pub fn load_platform(path: Option<&Path>) -> Result<Platform> {
     if !path.exists()
         && let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| path.as_os_str() == *n)
     {
-        return parse_description(text, &format!("built-in {name}"), name);
+        return parse_machine(text, &format!("built-in {name}"), name);
     }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read platform description {}", path.display()))?;
@@ -190,7 +412,7 @@ pub fn load_platform(path: Option<&Path>) -> Result<Platform> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "platform".into());
-    parse_description(&text, &path.display().to_string(), &stem)
+    parse_machine(&text, &path.display().to_string(), &stem)
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@ pub mod kinematics;
 pub mod math;
 pub mod motion;
 pub mod pose;
+pub mod simulation;
 pub mod singularity;
 pub mod tracking;
 pub mod workspace;

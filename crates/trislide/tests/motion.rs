@@ -9,8 +9,14 @@ use trislide::motion::{Motion, Move, PoseSample, Profile, Sinusoid, estimate_der
 fn profiles() -> [Profile; 3] {
     [
         Profile::Quintic,
-        Profile::JerkLimited { acceleration_fraction: 0.3, jerk_fraction: 0.25 },
-        Profile::JerkLimited { acceleration_fraction: 0.5, jerk_fraction: 0.5 },
+        Profile::JerkLimited {
+            acceleration_fraction: 0.3,
+            jerk_fraction: 0.25,
+        },
+        Profile::JerkLimited {
+            acceleration_fraction: 0.5,
+            jerk_fraction: 0.5,
+        },
     ]
 }
 
@@ -31,10 +37,21 @@ fn profiles_are_smooth_rest_to_rest() {
             let tau = k as f64 / 2000.0;
             let [s, v, a] = p.evaluate(tau);
             let (sp, sm) = (p.evaluate(tau + h), p.evaluate(tau - h));
-            assert!((v - (sp[0] - sm[0]) / (2.0 * h)).abs() < 1e-6, "{p:?} rate at {tau}");
-            assert!((a - (sp[1] - sm[1]) / (2.0 * h)).abs() < 1e-4, "{p:?} accel at {tau}");
+            assert!(
+                (v - (sp[0] - sm[0]) / (2.0 * h)).abs() < 1e-6,
+                "{p:?} rate at {tau}"
+            );
+            assert!(
+                (a - (sp[1] - sm[1]) / (2.0 * h)).abs() < 1e-4,
+                "{p:?} accel at {tau}"
+            );
             // Continuity between neighbouring samples.
-            assert!((s - last[0]).abs() < 5e-3 && (v - last[1]).abs() < 5e-2 && (a - last[2]).abs() < 1.0, "{p:?} jump at {tau}");
+            assert!(
+                (s - last[0]).abs() < 5e-3
+                    && (v - last[1]).abs() < 5e-2
+                    && (a - last[2]).abs() < 1.0,
+                "{p:?} jump at {tau}"
+            );
             last = [s, v, a];
         }
     }
@@ -43,7 +60,10 @@ fn profiles_are_smooth_rest_to_rest() {
 /// The jerk-limited profile's peaks: cruise speed 1/(1 - t_a), acceleration v/(t_a - t_j).
 #[test]
 fn jerk_limited_peaks_are_as_designed() {
-    let p = Profile::JerkLimited { acceleration_fraction: 0.3, jerk_fraction: 0.25 };
+    let p = Profile::JerkLimited {
+        acceleration_fraction: 0.3,
+        jerk_fraction: 0.25,
+    };
     let (ta, tj) = (0.3, 0.075);
     let v = 1.0 / (1.0 - ta);
     assert!((p.evaluate(0.5)[1] - v).abs() < 1e-12);
@@ -58,10 +78,26 @@ fn moves_chain_and_sines_add() {
     let motion = Motion {
         start: Pose::HOME,
         moves: vec![
-            Move { to: a, duration: 2.0, profile: Profile::Quintic, dwell: 0.5 },
-            Move { to: b, duration: 1.5, profile: profiles()[1], dwell: 0.0 },
+            Move {
+                to: a,
+                duration: 2.0,
+                profile: Profile::Quintic,
+                dwell: 0.5,
+            },
+            Move {
+                to: b,
+                duration: 1.5,
+                profile: profiles()[1],
+                dwell: 0.0,
+            },
         ],
-        sines: vec![Sinusoid { axis: 2, amplitude: 0.01, frequency: 1.0, phase: 0.0, offset: 0.002 }],
+        sines: vec![Sinusoid {
+            axis: 2,
+            amplitude: 0.01,
+            frequency: 1.0,
+            phase: 0.0,
+            offset: 0.002,
+        }],
     };
     motion.validate().unwrap();
     assert!((motion.moves_duration() - 4.0).abs() < 1e-15);
@@ -104,7 +140,13 @@ fn estimated_derivatives_stay_within_their_error() {
     let (amplitude, frequency) = (0.05, 1.7);
     let w = std::f64::consts::TAU * frequency;
     let exact = Motion {
-        sines: vec![Sinusoid { axis: 4, amplitude, frequency, phase: 0.3, offset: 0.0 }],
+        sines: vec![Sinusoid {
+            axis: 4,
+            amplitude,
+            frequency,
+            phase: 0.3,
+            offset: 0.0,
+        }],
         ..Motion::default()
     };
     let mut errors = Vec::new();
@@ -113,21 +155,31 @@ fn estimated_derivatives_stay_within_their_error() {
         let truth = exact.samples(2.0, rate).unwrap();
         let mut estimated: Vec<PoseSample> = truth
             .iter()
-            .map(|s| PoseSample { rates: [0.0; 6], accelerations: [0.0; 6], ..*s })
+            .map(|s| PoseSample {
+                rates: [0.0; 6],
+                accelerations: [0.0; 6],
+                ..*s
+            })
             .collect();
         estimate_derivatives(&mut estimated, false, false).unwrap();
         let n = truth.len();
         let mut worst_inner = 0.0f64;
         for k in 0..n {
             let rate_error = (estimated[k].rates[4] - truth[k].rates[4]).abs();
-            assert!(rate_error <= amplitude * w.powi(3) * h * h / 3.0, "rate at {k}: {rate_error}");
+            assert!(
+                rate_error <= amplitude * w.powi(3) * h * h / 3.0,
+                "rate at {k}: {rate_error}"
+            );
             let accel_error = (estimated[k].accelerations[4] - truth[k].accelerations[4]).abs();
             let bound = if k == 0 || k == n - 1 {
                 amplitude * w.powi(3) * h
             } else {
                 amplitude * w.powi(4) * h * h / 12.0
             };
-            assert!(accel_error <= bound * 1.0001, "accel at {k}: {accel_error} > {bound}");
+            assert!(
+                accel_error <= bound * 1.0001,
+                "accel at {k}: {accel_error} > {bound}"
+            );
             if k > 0 && k < n - 1 {
                 worst_inner = worst_inner.max(accel_error);
             }
@@ -139,10 +191,16 @@ fn estimated_derivatives_stay_within_their_error() {
             s.accelerations = [0.0; 6];
         }
         estimate_derivatives(&mut half, true, false).unwrap();
-        assert!((half[n / 2].accelerations[4] - truth[n / 2].accelerations[4]).abs() < amplitude * w.powi(4) * h * h / 3.0);
+        assert!(
+            (half[n / 2].accelerations[4] - truth[n / 2].accelerations[4]).abs()
+                < amplitude * w.powi(4) * h * h / 3.0
+        );
     }
     // Second order: halving h quarters the error.
-    assert!(errors[1] < errors[0] / 3.5 && errors[2] < errors[1] / 3.5, "{errors:?}");
+    assert!(
+        errors[1] < errors[0] / 3.5 && errors[2] < errors[1] / 3.5,
+        "{errors:?}"
+    );
 }
 
 #[test]
@@ -151,7 +209,9 @@ fn bad_trajectories_are_errors() {
     let mut two = vec![s, PoseSample { t: 0.1, ..s }];
     assert!(estimate_derivatives(&mut two, false, false).is_err());
     let mut backwards = vec![s, PoseSample { t: 0.1, ..s }, PoseSample { t: 0.1, ..s }];
-    let error = estimate_derivatives(&mut backwards, false, false).unwrap_err().to_string();
+    let error = estimate_derivatives(&mut backwards, false, false)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("sample 3"), "{error}");
     assert!(Motion::default().samples(1.0, 0.0).is_err());
 }
