@@ -1,4 +1,5 @@
-//! The command line: `trislide describe | ik | fk`.
+//! The command line: `trislide describe | ik | fk | workspace | singularity | dynamics |
+//! simulate | design`.
 
 use std::path::PathBuf;
 
@@ -45,6 +46,14 @@ pub enum Command {
     /// the platform would make uncontrolled (exit status 1 unless the pose is regular); or,
     /// with --map/--output, that distance over a slice of poses.
     Singularity(SingularityArgs),
+    /// Inverse dynamics of a motion: every actuator's force, speed and power, per sample and
+    /// summed up for choosing the motors (needs the description's `[mass]` table).
+    #[command(after_help = DYNAMICS_EXAMPLES)]
+    Dynamics(crate::dynamics::DynamicsArgs),
+    /// Forward dynamics: integrate the platform's motion under a controller tracking a motion
+    /// (computed torque, PD) or under given efforts.
+    #[command(after_help = SIMULATE_EXAMPLES)]
+    Simulate(crate::dynamics::SimulateArgs),
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = DESIGN_EXAMPLES)]
     Design(crate::design::DesignArgs),
@@ -133,6 +142,22 @@ pub struct IkArgs {
     #[arg(long)]
     pub json: bool,
 }
+
+const DYNAMICS_EXAMPLES: &str = "Examples:
+  trislide dynamics --motion z:30:1 --motion pitch:5:0.5
+  trislide dynamics --motion move:0,0,80,0,0,0:1.5:jerk --motion move:0,0,0,0,0,0:1.5 -o forces.csv
+  trislide dynamics --trajectory run.csv --plot forces.svg --json
+  trislide dynamics --motion-file motions/heave-and-roll.toml
+
+Output columns: t_s, d1_mm..l3_mm, d1_mm_s..l3_mm_s, d1_mm_s2..l3_mm_s2, slide1_N..slide3_N,
+leg1_N..leg3_N, power_W, flags (unreachable:CODE, ACTUATOR_peak_force, JOINT_speed,
+JOINT_acceleration, error: ...). Exit status 1 when a sample is flagged or a rating exceeded.";
+
+const SIMULATE_EXAMPLES: &str = "Examples:
+  trislide simulate --motion z:30:1 --start-offset 5,0,0,0,0,0 -o sim.csv
+  trislide simulate --motion roll:5:0.5 --controller pd --kp 3e5 --kd 6e3
+  trislide simulate --controller feedforward --motion-file motions/heave-and-roll.toml
+  trislide simulate --controller efforts --efforts forces.csv --duration 2";
 
 /// Options of `trislide singularity`.
 #[derive(Debug, Args)]

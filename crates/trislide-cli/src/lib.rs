@@ -9,6 +9,7 @@ pub mod cli;
 pub mod commands;
 pub mod description;
 pub mod design;
+pub mod dynamics;
 pub mod plot;
 pub mod report;
 pub mod workspace;
@@ -28,13 +29,16 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     let cli = cli::Cli::parse_from(args);
-    let platform = description::load_platform(cli.platform.as_deref())?;
+    let machine = description::load_machine(cli.platform.as_deref())?;
+    let platform = &machine.platform;
     match &cli.command {
-        cli::Command::Describe(a) => commands::describe(&platform, a),
-        cli::Command::Ik(a) => commands::ik(&platform, a),
-        cli::Command::Fk(a) => commands::fk(&platform, a),
-        cli::Command::Workspace(a) => workspace::run(&platform, a),
+        cli::Command::Describe(a) => commands::describe(platform, a),
+        cli::Command::Ik(a) => commands::ik(platform, a),
+        cli::Command::Fk(a) => commands::fk(platform, a),
+        cli::Command::Workspace(a) => workspace::run(platform, a),
         cli::Command::Design(a) => design::run(a),
-        cli::Command::Singularity(a) => commands::singularity(&platform, a),
+        cli::Command::Singularity(a) => commands::singularity(platform, a),
+        cli::Command::Dynamics(a) => dynamics::run_dynamics(&machine, a),
+        cli::Command::Simulate(a) => dynamics::run_simulate(&machine, a),
     }
 }

@@ -302,3 +302,100 @@ impl Figure for MainEffects {
         Ok(())
     }
 }
+
+/// One panel of lines against time.
+pub struct SeriesPanel {
+    /// Title above the panel.
+    pub title: String,
+    /// Vertical axis label (with its unit).
+    pub y_label: String,
+    /// Named series of `(t, value)` points.
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// Panels of time series stacked one above the other.
+pub struct TimeSeries {
+    /// Title of the whole picture.
+    pub title: String,
+    /// The panels, top to bottom.
+    pub panels: Vec<SeriesPanel>,
+}
+
+/// Six distinguishable line colours (the three slideways, then the three legs).
+const SERIES_COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+impl Figure for TimeSeries {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        drawing(area.fill(&WHITE))?;
+        let (top, body) = area.split_vertically(40);
+        drawing(top.titled(&self.title, ("sans-serif", 22)))?;
+        let areas = body.split_evenly((self.panels.len().max(1), 1));
+        for (panel, a) in self.panels.iter().zip(areas) {
+            let points = panel.series.iter().flat_map(|(_, p)| p.iter());
+            let (mut t0, mut t1, mut y0, mut y1) = (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for &(t, y) in points.filter(|(t, y)| t.is_finite() && y.is_finite()) {
+                t0 = t0.min(t);
+                t1 = t1.max(t);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+            if !t0.is_finite() {
+                (t0, t1, y0, y1) = (0.0, 1.0, -1.0, 1.0);
+            }
+            if t1 <= t0 {
+                t1 = t0 + 1.0;
+            }
+            let pad = ((y1 - y0) * 0.05).max(1e-9);
+            let mut chart = drawing(
+                ChartBuilder::on(&a)
+                    .caption(&panel.title, ("sans-serif", 16))
+                    .margin(8)
+                    .x_label_area_size(30)
+                    .y_label_area_size(70)
+                    .build_cartesian_2d(t0..t1, (y0 - pad)..(y1 + pad)),
+            )?;
+            drawing(
+                chart
+                    .configure_mesh()
+                    .x_desc("t (s)")
+                    .y_desc(&panel.y_label)
+                    .draw(),
+            )?;
+            for (k, (name, points)) in panel.series.iter().enumerate() {
+                let colour = SERIES_COLOURS[k % SERIES_COLOURS.len()];
+                let line = points
+                    .iter()
+                    .copied()
+                    .filter(|(t, y)| t.is_finite() && y.is_finite());
+                drawing(chart.draw_series(LineSeries::new(line, colour.stroke_width(2))))?
+                    .label(name.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                    });
+            }
+            drawing(
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw(),
+            )?;
+        }
+        Ok(())
+    }
+}

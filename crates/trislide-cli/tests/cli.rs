@@ -1,6 +1,6 @@
 //! The `trislide` command run as a user runs it: arguments, files, exit status, output.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -427,9 +427,15 @@ fn bad_descriptions_name_the_file_the_key_and_the_reason() {
         ),
         (
             "unknown-top.toml",
-            format!("{}[mass]\nplatform_kg = 3\n", description(GOOD_GEOMETRY)),
-            "mass",
+            format!("{}[masses]\nplatform_kg = 3\n", description(GOOD_GEOMETRY)),
+            "masses",
             "unknown field",
+        ),
+        (
+            "incomplete-mass.toml",
+            format!("{}[mass]\nplatform_kg = 3\n", description(GOOD_GEOMETRY)),
+            "platform_com_mm",
+            "missing field",
         ),
         (
             "syntax.toml",

@@ -1,6 +1,6 @@
 //! `trislide design` as a user runs it.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

@@ -13,7 +13,8 @@
 //!
 //! Efforts: `F_slide_i` along `u_i` on carriage `i`, `F_leg_i` along `w_i` on rod `i` (positive
 //! pushing the platform away from the base), each plus its friction (viscous `c q̇` and
-//! Coulomb `F_c sign q̇`, which the actuator must overcome).
+//! Coulomb `F_c sign q̇`, smoothed below [`COULOMB_SMOOTHING_SPEED`], which the actuator must
+//! overcome).
 //!
 //! [`inverse_dynamics`] is the Newton-Euler route of the paper, generalised to these bodies:
 //! the moment balance of each leg about its revolute axis (eq. 30) fixes the spherical joint
@@ -131,7 +132,14 @@ impl MassProperties {
     }
 }
 
-/// Friction of one kind of actuator: `F = viscous · q̇ + coulomb · sign(q̇)` opposing motion.
+/// Speed (m/s) below which Coulomb friction is proportional to speed rather than constant:
+/// `sign(q̇)` is smoothed to `clamp(q̇ / COULOMB_SMOOTHING_SPEED, -1, 1)`, so that friction is
+/// a function of the speed (the inverse and the forward dynamics agree, and a joint at rest
+/// gets no arbitrary ±F_c). 5 mm/s.
+pub const COULOMB_SMOOTHING_SPEED: Real = 0.005;
+
+/// Friction of one kind of actuator: `F = viscous · q̇ + coulomb · sat(q̇ / v_s)` opposing
+/// motion, with `v_s` = [`COULOMB_SMOOTHING_SPEED`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ActuatorFriction {
     /// Viscous coefficient, N·s/m.
@@ -144,14 +152,7 @@ impl ActuatorFriction {
     /// The force (N) the actuator spends on friction at speed `rate` (m/s).
     #[must_use]
     pub fn force(&self, rate: Real) -> Real {
-        let sign = if rate > 0.0 {
-            1.0
-        } else if rate < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        self.viscous * rate + self.coulomb * sign
+        self.viscous * rate + self.coulomb * (rate / COULOMB_SMOOTHING_SPEED).clamp(-1.0, 1.0)
     }
 }
 
@@ -338,7 +339,7 @@ pub fn leg_motions(platform: &Platform, state: &MotionState) -> Result<[LegMotio
         let b = s.start + u * d;
         let leg = joint - b;
         let l = leg.norm();
-        if !(l > 1e-12) {
+        if l.is_nan() || l <= 1e-12 {
             return Err(Error::Singular {
                 condition: Real::INFINITY,
             });

@@ -318,7 +318,7 @@ pub fn estimate_derivatives(
         });
     }
     for k in 1..n {
-        if !(samples[k].t > samples[k - 1].t) {
+        if samples[k].t.is_nan() || samples[k].t <= samples[k - 1].t {
             return Err(Error::InvalidInput {
                 what: format!("trajectory sample {}", k + 1),
                 reason: format!(

@@ -1,7 +1,7 @@
 //! Every assembly mode: the pose a joint vector came from is always among them, and each one
 //! satisfies the constraints.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use proptest::prelude::*;
 use trislide::assembly_modes::assembly_modes;

@@ -1,6 +1,6 @@
 //! Bad input gets a clear error, never a panic.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::math::deg;
 use trislide::{

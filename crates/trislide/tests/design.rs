@@ -1,6 +1,6 @@
 //! The Taguchi experiment recomputed by hand on small plans.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::arrays::OrthogonalArray;
 use trislide::design::{Factor, Outcome, Plan, Response, SignalToNoise, recentre, run_experiment};

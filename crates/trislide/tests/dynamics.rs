@@ -2,7 +2,7 @@
 //! actuators' power is the rate of change of the energy, statics by closed form and by the
 //! gradient of the potential energy, kinematics against finite differences.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
@@ -174,7 +174,7 @@ fn friction_adds_its_own_power() {
     let mut expected = 0.0;
     for (k, r) in rates.iter().enumerate() {
         let (c, f) = if k < 3 { (50.0, 20.0) } else { (100.0, 35.0) };
-        expected += (c * r + f * r.signum()) * r;
+        expected += (c * r + f * (r / 0.005).clamp(-1.0, 1.0)) * r;
     }
     assert!((rubbing.power() - plain.power() - expected).abs() < 1e-9 * expected.abs().max(1.0));
 }

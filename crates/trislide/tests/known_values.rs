@@ -1,6 +1,6 @@
 //! Known values of the default machine from SPEC.md and the paper.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::math::{deg, mm};
 use trislide::{

@@ -1,7 +1,7 @@
 //! Motions: profiles reach their targets smoothly, sinusoids have their analytic derivatives,
 //! and estimated derivatives of sampled poses stay within the documented error.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::Pose;
 use trislide::motion::{Motion, Move, PoseSample, Profile, Sinusoid, estimate_derivatives};

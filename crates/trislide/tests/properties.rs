@@ -1,7 +1,7 @@
 //! Property tests: FK of IK, the Jacobian against finite differences, the Euler-rate map
 //! against differentiation of R.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use proptest::prelude::*;
 use trislide::math::{Matrix3, Vector3, rotation_from_euler};

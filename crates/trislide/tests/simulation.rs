@@ -1,7 +1,7 @@
 //! Forward dynamics: it inverts the inverse dynamics, and integrating the inverse-dynamics
 //! efforts of a motion reproduces that motion.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use nalgebra::{Matrix3, Vector3};
 use trislide::dynamics::{

@@ -1,6 +1,6 @@
 //! Singularity analysis against configurations whose singularity is known.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::singularity::{SingularityKind, singularity};
 use trislide::workspace::dexterity;

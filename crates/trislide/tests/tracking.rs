@@ -1,6 +1,6 @@
 //! Forward kinematics along a trajectory stays on its branch, and says when it may not.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::tracking::{BranchWarning, TrackOptions, Tracker};
 use trislide::{Platform, Pose, joint_vector};

@@ -1,6 +1,6 @@
 //! Workspace analysis against closed forms and invariants.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use trislide::math::Vector3;
 use trislide::workspace::{
