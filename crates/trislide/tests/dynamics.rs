@@ -87,9 +87,15 @@ proptest! {
 
     /// Newton-Euler and virtual power, written apart, agree to 1e-9 relative.
     #[test]
-    fn newton_euler_and_virtual_work_agree(state in state_strategy(), friction in any::<bool>()) {
+    fn newton_euler_and_virtual_work_agree(
+        state in state_strategy(),
+        friction in any::<bool>(),
+        paper_model in any::<bool>(),
+    ) {
         let machine = Platform::paper_optimum();
-        let mut m = model(mass());
+        // The paper's simplified model (massless rod, link centre of mass fixed) is the
+        // special case `with_massless_rods`; both formulations cover it.
+        let mut m = model(if paper_model { mass().with_massless_rods() } else { mass() });
         if friction {
             m.friction = Friction {
                 slide: ActuatorFriction { viscous: 40.0, coulomb: 15.0 },
