@@ -63,6 +63,12 @@ pub struct DynamicsArgs {
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
 
+    /// Write the joint reactions per sample (CSV, N and N·m in {B}): the force of each leg
+    /// on the platform at its spherical joint (`sph1_x_N..`), and the force and moment of
+    /// each carriage on its leg at the revolute joint (`rev1_x_N..`, `rev1_mx_Nm..`).
+    #[arg(long, value_name = "FILE")]
+    pub reactions: Option<PathBuf>,
+
     /// Leave friction out (the description's `[friction]` table is ignored).
     #[arg(long)]
     pub no_friction: bool,
@@ -647,6 +653,9 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
         }
         w.flush()?;
     }
+    if let Some(path) = &args.reactions {
+        write_reactions(path, &rows)?;
+    }
     let flagged = rows.iter().filter(|r| !r.flags.is_empty()).count();
     let failed = rows.iter().filter(|r| r.result.is_err()).count();
     let unreachable = rows
@@ -828,6 +837,44 @@ fn print_summary(
         out,
         "flagged samples: {flagged} (outside the workspace: {unreachable}; failed: {failed})"
     )?;
+    Ok(())
+}
+
+fn write_reactions(path: &Path, rows: &[Row]) -> Result<()> {
+    let mut w = open_output(path)?;
+    let mut header = vec!["t_s".to_string()];
+    for (prefix, unit) in [("sph", "N"), ("rev", "N"), ("rev", "Nm")] {
+        for leg in 1..=3 {
+            for c in ["x", "y", "z"] {
+                let c = if unit == "Nm" {
+                    format!("m{c}")
+                } else {
+                    c.to_string()
+                };
+                header.push(format!("{prefix}{leg}_{c}_{unit}"));
+            }
+        }
+    }
+    writeln!(w, "{}", header.join(","))?;
+    let mut buffer = ryu::Buffer::new();
+    for row in rows {
+        let mut line = String::from(buffer.format(row.t));
+        match &row.result {
+            Ok(id) => {
+                for group in [&id.spherical, &id.revolute_force, &id.revolute_moment] {
+                    for v in group.iter() {
+                        for c in v.iter() {
+                            line.push(',');
+                            line.push_str(buffer.format(*c));
+                        }
+                    }
+                }
+            }
+            Err(_) => line.push_str(&",".repeat(27)),
+        }
+        writeln!(w, "{line}")?;
+    }
+    w.flush()?;
     Ok(())
 }
 

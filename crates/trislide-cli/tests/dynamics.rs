@@ -108,6 +108,40 @@ fn dynamics_writes_every_sample_as_the_library_computes_it() {
     }
 }
 
+/// The joint reactions file: at rest at home, the three spherical forces hold the platform's
+/// weight, and the revolute moments have no component along their slideways.
+#[test]
+fn reactions_hold_the_platform() {
+    let path = temp("reactions.csv");
+    let out = trislide(&[
+        "dynamics",
+        "--motion",
+        "z:0:1",
+        "--duration",
+        "0.01",
+        "--reactions",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let (header, rows) = read_csv(&path);
+    assert_eq!(header.len(), 28);
+    assert_eq!(header[1], "sph1_x_N");
+    assert_eq!(header[27], "rev3_mz_Nm");
+    let machine = load_machine(None).unwrap();
+    let weight = machine.dynamics().unwrap().mass.platform_mass * 9.80665;
+    for row in &rows {
+        let v: Vec<f64> = row.iter().map(|x| x.parse().unwrap()).collect();
+        let fz = v[3] + v[6] + v[9];
+        assert!((fz - weight).abs() < 1e-9 * weight, "{fz} vs {weight}");
+        let fx = v[1] + v[4] + v[7];
+        assert!(fx.abs() < 1e-9 * weight);
+        for (leg, s) in machine.platform.slideways().iter().enumerate() {
+            let m = trislide::math::Vector3::new(v[19 + 3 * leg], v[20 + 3 * leg], v[21 + 3 * leg]);
+            assert!(m.dot(&s.direction).abs() < 1e-9 * m.norm().max(1.0));
+        }
+    }
+}
+
 /// A trajectory CSV with only poses: rates and accelerations are estimated, the forces come
 /// out close to those of the exact derivatives; a bad row is reported with its line and the
 /// rest is done (exit 2).

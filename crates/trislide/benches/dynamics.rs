@@ -35,8 +35,14 @@ fn model() -> DynamicModel {
             gravity: STANDARD_GRAVITY,
         },
         friction: Friction {
-            slide: ActuatorFriction { viscous: 60.0, coulomb: 25.0 },
-            leg: ActuatorFriction { viscous: 200.0, coulomb: 40.0 },
+            slide: ActuatorFriction {
+                viscous: 60.0,
+                coulomb: 25.0,
+            },
+            leg: ActuatorFriction {
+                viscous: 200.0,
+                coulomb: 40.0,
+            },
         },
     }
 }
