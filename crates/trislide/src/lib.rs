@@ -3,7 +3,9 @@
 
 pub mod arrays;
 pub mod assembly_modes;
+pub mod cueing;
 pub mod design;
+pub mod drive;
 pub mod dynamics;
 pub mod error;
 pub mod forward_kinematics;

@@ -1,0 +1,476 @@
+//! The safe set-point generator (issue 7): cueing, workspace limiter, actuator speed and
+//! acceleration limits, engage / park ramps and the input watchdog, one tick at a time.
+//!
+//! Each [`Driver::tick`]:
+//! 1. takes the newest input, if any: vehicle motion (through the [`Washout`]), a direct pose,
+//!    or a park / engage command; a non-finite input is ignored and flagged
+//!    ([`status::INPUT_INVALID`]);
+//! 2. runs the phase: parked at home → engaging (a quintic ramp from home to the cue over
+//!    [`DriveOptions::ramp`]) → engaged → parking (a quintic ramp from the last command back
+//!    to home), parking on command or when no valid input came for
+//!    [`DriveOptions::watchdog`] seconds;
+//! 3. limits the command: pitch to ±[`DriveOptions::pitch_limit`] (so no Euler-angle
+//!    singularity at 90° reaches the output), then, when the pose is not reachable, back along
+//!    its own direction from home (`λ · pose` with the largest reachable `λ ∈ [0, 1]`,
+//!    by bisection: continuous, never a jump);
+//! 4. moves each actuator towards the IK of that pose at most at its rated speed and
+//!    acceleration, braking in time for its travel limits, so that every set-point keeps
+//!    them whatever the input does;
+//! 5. reports the set-point (joint positions and speeds), its pose (FK, warm-started) and a
+//!    status word of [`status`] bits.
+
+use crate::cueing::{CueingParams, Washout};
+use crate::dynamics::ActuatorRatings;
+use crate::error::{Error, Result};
+use crate::forward_kinematics::forward_kinematics;
+use crate::geometry::Platform;
+use crate::kinematics::{is_reachable, joint_vector};
+use crate::math::Real;
+use crate::pose::{JointVector, Pose};
+
+/// Bits of the status word.
+pub mod status {
+    /// Engaged: following the input.
+    pub const ENGAGED: u16 = 1 << 0;
+    /// Ramping from home to the input.
+    pub const ENGAGING: u16 = 1 << 1;
+    /// Ramping back to home.
+    pub const PARKING: u16 = 1 << 2;
+    /// At rest at home.
+    pub const PARKED: u16 = 1 << 3;
+    /// A fault (forward kinematics failed): the machine holds and parks.
+    pub const FAULT: u16 = 1 << 4;
+    /// The workspace limiter scaled the command back.
+    pub const WORKSPACE_LIMIT: u16 = 1 << 5;
+    /// Some actuator is at its speed limit.
+    pub const SPEED_LIMIT: u16 = 1 << 6;
+    /// Some actuator is at its acceleration limit (or braking for its travel).
+    pub const ACCELERATION_LIMIT: u16 = 1 << 7;
+    /// Parking because no valid input came in time.
+    pub const WATCHDOG: u16 = 1 << 8;
+    /// This tick's input was not finite and was ignored.
+    pub const INPUT_INVALID: u16 = 1 << 9;
+    /// The command's pitch was clamped.
+    pub const PITCH_LIMIT: u16 = 1 << 10;
+
+    /// The names of the bits set in `word`, joined by `|` ("parked" when only that).
+    #[must_use]
+    pub fn describe(word: u16) -> String {
+        const NAMES: [&str; 11] = [
+            "engaged",
+            "engaging",
+            "parking",
+            "parked",
+            "fault",
+            "workspace_limit",
+            "speed_limit",
+            "acceleration_limit",
+            "watchdog",
+            "input_invalid",
+            "pitch_limit",
+        ];
+        NAMES
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| word & (1 << k) != 0)
+            .map(|(_, n)| *n)
+            .collect::<Vec<_>>()
+            .join("|")
+    }
+}
+
+/// Settings of a [`Driver`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveOptions {
+    /// Tick period, s (default 1 ms: 1 kHz).
+    pub period: Real,
+    /// Engage and park ramp duration, s (default 2).
+    pub ramp: Real,
+    /// Park when no valid input came for this long, s (default 0.1).
+    pub watchdog: Real,
+    /// Largest commanded |pitch|, rad (default 80°).
+    pub pitch_limit: Real,
+    /// Speed and acceleration limits per actuator kind: the `[actuators]` ratings; an
+    /// unrated speed or acceleration takes [`DriveOptions::DEFAULT_RATINGS`].
+    pub ratings: ActuatorRatings,
+    /// The washout's parameters.
+    pub cueing: CueingParams,
+    /// Whether yaw goes to a turntable.
+    pub turntable: bool,
+}
+
+impl DriveOptions {
+    /// Speed and acceleration limits used where the ratings are silent: linear motors 1 m/s
+    /// and 10 m/s², legs 0.5 m/s and 5 m/s².
+    pub const DEFAULT_RATINGS: [[Real; 2]; 2] = [[1.0, 10.0], [0.5, 5.0]];
+
+    /// Defaults with the given ratings.
+    #[must_use]
+    pub fn with_ratings(ratings: ActuatorRatings) -> Self {
+        Self {
+            period: 1e-3,
+            ramp: 2.0,
+            watchdog: 0.1,
+            pitch_limit: 80f64.to_radians(),
+            ratings,
+            cueing: CueingParams::default(),
+            turntable: false,
+        }
+    }
+
+    /// `[speed, acceleration]` limits of actuator `k` (0..6), SI.
+    #[must_use]
+    pub fn limits(&self, k: usize) -> [Real; 2] {
+        let (rating, default) = if k < 3 {
+            (&self.ratings.slide, Self::DEFAULT_RATINGS[0])
+        } else {
+            (&self.ratings.leg, Self::DEFAULT_RATINGS[1])
+        };
+        let pick = |v: Real, d: Real| if v.is_finite() { v } else { d };
+        [
+            pick(rating.max_speed, default[0]),
+            pick(rating.max_acceleration, default[1]),
+        ]
+    }
+}
+
+/// One input to a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Input {
+    /// Vehicle motion at the driver's head: specific force (m/s², vehicle frame) and angular
+    /// velocity (rad/s).
+    Vehicle {
+        /// Specific force `a - g`, m/s².
+        specific_force: [Real; 3],
+        /// Angular velocity, rad/s.
+        angular_velocity: [Real; 3],
+    },
+    /// A platform pose to go to directly (home-relative).
+    Pose(Pose),
+    /// Ramp back to home and stay there.
+    Park,
+}
+
+/// What a tick sends to the motor controllers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SetPoint {
+    /// Time, s.
+    pub t: Real,
+    /// Joint positions, m.
+    pub joints: JointVector,
+    /// Joint speeds, m/s.
+    pub rates: JointVector,
+    /// The pose of the joints (FK), home-relative.
+    pub pose: Pose,
+    /// Turntable angle (rad, continuous) and rate (rad/s).
+    pub turntable: [Real; 2],
+    /// [`status`] bits.
+    pub status: u16,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Parked,
+    Engaging {
+        since: Real,
+    },
+    Engaged,
+    Parking {
+        since: Real,
+        from: Pose,
+        watchdog: bool,
+    },
+}
+
+/// The set-point generator; see the module docs.
+#[derive(Debug, Clone)]
+pub struct Driver<'a> {
+    platform: &'a Platform,
+    options: DriveOptions,
+    washout: Washout,
+    phase: Phase,
+    latest: Option<Input>,
+    last_valid: Real,
+    command: Pose,
+    joints: [Real; 6],
+    rates: [Real; 6],
+    pose: Pose,
+    turntable: [Real; 2],
+    range: [[Real; 2]; 6],
+}
+
+/// The quintic `10τ³ - 15τ⁴ + 6τ⁵` on [0, 1].
+fn smooth(tau: Real) -> Real {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+}
+
+fn scale_pose(pose: &Pose, s: Real) -> Pose {
+    Pose::from_array(pose.to_array().map(|v| v * s))
+}
+
+impl<'a> Driver<'a> {
+    /// A driver parked at home.
+    ///
+    /// # Errors
+    /// For invalid options (period, ramp, watchdog, cueing parameters).
+    pub fn new(platform: &'a Platform, options: DriveOptions) -> Result<Self> {
+        for (what, v) in [
+            ("period", options.period),
+            ("ramp", options.ramp),
+            ("watchdog", options.watchdog),
+            ("pitch limit", options.pitch_limit),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::InvalidInput {
+                    what: format!("drive {what}"),
+                    reason: "must be a positive number".into(),
+                });
+            }
+        }
+        let washout = Washout::new(options.cueing, options.period, options.turntable)?;
+        let home = joint_vector(platform, &Pose::HOME)?.to_array();
+        let [l_min, l_max] = platform.leg_length_range();
+        let range = std::array::from_fn(|k| {
+            if k < 3 {
+                [0.0, platform.slideways()[k].length]
+            } else {
+                [l_min, l_max]
+            }
+        });
+        Ok(Self {
+            platform,
+            options,
+            washout,
+            phase: Phase::Parked,
+            latest: None,
+            last_valid: Real::NEG_INFINITY,
+            command: Pose::HOME,
+            joints: home,
+            rates: [0.0; 6],
+            pose: Pose::HOME,
+            turntable: [0.0; 2],
+            range,
+        })
+    }
+
+    /// The options.
+    #[must_use]
+    pub fn options(&self) -> &DriveOptions {
+        &self.options
+    }
+
+    /// The largest `λ ∈ [0, 1]` with `λ · pose` reachable (home is), by bisection to 1e-9.
+    fn limit_to_workspace(&self, pose: &Pose) -> (Pose, bool) {
+        if is_reachable(self.platform, pose) {
+            return (*pose, false);
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if is_reachable(self.platform, &scale_pose(pose, mid)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (scale_pose(pose, lo), true)
+    }
+
+    /// One tick at time `now` (s) with the newest input received since the last tick.
+    pub fn tick(&mut self, now: Real, input: Option<Input>) -> SetPoint {
+        let mut word = 0u16;
+        if let Some(i) = input {
+            let finite = match i {
+                Input::Vehicle {
+                    specific_force,
+                    angular_velocity,
+                } => specific_force
+                    .iter()
+                    .chain(&angular_velocity)
+                    .all(|v| v.is_finite()),
+                Input::Pose(p) => p.to_array().iter().all(|v| v.is_finite()),
+                Input::Park => true,
+            };
+            if finite {
+                self.last_valid = now;
+                if matches!(i, Input::Park) {
+                    if !matches!(self.phase, Phase::Parked | Phase::Parking { .. }) {
+                        self.phase = Phase::Parking {
+                            since: now,
+                            from: self.command,
+                            watchdog: false,
+                        };
+                    }
+                } else {
+                    self.latest = Some(i);
+                    if self.phase == Phase::Parked {
+                        self.washout.reset();
+                        self.phase = Phase::Engaging { since: now };
+                    }
+                }
+            } else {
+                word |= status::INPUT_INVALID;
+            }
+        }
+        if matches!(self.phase, Phase::Engaging { .. } | Phase::Engaged)
+            && now - self.last_valid > self.options.watchdog
+        {
+            self.phase = Phase::Parking {
+                since: now,
+                from: self.command,
+                watchdog: true,
+            };
+        }
+        // The cue of the held input.
+        let mut cue_turntable = self.turntable;
+        let cue = match self.latest {
+            Some(Input::Vehicle {
+                specific_force,
+                angular_velocity,
+            }) if !matches!(self.phase, Phase::Parked | Phase::Parking { .. }) => {
+                let c = self.washout.step(specific_force, angular_velocity);
+                cue_turntable = c.turntable;
+                c.pose
+            }
+            Some(Input::Pose(p)) => p,
+            _ => Pose::HOME,
+        };
+        let target = match self.phase {
+            Phase::Parked => {
+                word |= status::PARKED;
+                Pose::HOME
+            }
+            Phase::Engaging { since } => {
+                let s = smooth((now - since) / self.options.ramp);
+                if s >= 1.0 {
+                    self.phase = Phase::Engaged;
+                    word |= status::ENGAGED;
+                } else {
+                    word |= status::ENGAGING;
+                }
+                scale_pose(&cue, s)
+            }
+            Phase::Engaged => {
+                word |= status::ENGAGED;
+                cue
+            }
+            Phase::Parking {
+                since,
+                from,
+                watchdog,
+            } => {
+                if watchdog {
+                    word |= status::WATCHDOG;
+                }
+                let s = smooth((now - since) / self.options.ramp);
+                if s >= 1.0
+                    && self.rates.iter().all(|v| v.abs() < 1e-9)
+                    && (self.pose.to_array().iter().all(|v| v.abs() < 1e-9))
+                {
+                    self.phase = Phase::Parked;
+                    self.latest = None;
+                    word |= status::PARKED;
+                } else {
+                    word |= status::PARKING;
+                }
+                scale_pose(&from, 1.0 - s)
+            }
+        };
+        // The turntable turns only while engaged, and stops smoothly otherwise.
+        let turntable_target = if matches!(self.phase, Phase::Engaged | Phase::Engaging { .. }) {
+            cue_turntable
+        } else {
+            [self.turntable[0], 0.0]
+        };
+        // Limits: pitch, then the workspace along the command's own direction.
+        let mut limited = target;
+        let pitch_limit = self.options.pitch_limit;
+        if limited.pitch.abs() > pitch_limit {
+            limited.pitch = limited.pitch.clamp(-pitch_limit, pitch_limit);
+            word |= status::PITCH_LIMIT;
+        }
+        let (limited, scaled) = self.limit_to_workspace(&limited);
+        if scaled {
+            word |= status::WORKSPACE_LIMIT;
+        }
+        self.command = limited;
+        let goal = joint_vector(self.platform, &limited)
+            .map(|q| q.to_array())
+            .unwrap_or(self.joints);
+        // Each actuator towards its goal within its speed and acceleration, braking in time.
+        let t = self.options.period;
+        let mut joints = self.joints;
+        let mut rates = self.rates;
+        for k in 0..6 {
+            let [v_max, a_max] = self.options.limits(k);
+            let q = self.joints[k];
+            let v = self.rates[k];
+            // Arrive without overshoot: the speed from which braking at a_max stops at the goal.
+            let to_goal = goal[k] - q;
+            let stop =
+                |d: Real| a_max * ((t * t / 4.0 + 2.0 * d.max(0.0) / a_max).sqrt() - t / 2.0);
+            let mut wanted = (to_goal / t).clamp(-stop(-to_goal), stop(to_goal));
+            if wanted.abs() > v_max {
+                wanted = wanted.clamp(-v_max, v_max);
+                word |= status::SPEED_LIMIT;
+            }
+            // Travel limits: brake in time for them.
+            let [lo, hi] = self.range[k];
+            wanted = wanted.clamp(-stop(q - lo), stop(hi - q));
+            let next = wanted.clamp(v - a_max * t, v + a_max * t);
+            if (next - wanted).abs() > 1e-12 {
+                word |= status::ACCELERATION_LIMIT;
+            }
+            rates[k] = next;
+            joints[k] = (q + next * t).clamp(lo, hi);
+        }
+        // Snap to the goal when it is reached (no creeping forever at rounding level).
+        for k in 0..6 {
+            if (joints[k] - goal[k]).abs() < 1e-12
+                && rates[k].abs() <= self.options.limits(k)[1] * t
+            {
+                joints[k] = goal[k];
+            }
+        }
+        self.joints = joints;
+        self.rates = rates;
+        let q = JointVector::from_array(joints);
+        match forward_kinematics(self.platform, &q, &self.pose) {
+            Ok(fk) => self.pose = fk.pose,
+            Err(_) => {
+                word |= status::FAULT;
+                if !matches!(self.phase, Phase::Parking { .. } | Phase::Parked) {
+                    self.phase = Phase::Parking {
+                        since: now,
+                        from: self.command,
+                        watchdog: false,
+                    };
+                }
+            }
+        }
+        // Turntable: the same speed / acceleration discipline as a slide (its own ratings are
+        // not modelled): follow the target angle, here unlimited in travel.
+        let dt = turntable_target[0] - self.turntable[0];
+        let rate = if matches!(self.phase, Phase::Engaged | Phase::Engaging { .. }) {
+            dt / t
+        } else {
+            let v = self.turntable[1];
+            let brake = 10f64.to_radians() * t;
+            if v.abs() <= brake {
+                0.0
+            } else {
+                v - brake * v.signum()
+            }
+        };
+        self.turntable = [self.turntable[0] + rate * t, rate];
+        SetPoint {
+            t: now,
+            joints: q,
+            rates: JointVector::from_array(rates),
+            pose: self.pose,
+            turntable: self.turntable,
+            status: word,
+        }
+    }
+}
