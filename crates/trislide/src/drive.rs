@@ -408,8 +408,14 @@ impl<'a> Driver<'a> {
             let v = self.rates[k];
             // Arrive without overshoot: the speed from which braking at a_max stops at the goal.
             let to_goal = goal[k] - q;
-            let stop =
-                |d: Real| a_max * ((t * t / 4.0 + 2.0 * d.max(0.0) / a_max).sqrt() - t / 2.0);
+            // Moving at v now and braking by a_max·T each tick after covers at most
+            // v²/(2a) + vT/2 + aT²/8: the largest v that stops within d.
+            // Within a_max·T² of the goal or limit, one step lands on it and the next stops.
+            let stop = |d: Real| {
+                let room = (d - a_max * t * t / 8.0).max(0.0);
+                let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
+                braking.max((d.max(0.0) / t).min(a_max * t))
+            };
             let mut wanted = (to_goal / t).clamp(-stop(-to_goal), stop(to_goal));
             if wanted.abs() > v_max {
                 wanted = wanted.clamp(-v_max, v_max);
@@ -422,8 +428,9 @@ impl<'a> Driver<'a> {
             if (next - wanted).abs() > 1e-12 {
                 word |= status::ACCELERATION_LIMIT;
             }
-            rates[k] = next;
-            joints[k] = (q + next * t).clamp(lo, hi);
+            let moved = (q + next * t).clamp(lo, hi);
+            rates[k] = (moved - q) / t;
+            joints[k] = moved;
         }
         // Snap to the goal when it is reached (no creeping forever at rounding level).
         for k in 0..6 {
