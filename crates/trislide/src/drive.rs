@@ -384,7 +384,17 @@ impl<'a> Driver<'a> {
             [self.turntable[0], 0.0]
         };
         // Limits: pitch, then the workspace along the command's own direction.
+        // Angles to (-π, π] first: a command of 50 000 rad of roll is an orientation, not a
+        // direction to scale along.
+        let wrap = |a: Real| {
+            let w =
+                (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            if w.is_finite() { w } else { 0.0 }
+        };
         let mut limited = target;
+        limited.roll = wrap(limited.roll);
+        limited.pitch = wrap(limited.pitch);
+        limited.yaw = wrap(limited.yaw);
         let pitch_limit = self.options.pitch_limit;
         if limited.pitch.abs() > pitch_limit {
             limited.pitch = limited.pitch.clamp(-pitch_limit, pitch_limit);
