@@ -197,6 +197,12 @@ pub struct Driver<'a> {
     pose: Pose,
     turntable: [Real; 2],
     range: [[Real; 2]; 6],
+    home: [Real; 6],
+    /// The slewed command's components and rates (SI).
+    slew_pose: [Real; 6],
+    slew_rate: [Real; 6],
+    /// Per pose component, `[speed, acceleration]` limits of the slew.
+    slew: [[Real; 2]; 6],
 }
 
 /// The quintic `10τ³ - 15τ⁴ + 6τ⁵` on [0, 1].
@@ -238,6 +244,22 @@ impl<'a> Driver<'a> {
                 [l_min, l_max]
             }
         });
+        // A joint moves at most 1 per unit of translation and max |p_i| per radian (Euler
+        // rates move ω by at most as much again): half the slowest actuator's limits.
+        let reach = platform
+            .platform_joints()
+            .iter()
+            .map(|p| p.norm())
+            .fold(0.0, Real::max)
+            .max(1e-3);
+        let slowest = (0..6).fold([Real::INFINITY; 2], |m, k| {
+            let l = options.limits(k);
+            [m[0].min(l[0]), m[1].min(l[1])]
+        });
+        let slew = std::array::from_fn(|k| {
+            let per = if k < 3 { 0.5 } else { 0.5 / reach };
+            [slowest[0] * per, slowest[1] * per]
+        });
         Ok(Self {
             platform,
             options,
@@ -251,6 +273,10 @@ impl<'a> Driver<'a> {
             pose: Pose::HOME,
             turntable: [0.0; 2],
             range,
+            home,
+            slew_pose: [0.0; 6],
+            slew_rate: [0.0; 6],
+            slew,
         })
     }
 
@@ -364,10 +390,7 @@ impl<'a> Driver<'a> {
                     word |= status::WATCHDOG;
                 }
                 let s = smooth((now - since) / self.options.ramp);
-                if s >= 1.0
-                    && self.rates.iter().all(|v| v.abs() < 1e-9)
-                    && (self.pose.to_array().iter().all(|v| v.abs() < 1e-9))
-                {
+                if s >= 1.0 && self.rates.iter().all(|v| *v == 0.0) && self.joints == self.home {
                     self.phase = Phase::Parked;
                     self.latest = None;
                     word |= status::PARKED;
@@ -400,7 +423,35 @@ impl<'a> Driver<'a> {
             limited.pitch = limited.pitch.clamp(-pitch_limit, pitch_limit);
             word |= status::PITCH_LIMIT;
         }
-        let (limited, scaled) = self.limit_to_workspace(&limited);
+        // Slew the command in pose space: each component towards its target at most at
+        // `slew` speed and acceleration (half the slowest actuator's, per unit of joint motion
+        // a component causes), braking to arrive without overshoot. The joints then follow the
+        // command exactly almost always, so the set-point's pose is the command, on the
+        // straight path between the command's targets.
+        let t = self.options.period;
+        let target_array = limited.to_array();
+        let mut slewed = self.slew_pose;
+        for k in 0..6 {
+            let [v_max, a_max] = self.slew[k];
+            let (x, v) = (self.slew_pose[k], self.slew_rate[k]);
+            let to_go = target_array[k] - x;
+            let stop = |d: Real| {
+                let room = (d - a_max * t * t / 8.0).max(0.0);
+                let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
+                braking.max((d.max(0.0) / t).min(a_max * t))
+            };
+            let wanted = (to_go / t)
+                .clamp(-stop(-to_go), stop(to_go))
+                .clamp(-v_max, v_max);
+            let next = wanted.clamp(v - a_max * t, v + a_max * t);
+            self.slew_rate[k] = next;
+            slewed[k] = x + next * t;
+            if (slewed[k] - target_array[k]).abs() < 1e-12 && next.abs() <= a_max * t {
+                slewed[k] = target_array[k];
+            }
+        }
+        self.slew_pose = slewed;
+        let (limited, scaled) = self.limit_to_workspace(&Pose::from_array(slewed));
         if scaled {
             word |= status::WORKSPACE_LIMIT;
         }
@@ -409,7 +460,6 @@ impl<'a> Driver<'a> {
             .map(|q| q.to_array())
             .unwrap_or(self.joints);
         // Each actuator towards its goal within its speed and acceleration, braking in time.
-        let t = self.options.period;
         let mut joints = self.joints;
         let mut rates = self.rates;
         for k in 0..6 {
@@ -453,9 +503,31 @@ impl<'a> Driver<'a> {
         self.joints = joints;
         self.rates = rates;
         let q = JointVector::from_array(joints);
-        match forward_kinematics(self.platform, &q, &self.pose) {
-            Ok(fk) => self.pose = fk.pose,
-            Err(_) => {
+        // The set-point's pose: the command itself when the joints have reached it; else FK
+        // continued from the previous pose, or from the command should that jump (the joints
+        // moved at most v_max·T, so the pose cannot move far in one tick).
+        let on_goal = (0..6).all(|k| (joints[k] - goal[k]).abs() <= 1e-12);
+        let solved = if on_goal {
+            Ok(limited)
+        } else {
+            let near = |p: &Pose| {
+                let (a, b) = (p.to_array(), self.pose.to_array());
+                (0..6).all(|k| (a[k] - b[k]).abs() < 0.02)
+            };
+            forward_kinematics(self.platform, &q, &self.pose)
+                .map(|fk| fk.pose)
+                .ok()
+                .filter(near)
+                .or_else(|| {
+                    forward_kinematics(self.platform, &q, &limited)
+                        .map(|fk| fk.pose)
+                        .ok()
+                })
+                .ok_or(())
+        };
+        match solved {
+            Ok(pose) => self.pose = pose,
+            Err(()) => {
                 word |= status::FAULT;
                 if !matches!(self.phase, Phase::Parking { .. } | Phase::Parked) {
                     self.phase = Phase::Parking {
