@@ -54,6 +54,14 @@ pub enum Command {
     /// (computed torque, PD) or under given efforts.
     #[command(after_help = SIMULATE_EXAMPLES)]
     Simulate(crate::dynamics::SimulateArgs),
+    /// Motion cueing offline: vehicle motion (a CSV or a built-in scenario) through the
+    /// washout filter, workspace limiter and actuator limits to set-points.
+    #[command(after_help = CUE_EXAMPLES)]
+    Cue(crate::drive::CueArgs),
+    /// The real-time loop: vehicle motion or poses in over UDP, cueing, limits and IK at a
+    /// fixed rate, actuator set-points out over UDP.
+    #[command(after_help = DRIVE_EXAMPLES)]
+    Drive(crate::drive::DriveArgs),
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = DESIGN_EXAMPLES)]
     Design(crate::design::DesignArgs),
@@ -158,6 +166,26 @@ const SIMULATE_EXAMPLES: &str = "Examples:
   trislide simulate --motion roll:5:0.5 --controller pd --kp 3e5 --kd 6e3
   trislide simulate --controller feedforward --motion-file motions/heave-and-roll.toml
   trislide simulate --controller efforts --efforts forces.csv --duration 2";
+
+const CUE_EXAMPLES: &str = "Examples:
+  trislide cue --scenario braking -o setpoints.csv --plot cues.svg
+  trislide cue --input vehicle.csv -o setpoints.csv --turntable
+  trislide cue --scenario sustained-turn --turntable --json
+
+Input columns: t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s (specific force at the
+driver's head, vehicle frame x forward, y left, z up: fz = +9.81 at rest). Output columns:
+t_s, x_mm..yaw_deg, d1_mm..l3_mm, d1_mm_s..l3_mm_s, status (and turntable_deg,
+turntable_deg_s with --turntable). Scenarios: braking, accelerating, cornering,
+sustained-turn, drive (all four).";
+
+const DRIVE_EXAMPLES: &str = "Examples:
+  trislide drive --listen 127.0.0.1:9000 --send 127.0.0.1:9001 --log drive.csv
+  trislide drive --duration 60 --watchdog 0.2 --json
+
+Packets (version 1, little-endian) are documented byte by byte in the module docs of
+crates/trislide-cli/src/drive.rs and in README.md: 68-byte input (TSIN, kind 1 vehicle
+motion, 2 pose, 3 park), 132-byte output (TSOU, status word, sequence, set-point positions
+and speeds). The machine engages on the first valid packet and parks when input stops.";
 
 /// Options of `trislide singularity`.
 #[derive(Debug, Args)]

@@ -10,6 +10,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
 use serde::Deserialize;
+use trislide::cueing::CueingParams;
 use trislide::dynamics::{
     ActuatorFriction, ActuatorRatings, DynamicModel, Friction, MassProperties, Rating,
 };
@@ -39,6 +40,51 @@ struct Description {
     mass: Option<MassTable>,
     friction: Option<FrictionTable>,
     actuators: Option<ActuatorsTable>,
+    cueing: Option<CueingTable>,
+}
+
+/// `[cueing]`: the washout's parameters (each key optional; defaults of
+/// `trislide::cueing::CueingParams`).
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct CueingTable {
+    translational_scale: Option<[f64; 3]>,
+    translational_limit_mps2: Option<f64>,
+    translational_break_rad_s: Option<f64>,
+    translational_damping: Option<f64>,
+    return_break_rad_s: Option<f64>,
+    tilt_break_rad_s: Option<f64>,
+    tilt_damping: Option<f64>,
+    tilt_max_deg: Option<f64>,
+    tilt_rate_max_deg_s: Option<f64>,
+    rotational_scale: Option<[f64; 3]>,
+    rotational_limit_deg_s: Option<f64>,
+    rotational_break_rad_s: Option<f64>,
+    rotational_damping: Option<f64>,
+    gravity_mps2: Option<f64>,
+}
+
+fn cueing(t: &CueingTable, origin: &str) -> Result<CueingParams> {
+    let d = CueingParams::default();
+    let deg = |v: Option<f64>, default: f64| v.map_or(default, f64::to_radians);
+    let p = CueingParams {
+        translational_scale: t.translational_scale.unwrap_or(d.translational_scale),
+        translational_limit: t.translational_limit_mps2.unwrap_or(d.translational_limit),
+        translational_break: t.translational_break_rad_s.unwrap_or(d.translational_break),
+        translational_damping: t.translational_damping.unwrap_or(d.translational_damping),
+        return_break: t.return_break_rad_s.unwrap_or(d.return_break),
+        tilt_break: t.tilt_break_rad_s.unwrap_or(d.tilt_break),
+        tilt_damping: t.tilt_damping.unwrap_or(d.tilt_damping),
+        tilt_max: deg(t.tilt_max_deg, d.tilt_max),
+        tilt_rate_max: deg(t.tilt_rate_max_deg_s, d.tilt_rate_max),
+        rotational_scale: t.rotational_scale.unwrap_or(d.rotational_scale),
+        rotational_limit: deg(t.rotational_limit_deg_s, d.rotational_limit),
+        rotational_break: t.rotational_break_rad_s.unwrap_or(d.rotational_break),
+        rotational_damping: t.rotational_damping.unwrap_or(d.rotational_damping),
+        gravity: t.gravity_mps2.unwrap_or(d.gravity),
+    };
+    p.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
+    Ok(p)
 }
 
 /// `[mass]`: kg, mm, kg·m² (see SPEC.md "Dynamics").
@@ -99,6 +145,8 @@ pub struct Machine {
     pub dynamics: Option<DynamicModel>,
     /// Actuator ratings (unrated where the `[actuators]` table is silent).
     pub ratings: ActuatorRatings,
+    /// Motion-cueing parameters (defaults where the `[cueing]` table is silent).
+    pub cueing: CueingParams,
     /// Where the description came from, for messages.
     pub origin: String,
 }
@@ -301,6 +349,7 @@ pub fn parse_machine(text: &str, origin: &str, default_name: &str) -> Result<Mac
         d.actuators.as_ref().unwrap_or(&ActuatorsTable::default()),
         origin,
     )?;
+    let cueing = cueing(d.cueing.as_ref().unwrap_or(&CueingTable::default()), origin)?;
     let name = d.name.unwrap_or_else(|| default_name.to_owned());
     let limits = match d.limits {
         None => Limits::default(),
@@ -348,6 +397,7 @@ pub fn parse_machine(text: &str, origin: &str, default_name: &str) -> Result<Mac
         platform,
         dynamics,
         ratings,
+        cueing,
         origin: origin.to_owned(),
     })
 }

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod commands;
 pub mod description;
 pub mod design;
+pub mod drive;
 pub mod dynamics;
 pub mod plot;
 pub mod report;
@@ -40,5 +41,7 @@ where
         cli::Command::Singularity(a) => commands::singularity(platform, a),
         cli::Command::Dynamics(a) => dynamics::run_dynamics(&machine, a),
         cli::Command::Simulate(a) => dynamics::run_simulate(&machine, a),
+        cli::Command::Cue(a) => drive::run_cue(&machine, a),
+        cli::Command::Drive(a) => drive::run_drive(&machine, a),
     }
 }

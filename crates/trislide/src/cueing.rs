@@ -31,16 +31,20 @@
 //! the turntable follows the vehicle's own heading (`∫ k_yaw ω_z`, continuous, unbounded) and
 //! the platform's yaw channel is left at zero.
 
+// Index loops over the parallel per-axis arrays read better than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{Error, Result};
 use crate::math::Real;
 use crate::pose::Pose;
 
 /// Every parameter of the washout (SI: rad/s, m/s², rad). Defaults: the classical
-/// algorithm's usual structure (Reid and Nahon, "Flight simulation motion-base drive
-/// algorithms", UTIAS Report 296, 1985) with break frequencies, damping and scales of the
-/// order they report for a hexapod of similar size, and the tilt rate limit of 3°/s commonly
-/// taken as the roll/pitch rate perception threshold (Groen and Bles, 2004). They are a
-/// starting point: tune them to the rig.
+/// algorithm's structure (Reid and Nahon, "Flight simulation motion-base drive algorithms",
+/// UTIAS Report 296, 1985), critically damped, with the scales and break frequencies chosen
+/// for this kind of machine's small travel (the default machine's ±155 mm surge and ±135 mm
+/// sway): a 0.8 g stop at scale 0.4 and ω_t = 5 rad/s peaks near 100 mm. The tilt rate
+/// limit of 3°/s is the roll/pitch rate commonly taken as the perception threshold. They are
+/// a starting point: tune them to the rig.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CueingParams {
     /// Scale of the specific force, per axis x, y, z (`[cueing] translational_scale`).
@@ -76,11 +80,11 @@ pub struct CueingParams {
 impl Default for CueingParams {
     fn default() -> Self {
         Self {
-            translational_scale: [0.5, 0.5, 0.5],
+            translational_scale: [0.4, 0.4, 0.4],
             translational_limit: 10.0,
-            translational_break: 2.5,
+            translational_break: 5.0,
             translational_damping: 1.0,
-            return_break: 0.25,
+            return_break: 0.5,
             tilt_break: 5.0,
             tilt_damping: 1.0,
             tilt_max: 15f64.to_radians(),

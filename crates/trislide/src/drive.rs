@@ -19,6 +19,9 @@
 //! 5. reports the set-point (joint positions and speeds), its pose (FK, warm-started) and a
 //!    status word of [`status`] bits.
 
+// Index loops over the parallel per-axis arrays read better than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use crate::cueing::{CueingParams, Washout};
 use crate::dynamics::ActuatorRatings;
 use crate::error::{Error, Result};

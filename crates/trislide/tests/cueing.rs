@@ -63,7 +63,8 @@ fn filters_follow_their_transfer_functions() {
     let (wr, zr) = (p.rotational_break, p.rotational_damping);
     let (wl, zl) = (p.tilt_break, p.tilt_damping);
     type Transfer = Box<dyn Fn(C) -> C>;
-    let cases: Vec<(&str, Filter, Box<dyn Fn(&Filter, f64) -> f64>, Transfer)> = vec![
+    type Output = Box<dyn Fn(&Filter, f64) -> f64>;
+    let cases: Vec<(&str, Filter, Output, Transfer)> = vec![
         (
             "translational position",
             Filter::canonical(&cubic, period),
@@ -126,13 +127,13 @@ fn a_step_moves_washes_back_and_is_held_as_tilt() {
         last_x = cue.pose.x;
     }
     let held = at_12s.unwrap();
-    assert!(peak > 0.05, "the platform surges forward: {peak}");
-    // The return term (ω_b = 0.25 rad/s) brings it back: e^{-ω_b t} is 2 % after 15 s.
+    assert!(peak > 0.01, "the platform surges forward: {peak}");
+    // The return term (ω_b = 0.5 rad/s) brings it back: e^{-ω_b t} is 0.1 % after 14 s.
     assert!(
         before_end.abs() < 0.05 * peak,
         "washing back: {before_end} of {peak}"
     );
-    let tilt = -(0.5 * 2.0 / g).atan();
+    let tilt = -(p.translational_scale[0] * 2.0 / g).atan();
     assert!(
         (held.pose.pitch - tilt).abs() < 1e-4,
         "{} vs {tilt}",

@@ -1,0 +1,242 @@
+//! `trislide cue` and `trislide drive` run as a user runs them; the loopback test exchanges
+//! packets with `drive` through the replay client for several seconds.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
+
+use std::net::UdpSocket;
+use std::process::{Command, Stdio};
+
+use trislide::drive::status;
+use trislide_cli::drive::{InputPacket, OutputPacket, replay};
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("trislide-drive-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn packets_round_trip_and_reject_garbage() {
+    let p = InputPacket {
+        kind: 2,
+        sequence: 77,
+        time: 1.25,
+        values: [1.0, -2.0, 3.5, 0.1, 0.2, -0.3],
+    };
+    let bytes = p.encode();
+    assert_eq!(bytes.len(), 68);
+    assert_eq!(&bytes[0..4], b"TSIN");
+    assert_eq!(u16::from_le_bytes([bytes[4], bytes[5]]), 1);
+    assert_eq!(
+        u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]),
+        77
+    );
+    assert_eq!(f64::from_le_bytes(bytes[20..28].try_into().unwrap()), 1.0);
+    assert_eq!(InputPacket::decode(&bytes), Some(p));
+    assert_eq!(InputPacket::decode(&bytes[..67]), None);
+    let mut wrong = bytes;
+    wrong[4] = 2;
+    assert_eq!(InputPacket::decode(&wrong), None);
+    let mut wrong = bytes;
+    wrong[6] = 9;
+    assert_eq!(InputPacket::decode(&wrong), None);
+    let o = OutputPacket {
+        status: 0x21,
+        sequence: 5,
+        time: 0.005,
+        positions: [1.0; 6],
+        speeds: [2.0; 6],
+        turntable: [3.0, 4.0],
+    };
+    let bytes = o.encode();
+    assert_eq!(bytes.len(), 132);
+    assert_eq!(f64::from_le_bytes(bytes[124..132].try_into().unwrap()), 4.0);
+    assert_eq!(OutputPacket::decode(&bytes), Some(o));
+}
+
+/// Offline cueing of a built-in scenario and of a CSV: the header, set-points within the
+/// ratings, and a bad row reported by line.
+#[test]
+fn cue_writes_set_points() {
+    let out = temp("braking.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args([
+            "cue",
+            "--scenario",
+            "braking",
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,d1_mm_s,d2_mm_s,d3_mm_s,l1_mm_s,l2_mm_s,l3_mm_s,status"
+    );
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert!(rows.len() > 7000);
+    // Braking: the platform pitches nose-down (positive pitch about y, z up) while it lasts.
+    let pitch_max = rows
+        .iter()
+        .map(|r| r[5].parse::<f64>().unwrap())
+        .fold(f64::MIN, f64::max);
+    assert!(pitch_max > 5.0, "{pitch_max}");
+    for r in &rows {
+        for k in 13..19 {
+            let v: f64 = r[k].parse().unwrap();
+            let limit = if k < 16 { 2000.0 } else { 500.0 };
+            assert!(v.abs() <= limit * (1.0 + 1e-9));
+        }
+    }
+    // A CSV with one bad row.
+    let csv = temp("vehicle.csv");
+    let mut text = String::from("t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s\n");
+    for k in 0..300 {
+        let t = k as f64 * 0.01;
+        if k == 100 {
+            text.push_str("1.0,nan,0,9.81,0,0,0\n");
+        } else {
+            text.push_str(&format!("{t},1.0,0,9.81,0,0,5\n"));
+        }
+    }
+    std::fs::write(&csv, text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args([
+            "cue",
+            "--input",
+            csv.to_str().unwrap(),
+            "-o",
+            temp("cued.csv").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("line 102"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        std::fs::read_to_string(temp("cued.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            > 2900
+    );
+}
+
+/// The loopback test: `drive` runs for 6 s; the replay client sends vehicle motion at 60 Hz
+/// for 2.5 s and listens for 3 s more. Set-points arrive at about the tick rate, in order,
+/// within the ratings; the machine engages, and when the input stops the watchdog parks it
+/// back at home.
+#[test]
+fn drive_and_replay_exchange_packets_and_the_watchdog_parks() {
+    let receive = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let back = receive.local_addr().unwrap();
+    let listen = {
+        let probe = UdpSocket::bind("127.0.0.1:0").unwrap();
+        probe.local_addr().unwrap()
+    };
+    let log = temp("drive-log.csv");
+    let child = Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args([
+            "drive",
+            "--listen",
+            &listen.to_string(),
+            "--send",
+            &back.to_string(),
+            "--duration",
+            "6",
+            "--watchdog",
+            "0.2",
+            "--ramp",
+            "1",
+            "--log",
+            log.to_str().unwrap(),
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let samples: Vec<_> = (0..=250)
+        .map(|k| (k as f64 * 0.01, [1.5, -1.0, 9.80665], [0.0, 0.0, 3.0]))
+        .collect();
+    let received = replay(&receive, listen, &samples, 60.0, 3.0).unwrap();
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        !received.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    // The rate: 1 kHz, with room for a busy machine.
+    let window = received
+        .iter()
+        .filter(|(t, _)| (0.5..4.5).contains(t))
+        .count();
+    assert!(
+        (2400..=4400).contains(&window),
+        "{window} set-points in 4 s"
+    );
+    for pair in received.windows(2) {
+        assert!(pair[1].1.sequence > pair[0].1.sequence, "out of order");
+    }
+    for (_, p) in &received {
+        for k in 0..6 {
+            let limit = if k < 3 { 2000.0 } else { 500.0 };
+            assert!(p.speeds[k].abs() <= limit * (1.0 + 1e-9), "{:?}", p.speeds);
+        }
+    }
+    assert!(
+        received
+            .iter()
+            .any(|(t, p)| *t < 2.5 && p.status & status::ENGAGED != 0)
+    );
+    assert!(
+        received
+            .iter()
+            .any(|(t, p)| *t > 2.5 && p.status & status::WATCHDOG != 0)
+    );
+    // Parked at home by the end of the listening: 2.5 s + 0.2 s watchdog + 1 s ramp + travel.
+    let home = [
+        135.0,
+        135.0,
+        135.0,
+        150f64.hypot(550.0),
+        150f64.hypot(550.0),
+        150f64.hypot(550.0),
+    ];
+    let late: Vec<_> = received.iter().filter(|(t, _)| *t > 5.0).collect();
+    assert!(!late.is_empty());
+    for (_, p) in late {
+        assert!(
+            p.status & status::PARKED != 0,
+            "{}",
+            status::describe(p.status)
+        );
+        for k in 0..6 {
+            assert!((p.positions[k] - home[k]).abs() < 1e-6, "{:?}", p.positions);
+        }
+    }
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert!(summary["received"].as_u64().unwrap() > 100);
+    assert!(std::fs::read_to_string(&log).unwrap().lines().count() > 4000);
+}
