@@ -300,7 +300,7 @@ pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
                     value["iterations"] = iterations.into();
                     value["residual_mm"] = (residual * 1000.0).into();
                 }
-                println!("{value:#}");
+                writeln!(io::stdout().lock(), "{value:#}")?;
             } else {
                 eprintln!("trislide: forward kinematics failed: {e}");
             }
@@ -634,10 +634,11 @@ fn fk_all(
         }
         Err(e) => {
             if as_json {
-                println!(
+                writeln!(
+                    io::stdout().lock(),
                     "{:#}",
                     json!({"machine": platform.name(), "count": 0, "solutions": [], "error": e.to_string()})
-                );
+                )?;
             } else {
                 eprintln!("trislide: {e}");
             }

@@ -41,6 +41,25 @@ struct Description {
     friction: Option<FrictionTable>,
     actuators: Option<ActuatorsTable>,
     cueing: Option<CueingTable>,
+    turntable: Option<TurntableTable>,
+}
+
+/// `[turntable]`: the 360° yaw turntable under the base.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TurntableTable {
+    inertia_kgm2: f64,
+    max_rate_deg_s: Option<f64>,
+    max_acceleration_deg_s2: Option<f64>,
+}
+
+/// A yaw turntable under the base (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Turntable {
+    /// Inertia about its vertical axis of the turntable and the base it carries, kg·m².
+    pub inertia: f64,
+    /// `[speed, acceleration]` limits, rad/s and rad/s².
+    pub limits: [f64; 2],
 }
 
 /// `[cueing]`: the washout's parameters (each key optional; defaults of
@@ -147,6 +166,8 @@ pub struct Machine {
     pub ratings: ActuatorRatings,
     /// Motion-cueing parameters (defaults where the `[cueing]` table is silent).
     pub cueing: CueingParams,
+    /// The yaw turntable, when the description has a `[turntable]` table.
+    pub turntable: Option<Turntable>,
     /// Where the description came from, for messages.
     pub origin: String,
 }
@@ -350,6 +371,33 @@ pub fn parse_machine(text: &str, origin: &str, default_name: &str) -> Result<Mac
         origin,
     )?;
     let cueing = cueing(d.cueing.as_ref().unwrap_or(&CueingTable::default()), origin)?;
+    let turntable = match &d.turntable {
+        None => None,
+        Some(t) => {
+            let inertia =
+                non_negative(origin, "turntable.inertia_kgm2", Some(t.inertia_kgm2), 0.0)?;
+            let rate = positive(
+                origin,
+                "turntable.max_rate_deg_s",
+                t.max_rate_deg_s,
+                1f64.to_radians(),
+            )?;
+            let accel = positive(
+                origin,
+                "turntable.max_acceleration_deg_s2",
+                t.max_acceleration_deg_s2,
+                1f64.to_radians(),
+            )?;
+            let pick = |v: f64, d: f64| if v.is_finite() { v } else { d };
+            Some(Turntable {
+                inertia,
+                limits: [
+                    pick(rate, 120f64.to_radians()),
+                    pick(accel, 60f64.to_radians()),
+                ],
+            })
+        }
+    };
     let name = d.name.unwrap_or_else(|| default_name.to_owned());
     let limits = match d.limits {
         None => Limits::default(),
@@ -398,6 +446,7 @@ pub fn parse_machine(text: &str, origin: &str, default_name: &str) -> Result<Mac
         dynamics,
         ratings,
         cueing,
+        turntable,
         origin: origin.to_owned(),
     })
 }

@@ -373,7 +373,8 @@ pub struct DriveSettings {
     /// Park when no valid input came for this long, s.
     #[arg(long, default_value_t = 0.1, value_name = "S")]
     pub watchdog: f64,
-    /// Send yaw to a 360° turntable under the platform (continuous, no washout).
+    /// Send yaw to a 360° turntable under the platform (continuous, no washout); implied by a
+    /// `[turntable]` table in the description.
     #[arg(long)]
     pub turntable: bool,
 }
@@ -390,7 +391,10 @@ impl DriveSettings {
         o.period = 1.0 / self.rate;
         o.ramp = self.ramp;
         o.watchdog = self.watchdog;
-        o.turntable = self.turntable;
+        o.turntable = self.turntable || machine.turntable.is_some();
+        if let Some(t) = machine.turntable {
+            o.turntable_limits = t.limits;
+        }
         o.cueing = machine.cueing;
         Ok(o)
     }
@@ -454,6 +458,52 @@ fn open_output(path: &Path) -> Result<Box<dyn Write>> {
     Ok(Box::new(io::BufWriter::new(file)))
 }
 
+/// The turntable's torque at each tick (N·m), when the description has `[turntable]` and
+/// `[mass]`: the rate of change of the vertical angular momentum of the turntable
+/// (`I Ω`) and of the whole mechanism on it
+/// ([`trislide::dynamics::vertical_angular_momentum`], the platform's twist from the
+/// set-point's joint rates), by central differences over the ticks (one-sided at the ends).
+fn turntable_torque(machine: &Machine, points: &[SetPoint], period: f64) -> Option<Vec<f64>> {
+    let table = machine.turntable?;
+    let model = machine.dynamics.as_ref()?;
+    let platform = &machine.platform;
+    let momentum: Vec<f64> = points
+        .iter()
+        .map(|p| {
+            let twist = trislide::forward_velocity(platform, &p.pose, &p.rates).unwrap_or(
+                trislide::Twist {
+                    linear: Default::default(),
+                    angular: Default::default(),
+                },
+            );
+            let state = trislide::dynamics::MotionState {
+                twist,
+                ..trislide::dynamics::MotionState::at_rest(p.pose)
+            };
+            table.inertia * p.turntable[1]
+                + trislide::dynamics::vertical_angular_momentum(
+                    platform,
+                    &model.mass,
+                    &state,
+                    p.turntable[1],
+                )
+                .unwrap_or(0.0)
+        })
+        .collect();
+    let n = momentum.len();
+    if n < 2 {
+        return Some(vec![0.0; n]);
+    }
+    Some(
+        (0..n)
+            .map(|k| {
+                let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+                (momentum[b] - momentum[a]) / ((b - a) as f64 * period)
+            })
+            .collect(),
+    )
+}
+
 /// `trislide cue`.
 ///
 /// # Errors
@@ -482,17 +532,25 @@ pub fn run_cue(machine: &Machine, args: &CueArgs) -> Result<u8> {
             }),
         ));
     }
+    let torque = turntable_torque(machine, &points, options.period);
     if let Some(path) = &args.output {
         let mut out = open_output(path)?;
-        let header = if options.turntable {
-            format!("{CUE_HEADER},turntable_deg,turntable_deg_s")
-        } else {
-            CUE_HEADER.to_owned()
-        };
+        let mut header = CUE_HEADER.to_owned();
+        if options.turntable {
+            header.push_str(",turntable_deg,turntable_deg_s");
+        }
+        if torque.is_some() {
+            header.push_str(",turntable_Nm");
+        }
         writeln!(out, "{header}")?;
         let mut buffer = ryu::Buffer::new();
-        for p in &points {
-            writeln!(out, "{}", set_point_row(p, options.turntable, &mut buffer))?;
+        for (k, p) in points.iter().enumerate() {
+            let mut line = set_point_row(p, options.turntable, &mut buffer);
+            if let Some(t) = &torque {
+                line.push(',');
+                line.push_str(buffer.format(t[k]));
+            }
+            writeln!(out, "{line}")?;
         }
         out.flush()?;
     }
@@ -511,7 +569,8 @@ pub fn run_cue(machine: &Machine, args: &CueArgs) -> Result<u8> {
         .flat_map(|p| p.rates.to_mm())
         .fold(0.0f64, |m, v| m.max(v.abs()));
     if args.json {
-        println!(
+        writeln!(
+            io::stdout().lock(),
             "{:#}",
             json!({
                 "machine": machine.platform.name(),
@@ -524,7 +583,7 @@ pub fn run_cue(machine: &Machine, args: &CueArgs) -> Result<u8> {
                 "ticks_speed_limited": limited(status::SPEED_LIMIT),
                 "ticks_acceleration_limited": limited(status::ACCELERATION_LIMIT),
             })
-        );
+        )?;
     } else {
         eprintln!(
             "cued {} ticks at {} Hz on {}: peak x {:.1} y {:.1} z {:.1} mm, roll {:.2} pitch {:.2} yaw {:.2}°; workspace-limited {} ticks, speed {} , acceleration {}",
@@ -772,7 +831,8 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         magnitude.last().copied().unwrap_or(0.0),
     );
     if args.json {
-        println!(
+        writeln!(
+            io::stdout().lock(),
             "{:#}",
             json!({
                 "ticks": sequence,
@@ -781,7 +841,7 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                 "sent": sent,
                 "period_jitter_us": {"median": median, "p99": p99, "max": worst},
             })
-        );
+        )?;
     } else {
         eprintln!(
             "trislide drive: {sequence} ticks, {received} packets received ({rejected} rejected), {sent} sent; period jitter median {median:.1} µs, p99 {p99:.1} µs, max {worst:.1} µs"

@@ -711,7 +711,8 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
                 })
             })
             .collect();
-        println!(
+        writeln!(
+            io::stdout().lock(),
             "{:#}",
             json!({
                 "machine": machine.platform.name(),
@@ -726,7 +727,7 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
                 "energy_in_J": energy_in,
                 "actuators": actuators,
             })
-        );
+        )?;
     } else {
         let mut out = io::stdout().lock();
         if args.output.as_deref().is_some_and(|p| p.as_os_str() == "-") {
@@ -1157,7 +1158,8 @@ pub fn run_simulate(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     let worst = simulated.iter().filter_map(tracking).fold(0.0, f64::max);
     let last = simulated.last().map(|s| (s.t, tracking(s)));
     if args.json {
-        println!(
+        writeln!(
+            io::stdout().lock(),
             "{:#}",
             json!({
                 "machine": platform.name(),
@@ -1170,7 +1172,7 @@ pub fn run_simulate(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
                 "final_tracking_error_mm": last.and_then(|(_, e)| e).map(|e| e * 1000.0),
                 "final_pose": simulated.last().map(|s| crate::report::pose_json(&s.pose)),
             })
-        );
+        )?;
     } else {
         let mut out = io::stderr().lock();
         writeln!(

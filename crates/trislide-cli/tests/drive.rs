@@ -240,3 +240,66 @@ fn drive_and_replay_exchange_packets_and_the_watchdog_parks() {
     assert!(summary["received"].as_u64().unwrap() > 100);
     assert!(std::fs::read_to_string(&log).unwrap().lines().count() > 4000);
 }
+
+/// A machine with a turntable: the sustained turn goes to the turntable one to one, the
+/// platform's yaw stays at zero, and the torque column is `(I_tt + I_mech) α` while the
+/// turn's rate ramps up (α from the turntable rate itself).
+#[test]
+fn turntable_takes_the_heading_and_its_torque_is_reported() {
+    let text = std::fs::read_to_string(format!(
+        "{}/../../platforms/paper-optimum.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+        + "\n[turntable]\ninertia_kgm2 = 120.0\n";
+    let machine = temp("turntable.toml");
+    std::fs::write(&machine, text).unwrap();
+    let out = temp("turntable.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args([
+            "-p",
+            machine.to_str().unwrap(),
+            "cue",
+            "--scenario",
+            "sustained-turn",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[19..],
+        &["status", "turntable_deg", "turntable_deg_s", "turntable_Nm"]
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(k, _)| *k != 19)
+                .map(|(_, v)| v.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    // Mid-turn: 30°/s one to one, platform yaw zero.
+    let mid = &rows[12_000];
+    assert!((mid[20] - 30.0).abs() < 1e-6, "{mid:?}");
+    assert!(mid[6].abs() < 1e-9);
+    // Torque = (I_tt + I_z) α with I_z of the mechanism at home (its yaw is zero and the
+    // platform nearly level): between 120 and 200 kg·m² in all.
+    for k in (1200..1800).step_by(100) {
+        let alpha = (rows[k + 1][20] - rows[k - 1][20]).to_radians() / 2e-3;
+        if alpha.abs() > 0.05 {
+            let inertia = rows[k][21] / alpha;
+            assert!((120.0..200.0).contains(&inertia), "row {k}: {inertia}");
+        }
+    }
+}

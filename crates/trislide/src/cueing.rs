@@ -28,8 +28,8 @@
 //! function's up to the hold's half-sample delay.
 //!
 //! With a **yaw turntable** (the paper's 360° trainer), yaw does not go through the washout:
-//! the turntable follows the vehicle's own heading (`∫ k_yaw ω_z`, continuous, unbounded) and
-//! the platform's yaw channel is left at zero.
+//! the turntable follows the vehicle's own heading one to one (`∫ ω_z`, continuous,
+//! unbounded) and the platform's yaw channel is left at zero.
 
 // Index loops over the parallel per-axis arrays read better than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
@@ -376,7 +376,8 @@ impl Washout {
         }
         let mut turntable = [0.0; 2];
         if let Some(t) = &mut self.turntable {
-            let rate = p.rotational_scale[2] * w[2];
+            // The turntable has unlimited travel: it follows the heading one to one.
+            let rate = w[2];
             t[0] += rate * self.period;
             t[1] = rate;
             turntable = *t;

@@ -100,6 +100,9 @@ pub struct DriveOptions {
     pub cueing: CueingParams,
     /// Whether yaw goes to a turntable.
     pub turntable: bool,
+    /// The turntable's `[speed, acceleration]` limits, rad/s and rad/s² (default 120°/s and
+    /// 60°/s²).
+    pub turntable_limits: [Real; 2],
 }
 
 impl DriveOptions {
@@ -118,6 +121,7 @@ impl DriveOptions {
             ratings,
             cueing: CueingParams::default(),
             turntable: false,
+            turntable_limits: [120f64.to_radians(), 60f64.to_radians()],
         }
     }
 
@@ -541,20 +545,24 @@ impl<'a> Driver<'a> {
                 }
             }
         }
-        // Turntable: the same speed / acceleration discipline as a slide (its own ratings are
-        // not modelled): follow the target angle, here unlimited in travel.
-        let dt = turntable_target[0] - self.turntable[0];
-        let rate = if matches!(self.phase, Phase::Engaged | Phase::Engaging { .. }) {
-            dt / t
+        // Turntable: towards its target angle (engaged) or to a stop (otherwise) within its
+        // speed and acceleration limits, braking to arrive; unlimited in travel.
+        let [v_max, a_max] = self.options.turntable_limits;
+        let v = self.turntable[1];
+        let wanted = if matches!(self.phase, Phase::Engaged | Phase::Engaging { .. }) {
+            let to_go = turntable_target[0] - self.turntable[0];
+            let stop = |d: Real| {
+                let room = (d - a_max * t * t / 8.0).max(0.0);
+                let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
+                braking.max((d.max(0.0) / t).min(a_max * t))
+            };
+            (to_go / t).clamp(-stop(-to_go), stop(to_go))
         } else {
-            let v = self.turntable[1];
-            let brake = 10f64.to_radians() * t;
-            if v.abs() <= brake {
-                0.0
-            } else {
-                v - brake * v.signum()
-            }
+            0.0
         };
+        let rate = wanted
+            .clamp(-v_max, v_max)
+            .clamp(v - a_max * t, v + a_max * t);
         self.turntable = [self.turntable[0] + rate * t, rate];
         SetPoint {
             t: now,

@@ -863,3 +863,65 @@ pub fn energy(
     }
     Ok((kinetic, potential))
 }
+
+/// The mechanism's angular momentum about the vertical axis through the origin of `{B}`
+/// (kg·m²/s), seen from the ground, when the base turns at `turntable_rate` (rad/s) about
+/// that axis and the platform moves relative to the base as `state` says: `Σ [I_b ω_b + m r ×
+/// v]·z` over the platform, carriages (point masses), housings and rods, with each body's
+/// angular velocity `Ω z + ω_rel` and velocity `v_rel + Ω z × r`. A turntable's torque is the
+/// rate of change of this plus its own `I Ω` (gravity has no moment about a vertical axis).
+///
+/// # Errors
+/// As [`leg_motions`].
+pub fn vertical_angular_momentum(
+    platform: &Platform,
+    mass: &MassProperties,
+    state: &MotionState,
+    turntable_rate: Real,
+) -> Result<Real> {
+    let legs = leg_motions(platform, state)?;
+    let z = Vector3::z();
+    let spin = z * turntable_rate;
+    let rotation = state.pose.rotation();
+    let origin = state.pose.origin(platform.home_height());
+    let (v, omega) = (state.twist.linear, state.twist.angular);
+    let body = |m: Real, inertia: &Matrix3, r: Vector3, v_rel: Vector3, w_rel: Vector3| -> Real {
+        let w = w_rel + spin;
+        let v_abs = v_rel + spin.cross(&r);
+        (inertia * w + r.cross(&v_abs) * m).dot(&z)
+    };
+    let com = origin + rotation * mass.platform_com;
+    let v_com = v + omega.cross(&(com - origin));
+    let platform_inertia = rotation * mass.platform_inertia * rotation.transpose();
+    let mut h = body(mass.platform_mass, &platform_inertia, com, v_com, omega);
+    for leg in &legs {
+        let [_, d_rate, _] = leg.slide;
+        let [l, l_rate, _] = leg.length;
+        let [tilt_rate, _] = leg.tilt_rate;
+        let w_leg = leg.u * tilt_rate;
+        let axial =
+            |[a, t]: [Real; 2]| Matrix3::identity() * t + leg.w * leg.w.transpose() * (a - t);
+        let carriage = leg.u * d_rate;
+        h += body(
+            mass.carriage_mass,
+            &Matrix3::zeros(),
+            leg.b,
+            carriage,
+            Vector3::zeros(),
+        );
+        let housing_r = leg.b + leg.w * mass.housing_com;
+        let housing_v = carriage + leg.t * (tilt_rate * mass.housing_com);
+        h += body(
+            mass.housing_mass,
+            &axial(mass.housing_inertia),
+            housing_r,
+            housing_v,
+            w_leg,
+        );
+        let s = l - mass.rod_com;
+        let rod_r = leg.b + leg.w * s;
+        let rod_v = carriage + leg.w * l_rate + leg.t * (tilt_rate * s);
+        h += body(mass.rod_mass, &axial(mass.rod_inertia), rod_r, rod_v, w_leg);
+    }
+    Ok(h)
+}

@@ -165,11 +165,11 @@ fn yaw_washes_out_or_goes_to_the_turntable() {
     assert!(a.pose.yaw.abs() < 1e-3, "{}", a.pose.yaw);
     assert_eq!(b.pose.yaw, 0.0);
     assert!(
-        (b.turntable[0] - 0.5 * rate * 20.0).abs() < 1e-9,
+        (b.turntable[0] - rate * 20.0).abs() < 1e-9,
         "{:?}",
         b.turntable
     );
-    assert!((b.turntable[1] - 0.5 * rate).abs() < 1e-12);
+    assert!((b.turntable[1] - rate).abs() < 1e-12);
 }
 
 #[test]

@@ -346,3 +346,35 @@ fn bad_states_and_masses_are_errors() {
     let flat = MotionState::at_rest(Pose::new(0.0, 0.0, -0.55, 0.0, 0.0, 0.0));
     assert!(inverse_dynamics(&machine, &model(mass()), &flat).is_err());
 }
+
+/// At home and at rest on a turntable turning at Ω, the mechanism's vertical angular momentum
+/// is `I_z Ω` with `I_z` summed by hand: the platform's `I_zz` plus `m d²` of its centre of
+/// mass, each carriage at `r_s`, each housing and rod at its centre's horizontal radius plus
+/// its own inertia about the vertical (`I_t (1 - w_z²) + I_a w_z²`).
+#[test]
+fn vertical_angular_momentum_at_home_by_hand() {
+    use trislide::dynamics::vertical_angular_momentum;
+    let machine = Platform::paper_optimum();
+    let m = mass();
+    let omega = 0.7;
+    let h =
+        vertical_angular_momentum(&machine, &m, &MotionState::at_rest(Pose::HOME), omega).unwrap();
+    let l = 0.15f64.hypot(0.55);
+    let (wn, wz) = (-0.15 / l, 0.55 / l); // the leg axis: wn along n_i (inward), wz up
+    let own = |[a, t]: [f64; 2]| t * (1.0 - wz * wz) + a * wz * wz;
+    let c = m.platform_com;
+    let mut iz = m.platform_inertia[(2, 2)] + m.platform_mass * (c.x * c.x + c.y * c.y);
+    for _ in 0..3 {
+        iz += m.carriage_mass * 0.35 * 0.35;
+        let rh = 0.35 + wn * m.housing_com;
+        iz += m.housing_mass * rh * rh + own(m.housing_inertia);
+        let rr = 0.35 + wn * (l - m.rod_com);
+        iz += m.rod_mass * rr * rr + own(m.rod_inertia);
+    }
+    assert!((h - iz * omega).abs() < 1e-12 * iz, "{h} vs {}", iz * omega);
+    // And a moving platform on a still turntable: the platform's own spin about z.
+    let spinning =
+        MotionState::from_pose_derivatives(Pose::HOME, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.3], &[0.0; 6]);
+    let h = vertical_angular_momentum(&machine, &m, &spinning, 0.0).unwrap();
+    assert!(h > 0.3 * m.platform_inertia[(2, 2)]);
+}
