@@ -174,8 +174,9 @@ const CUE_EXAMPLES: &str = "Examples:
 
 Input columns: t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s (specific force at the
 driver's head, vehicle frame x forward, y left, z up: fz = +9.81 at rest). Output columns:
-t_s, x_mm..yaw_deg, d1_mm..l3_mm, d1_mm_s..l3_mm_s, status (and turntable_deg,
-turntable_deg_s with --turntable). Scenarios: braking, accelerating, cornering,
+t_s, x_mm..yaw_deg, d1_mm..l3_mm, d1_mm_s..l3_mm_s, status (then turntable_deg,
+turntable_deg_s with a turntable, and turntable_Nm when the description has [turntable] and
+[mass]). Scenarios: braking, accelerating, cornering,
 sustained-turn, drive (all four).";
 
 const DRIVE_EXAMPLES: &str = "Examples:
