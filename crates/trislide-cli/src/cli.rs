@@ -62,6 +62,9 @@ pub enum Command {
     /// fixed rate, actuator set-points out over UDP.
     #[command(after_help = DRIVE_EXAMPLES)]
     Drive(crate::drive::DriveArgs),
+    /// The machine in 3D in the browser: a web page and a JSON API over the IK, on
+    /// 127.0.0.1:8080 by default.
+    Serve(crate::serve::ServeArgs),
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = DESIGN_EXAMPLES)]
     Design(crate::design::DesignArgs),

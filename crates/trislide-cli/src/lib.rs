@@ -13,6 +13,7 @@ pub mod drive;
 pub mod dynamics;
 pub mod plot;
 pub mod report;
+pub mod serve;
 pub mod workspace;
 
 use clap::Parser;
@@ -43,5 +44,6 @@ where
         cli::Command::Simulate(a) => dynamics::run_simulate(&machine, a),
         cli::Command::Cue(a) => drive::run_cue(&machine, a),
         cli::Command::Drive(a) => drive::run_drive(&machine, a),
+        cli::Command::Serve(a) => serve::run(platform, a),
     }
 }

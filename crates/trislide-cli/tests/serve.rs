@@ -1,0 +1,176 @@
+//! The web API of `trislide serve`: answers agree with the library's IK, bad requests get 4xx
+//! answers with a message, and the server keeps serving.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+
+use trislide::{Platform, Pose, inverse_kinematics};
+
+fn start() -> SocketAddr {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    std::thread::spawn(move || trislide_cli::serve::serve_on(listener, Platform::paper_optimum()));
+    address
+}
+
+/// One HTTP/1.1 request; the status code and the body.
+fn request(
+    address: SocketAddr,
+    method: &str,
+    path: &str,
+    content_type: &str,
+    body: &[u8],
+) -> (u16, String) {
+    let mut stream = TcpStream::connect(address).unwrap();
+    let head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: localhost\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes()).unwrap();
+    let _ = stream.write_all(body);
+    let mut response = Vec::new();
+    let _ = stream.read_to_end(&mut response);
+    let text = String::from_utf8_lossy(&response).into_owned();
+    let status: u16 = text.split_whitespace().nth(1).unwrap().parse().unwrap();
+    let body = text.split("\r\n\r\n").nth(1).unwrap_or("").to_owned();
+    (status, body)
+}
+
+fn json(body: &str) -> serde_json::Value {
+    serde_json::from_str(body).unwrap_or_else(|e| panic!("{e}: {body}"))
+}
+
+fn pose_body(p: [f64; 6]) -> String {
+    format!(
+        r#"{{"x_mm": {}, "y_mm": {}, "z_mm": {}, "roll_deg": {}, "pitch_deg": {}, "yaw_deg": {}}}"#,
+        p[0], p[1], p[2], p[3], p[4], p[5]
+    )
+}
+
+#[test]
+fn the_page_and_the_machine_are_served() {
+    let address = start();
+    let (status, page) = request(address, "GET", "/", "text/plain", b"");
+    assert_eq!(status, 200);
+    assert!(page.contains("<canvas") && page.contains("/api/ik"));
+    let (status, body) = request(address, "GET", "/api/machine", "text/plain", b"");
+    assert_eq!(status, 200);
+    let m = json(&body);
+    assert_eq!(m["slideways"].as_array().unwrap().len(), 3);
+    assert!((m["home_height_mm"].as_f64().unwrap() - 550.0).abs() < 1e-9);
+    let x = m["extremes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["axis"].as_str().unwrap().eq_ignore_ascii_case("x"))
+        .unwrap();
+    assert!((x["plus"].as_f64().unwrap() - 155.885).abs() < 1e-3, "{x}");
+    let (status, _) = request(address, "GET", "/nothing", "text/plain", b"");
+    assert_eq!(status, 404);
+}
+
+#[test]
+fn ik_answers_agree_with_the_library() {
+    let address = start();
+    let machine = Platform::paper_optimum();
+    for p in [
+        [0.0; 6],
+        [20.0, -10.0, 30.0, 5.0, -3.0, 10.0],
+        [400.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    ] {
+        let (status, body) = request(
+            address,
+            "POST",
+            "/api/ik",
+            "application/json",
+            pose_body(p).as_bytes(),
+        );
+        assert_eq!(status, 200, "{body}");
+        let v = json(&body);
+        let ik = inverse_kinematics(&machine, &Pose::from_mm_deg(p)).unwrap();
+        let q = ik.joints.to_mm();
+        for (k, key) in ["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"]
+            .iter()
+            .enumerate()
+        {
+            assert!((v[key].as_f64().unwrap() - q[k]).abs() < 1e-9);
+        }
+        assert_eq!(v["reachable"], ik.is_reachable());
+        let legs = v["legs_3d"].as_array().unwrap();
+        for i in 0..3 {
+            assert!((legs[i]["l_mm"].as_f64().unwrap() - q[3 + i]).abs() < 1e-9);
+            let joint = &legs[i]["joint_mm"];
+            assert!((joint[2].as_f64().unwrap() - ik.legs[i].joint.z * 1e3).abs() < 1e-9);
+        }
+        if !ik.is_reachable() {
+            assert!(!v["violation_text"].as_array().unwrap().is_empty());
+        }
+    }
+}
+
+#[test]
+fn bad_requests_get_4xx_and_the_server_keeps_serving() {
+    let address = start();
+    let big = vec![b'1'; 2 << 20];
+    let cases: Vec<(&str, &str, Vec<u8>)> = vec![
+        ("/api/ik", "application/json", b"{not json".to_vec()),
+        (
+            "/api/ik",
+            "application/json",
+            br#"{"x_mm": NaN, "y_mm": 0, "z_mm": 0, "roll_deg": 0, "pitch_deg": 0, "yaw_deg": 0}"#
+                .to_vec(),
+        ),
+        ("/api/ik", "application/json", br#"{"x_mm": 1}"#.to_vec()),
+        (
+            "/api/ik",
+            "application/json",
+            pose_body([1e12, 0.0, 0.0, 0.0, 0.0, 0.0]).into_bytes(),
+        ),
+        (
+            "/api/ik",
+            "application/json",
+            pose_body([0.0, 0.0, 0.0, 0.0, 5000.0, 0.0]).into_bytes(),
+        ),
+        ("/api/ik", "text/plain", pose_body([0.0; 6]).into_bytes()),
+        ("/api/ik", "application/json", big.clone()),
+        ("/api/trajectory", "text/csv", b"t_s,x_mm\n0,1\n".to_vec()),
+        (
+            "/api/trajectory",
+            "text/csv",
+            b"t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n0,0,0,0,0,0,0\n0.1,x,0,0,0,0,0\n"
+                .to_vec(),
+        ),
+        ("/api/trajectory", "text/csv", big),
+    ];
+    for (path, content_type, body) in cases {
+        let (status, answer) = request(address, "POST", path, content_type, &body);
+        assert!(
+            (400..500).contains(&status),
+            "{path} {}: {status} {answer}",
+            String::from_utf8_lossy(&body[..body.len().min(60)])
+        );
+        if status != 413 || !answer.is_empty() {
+            assert!(json(&answer)["error"].is_string(), "{answer}");
+        }
+    }
+    // Still serving.
+    let (status, _) = request(
+        address,
+        "POST",
+        "/api/ik",
+        "application/json",
+        pose_body([0.0; 6]).as_bytes(),
+    );
+    assert_eq!(status, 200);
+    let (status, body) = request(
+        address,
+        "POST",
+        "/api/trajectory",
+        "text/csv",
+        b"t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n0,0,0,0,0,0,0\n0.5,10,0,0,0,0,0\n",
+    );
+    assert_eq!(status, 200);
+    assert_eq!(json(&body)["samples"].as_array().unwrap().len(), 2);
+}
