@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-/// trislide: kinematics of the 3-leg 6-DOF linear-motor parallel platform (3-PRPS).
+/// trislide: design, analyse, see and drive the 3-leg 6-DOF linear-motor parallel platform
+/// (3-PRPS): kinematics, workspace and optimal design, singularities, dynamics, motion
+/// cueing and a real-time loop, and a 3D view in the browser.
 ///
 /// Poses are home-relative: x, y, z in millimetres (surge, sway, heave of the platform origin
 /// from its home position, in the base frame) and roll, pitch, yaw in degrees
