@@ -682,7 +682,8 @@ pub struct DriveArgs {
     /// Address to send set-point packets to.
     #[arg(long, default_value = "127.0.0.1:9001", value_name = "ADDR")]
     pub send: SocketAddr,
-    /// Stop after this many seconds (parking first); default: run until killed.
+    /// Stop after this many seconds (parking first); default: run until Ctrl-C, which parks the
+    /// machine too before the loop ends.
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
     /// CSV log of every tick: what was received and what was sent.
@@ -744,8 +745,19 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         }
         None => None,
     };
+    // Ctrl-C (SIGINT, SIGTERM) parks the machine before the loop ends, like --duration.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        if ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst))
+            .is_err()
+        {
+            eprintln!("trislide drive: cannot catch Ctrl-C; it will stop the loop without parking");
+        }
+    }
     let period = Duration::from_secs_f64(options.period);
     let start = Instant::now();
+    let mut stop_at: Option<f64> = args.duration;
     let mut buffer = [0u8; 2048];
     let mut ryu_buffer = ryu::Buffer::new();
     let mut sequence: u32 = 0;
@@ -779,7 +791,11 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                 Err(_) => break,
             }
         }
-        let finishing = args.duration.is_some_and(|d| t >= d);
+        if stop_at.is_none() && interrupted.load(std::sync::atomic::Ordering::SeqCst) {
+            eprintln!("trislide drive: interrupted: parking");
+            stop_at = Some(t);
+        }
+        let finishing = stop_at.is_some_and(|d| t >= d);
         let input = if finishing && !parking_requested {
             parking_requested = true;
             Some(Input::Park)
@@ -814,7 +830,7 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         if finishing && point.status & status::PARKED != 0 {
             break;
         }
-        if let Some(d) = args.duration
+        if let Some(d) = stop_at
             && t > d + 2.0 * options.ramp + 5.0
         {
             break;
