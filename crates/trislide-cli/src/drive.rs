@@ -745,7 +745,7 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         }
         None => None,
     };
-    // Ctrl-C (SIGINT, SIGTERM) parks the machine before the loop ends, like --duration.
+    // Ctrl-C (SIGINT) parks the machine before the loop ends, like --duration.
     let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
         let flag = interrupted.clone();
