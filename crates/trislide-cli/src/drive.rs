@@ -409,7 +409,8 @@ pub struct CueArgs {
     /// A built-in scenario instead: braking, accelerating, cornering, sustained-turn, drive.
     #[arg(long, value_name = "NAME")]
     pub scenario: Option<String>,
-    /// Write the set-points (CSV; '-' for standard output).
+    /// Write the set-points to this CSV file ('-' for standard output). Without it they go to
+    /// standard output (the summary to standard error), unless --json.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Plot the vehicle's cues beside the platform's motion (`.svg` or `.png`).
@@ -533,7 +534,8 @@ pub fn run_cue(machine: &Machine, args: &CueArgs) -> Result<u8> {
         ));
     }
     let torque = turntable_torque(machine, &points, options.period);
-    if let Some(path) = &args.output {
+    let destination = crate::dynamics::rows_destination(args.output.as_deref(), args.json);
+    if let Some(path) = &destination {
         let mut out = open_output(path)?;
         let mut header = CUE_HEADER.to_owned();
         if options.turntable {

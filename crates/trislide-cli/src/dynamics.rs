@@ -55,7 +55,8 @@ pub struct DynamicsArgs {
     #[command(flatten)]
     pub motion: MotionArgs,
 
-    /// Write one row per sample (CSV; '-' for standard output).
+    /// Write one row per sample to this CSV file ('-' for standard output). Without it the
+    /// rows go to standard output (and the summary to standard error), unless --json.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
 
@@ -116,7 +117,8 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 1e-3, value_name = "S")]
     pub step: f64,
 
-    /// Write the simulated motion (CSV; '-' for standard output).
+    /// Write the simulated motion to this CSV file ('-' for standard output). Without it the
+    /// rows go to standard output (the summary always goes to standard error), unless --json.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
 
@@ -590,6 +592,16 @@ fn summarise(rows: &[Row]) -> ([ActuatorSummary; 6], f64, f64) {
     (s, peak_power, energy_in)
 }
 
+/// Where the per-sample rows go: `--output`, or standard output when neither `--output` nor
+/// `--json` is given (then the summary goes to standard error).
+pub(crate) fn rows_destination(output: Option<&Path>, json: bool) -> Option<PathBuf> {
+    match output {
+        Some(p) => Some(p.to_path_buf()),
+        None if json => None,
+        None => Some(PathBuf::from("-")),
+    }
+}
+
 fn open_output(path: &Path) -> Result<Box<dyn Write>> {
     if path.as_os_str() == "-" {
         return Ok(Box::new(io::BufWriter::new(io::stdout().lock())));
@@ -611,7 +623,8 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
     let mut diagnostics = |m: String| eprintln!("trislide: {m}");
     let (samples, _, bad_rows) = motion_samples(&args.motion, &mut diagnostics)?;
     let rows = solve_rows(&machine.platform, &model, &machine.ratings, &samples);
-    if let Some(path) = &args.output {
+    let destination = rows_destination(args.output.as_deref(), args.json);
+    if let Some(path) = &destination {
         let mut w = open_output(path)?;
         writeln!(w, "{}", DYNAMICS_HEADER.join(","))?;
         let mut buffer = ryu::Buffer::new();
@@ -730,7 +743,7 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
         )?;
     } else {
         let mut out = io::stdout().lock();
-        if args.output.as_deref().is_some_and(|p| p.as_os_str() == "-") {
+        if destination.as_deref().is_some_and(|p| p.as_os_str() == "-") {
             // The CSV went to standard output: the summary goes to standard error.
             drop(out);
             print_summary(
@@ -1128,7 +1141,8 @@ pub fn run_simulate(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
                 .fold(0.0, f64::max),
         )
     };
-    if let Some(path) = &args.output {
+    let destination = rows_destination(args.output.as_deref(), args.json);
+    if let Some(path) = &destination {
         let mut w = open_output(path)?;
         writeln!(
             w,

@@ -379,3 +379,19 @@ fn motion_file_simulate_and_efforts_round_trip() {
     assert_eq!(header.last().unwrap(), "tracking_error_mm");
     assert_eq!(rows.len(), 1001);
 }
+
+/// Without --output the rows go to standard output and the summary to standard error, so the
+/// command pipes like the batch commands.
+#[test]
+fn rows_go_to_standard_output_by_default() {
+    let out = trislide(&["dynamics", "--motion", "z:30:1", "--duration", "0.1"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().starts_with("t_s,d1_mm,"));
+    assert_eq!(lines.count(), 101);
+    assert!(stderr(&out).contains("peak N"), "{}", stderr(&out));
+    let out = trislide(&["cue", "--scenario", "braking", "--rate", "100"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("t_s,x_mm,"));
+}
