@@ -43,6 +43,25 @@ pub const FK_OUTPUT_HEADER: [&str; 10] = [
     "violations",
 ];
 
+/// The positions of `names` in a CSV header; the message names the first one missing.
+///
+/// # Errors
+/// "the header has no NAME column".
+pub(crate) fn header_columns(
+    headers: &csv::StringRecord,
+    names: &[&str],
+) -> Result<Vec<usize>, String> {
+    names
+        .iter()
+        .map(|n| {
+            headers
+                .iter()
+                .position(|h| h == *n)
+                .ok_or(format!("the header has no {n} column"))
+        })
+        .collect()
+}
+
 /// How to write the results.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputFormat {

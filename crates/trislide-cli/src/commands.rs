@@ -31,18 +31,6 @@ fn open_input(path: &Path) -> Result<(Box<dyn BufRead>, String)> {
     }
 }
 
-fn open_output(path: Option<&Path>) -> Result<Box<dyn Write>> {
-    match path {
-        None => Ok(Box::new(io::stdout().lock())),
-        Some(p) if p.as_os_str() == "-" => Ok(Box::new(io::stdout().lock())),
-        Some(p) => {
-            Ok(Box::new(File::create(p).with_context(|| {
-                format!("cannot create output {}", p.display())
-            })?))
-        }
-    }
-}
-
 fn format_of(json: bool) -> OutputFormat {
     if json {
         OutputFormat::JsonLines
@@ -216,7 +204,7 @@ pub fn describe(platform: &Platform, args: &DescribeArgs) -> Result<u8> {
 pub fn ik(platform: &Platform, args: &IkArgs) -> Result<u8> {
     if let Some(input) = &args.input {
         let (reader, name) = open_input(input)?;
-        let writer = open_output(args.output.as_deref())?;
+        let writer = report::open_output(args.output.as_deref())?;
         let report = batch::ik_batch(
             platform,
             reader,
@@ -257,7 +245,7 @@ pub fn fk(platform: &Platform, args: &FkArgs) -> Result<u8> {
     };
     if let Some(input) = &args.input {
         let (reader, name) = open_input(input)?;
-        let writer = open_output(args.output.as_deref())?;
+        let writer = report::open_output(args.output.as_deref())?;
         let settings = batch::FkSettings { guess, options };
         let report = if args.all {
             batch::fk_all_batch(

@@ -293,15 +293,8 @@ pub fn read_vehicle(
     let names = [
         "t_s", "fx_mps2", "fy_mps2", "fz_mps2", "wx_deg_s", "wy_deg_s", "wz_deg_s",
     ];
-    let columns: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            headers
-                .iter()
-                .position(|h| h == *n)
-                .ok_or_else(|| anyhow!("{origin}: the header has no {n} column"))
-        })
-        .collect::<Result<_>>()?;
+    let columns =
+        crate::batch::header_columns(&headers, &names).map_err(|e| anyhow!("{origin}: {e}"))?;
     let mut out: Vec<VehicleSample> = Vec::new();
     let mut bad = 0;
     for record in reader.records() {
@@ -450,15 +443,6 @@ fn set_point_row(p: &SetPoint, turntable: bool, buffer: &mut ryu::Buffer) -> Str
     line
 }
 
-fn open_output(path: &Path) -> Result<Box<dyn Write>> {
-    if path.as_os_str() == "-" {
-        return Ok(Box::new(io::BufWriter::new(io::stdout().lock())));
-    }
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    Ok(Box::new(io::BufWriter::new(file)))
-}
-
 /// The turntable's torque at each tick (N·m), when the description has `[turntable]` and
 /// `[mass]`: the rate of change of the vertical angular momentum of the turntable
 /// (`I Ω`) and of the whole mechanism on it
@@ -536,7 +520,7 @@ pub fn run_cue(machine: &Machine, args: &CueArgs) -> Result<u8> {
     let torque = turntable_torque(machine, &points, options.period);
     let destination = crate::dynamics::rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {
-        let mut out = open_output(path)?;
+        let mut out = crate::report::open_output(Some(path))?;
         let mut header = CUE_HEADER.to_owned();
         if options.turntable {
             header.push_str(",turntable_deg,turntable_deg_s");
@@ -741,7 +725,7 @@ pub fn run_drive(machine: &Machine, args: &DriveArgs) -> Result<u8> {
     let mut driver = Driver::new(&machine.platform, options).map_err(|e| anyhow!("{e}"))?;
     let mut log = match &args.log {
         Some(path) => {
-            let mut w = open_output(path)?;
+            let mut w = crate::report::open_output(Some(path))?;
             writeln!(w, "{CUE_HEADER},received,in_kind,in_sequence,in_values")?;
             Some(w)
         }

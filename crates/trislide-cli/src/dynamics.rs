@@ -330,11 +330,10 @@ pub fn read_trajectory(
         .with_context(|| format!("{origin}: cannot read the header"))?
         .clone();
     let find = |name: &str| headers.iter().position(|h| h == name);
-    let time = find("t_s").ok_or_else(|| anyhow!("{origin}: the header has no t_s column"))?;
-    let pose: Vec<usize> = crate::batch::POSE_COLUMNS
-        .iter()
-        .map(|c| find(c).ok_or_else(|| anyhow!("{origin}: the header has no {c} column")))
-        .collect::<Result<_>>()?;
+    let time =
+        crate::batch::header_columns(&headers, &["t_s"]).map_err(|e| anyhow!("{origin}: {e}"))?[0];
+    let pose = crate::batch::header_columns(&headers, &crate::batch::POSE_COLUMNS)
+        .map_err(|e| anyhow!("{origin}: {e}"))?;
     let group = |names: &[&str; 6], label: &str| -> Result<Option<Vec<usize>>> {
         let found: Vec<Option<usize>> = names.iter().map(|c| find(c)).collect();
         match found.iter().filter(|f| f.is_some()).count() {
@@ -602,15 +601,6 @@ pub(crate) fn rows_destination(output: Option<&Path>, json: bool) -> Option<Path
     }
 }
 
-fn open_output(path: &Path) -> Result<Box<dyn Write>> {
-    if path.as_os_str() == "-" {
-        return Ok(Box::new(io::BufWriter::new(io::stdout().lock())));
-    }
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    Ok(Box::new(io::BufWriter::new(file)))
-}
-
 /// `trislide dynamics`.
 ///
 /// # Errors
@@ -625,7 +615,7 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
     let rows = solve_rows(&machine.platform, &model, &machine.ratings, &samples);
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {
-        let mut w = open_output(path)?;
+        let mut w = crate::report::open_output(Some(path))?;
         writeln!(w, "{}", DYNAMICS_HEADER.join(","))?;
         let mut buffer = ryu::Buffer::new();
         for row in &rows {
@@ -742,36 +732,25 @@ pub fn run_dynamics(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
             })
         )?;
     } else {
-        let mut out = io::stdout().lock();
-        if destination.as_deref().is_some_and(|p| p.as_os_str() == "-") {
-            // The CSV went to standard output: the summary goes to standard error.
-            drop(out);
-            print_summary(
-                &mut io::stderr().lock(),
-                machine,
-                &rows,
-                &summary,
-                peak_power,
-                energy_in,
-                flagged,
-                unreachable,
-                failed,
-                &over,
-            )?;
-        } else {
-            print_summary(
-                &mut out,
-                machine,
-                &rows,
-                &summary,
-                peak_power,
-                energy_in,
-                flagged,
-                unreachable,
-                failed,
-                &over,
-            )?;
-        }
+        // When the CSV went to standard output, the summary goes to standard error.
+        let mut out: Box<dyn Write> =
+            if destination.as_deref().is_some_and(|p| p.as_os_str() == "-") {
+                Box::new(io::stderr().lock())
+            } else {
+                Box::new(io::stdout().lock())
+            };
+        print_summary(
+            &mut out,
+            machine,
+            &rows,
+            &summary,
+            peak_power,
+            energy_in,
+            flagged,
+            unreachable,
+            failed,
+            &over,
+        )?;
     }
     Ok(if bad_rows > 0 || failed > 0 {
         2
@@ -855,7 +834,7 @@ fn print_summary(
 }
 
 fn write_reactions(path: &Path, rows: &[Row]) -> Result<()> {
-    let mut w = open_output(path)?;
+    let mut w = crate::report::open_output(Some(path))?;
     let mut header = vec!["t_s".to_string()];
     for (prefix, unit) in [("sph", "N"), ("rev", "N"), ("rev", "Nm")] {
         for leg in 1..=3 {
@@ -953,15 +932,8 @@ fn read_efforts(path: &Path) -> Result<Vec<(f64, [f64; 6])>> {
     let names = [
         "t_s", "slide1_N", "slide2_N", "slide3_N", "leg1_N", "leg2_N", "leg3_N",
     ];
-    let columns: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            headers
-                .iter()
-                .position(|h| h == *n)
-                .ok_or_else(|| anyhow!("{origin}: the header has no {n} column"))
-        })
-        .collect::<Result<_>>()?;
+    let columns =
+        crate::batch::header_columns(&headers, &names).map_err(|e| anyhow!("{origin}: {e}"))?;
     let mut out: Vec<(f64, [f64; 6])> = Vec::new();
     for record in reader.records() {
         let record = record.with_context(|| format!("{origin}: unreadable row"))?;
@@ -1143,7 +1115,7 @@ pub fn run_simulate(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     };
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {
-        let mut w = open_output(path)?;
+        let mut w = crate::report::open_output(Some(path))?;
         writeln!(
             w,
             "t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,slide1_N,slide2_N,slide3_N,leg1_N,leg2_N,leg3_N,tracking_error_mm"

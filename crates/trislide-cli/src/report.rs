@@ -150,6 +150,21 @@ pub fn assembly_modes_json(
     }))
 }
 
+/// A buffered writer to `path`, or to standard output for `None` or `-`.
+///
+/// # Errors
+/// When the file cannot be created.
+pub fn open_output(path: Option<&std::path::Path>) -> anyhow::Result<Box<dyn std::io::Write>> {
+    use anyhow::Context;
+    let inner: Box<dyn std::io::Write> = match path {
+        Some(p) if p.as_os_str() != "-" => Box::new(
+            std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
+        ),
+        _ => Box::new(std::io::stdout().lock()),
+    };
+    Ok(Box::new(std::io::BufWriter::new(inner)))
+}
+
 /// `v` rounded to 3 decimals for a table, without a sign on a value that rounds to zero.
 #[must_use]
 pub fn tidy(v: f64) -> f64 {

@@ -201,15 +201,7 @@ pub fn parse_trajectory(text: &str) -> Result<Vec<Value>, String> {
         .clone();
     let mut names = vec!["t_s"];
     names.extend(crate::batch::POSE_COLUMNS);
-    let columns: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            headers
-                .iter()
-                .position(|h| h == *n)
-                .ok_or(format!("the header has no {n} column"))
-        })
-        .collect::<Result<_, _>>()?;
+    let columns = crate::batch::header_columns(&headers, &names)?;
     let mut out = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
     for record in reader.records() {

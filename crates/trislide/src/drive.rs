@@ -212,6 +212,16 @@ pub struct Driver<'a> {
     slew: [[Real; 2]; 6],
 }
 
+/// The largest speed (m/s, or rad/s) from which braking at `a_max` by `a_max·period` a tick
+/// stops within `distance`: moving at v now and braking after covers at most `v²/(2a) + vT/2 +
+/// aT²/8`; within `a_max·T²` one step lands on the mark and the next stops.
+fn stopping_speed(distance: Real, a_max: Real, period: Real) -> Real {
+    let t = period;
+    let room = (distance - a_max * t * t / 8.0).max(0.0);
+    let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
+    braking.max((distance.max(0.0) / t).min(a_max * t))
+}
+
 /// The quintic `10τ³ - 15τ⁴ + 6τ⁵` on [0, 1].
 fn smooth(tau: Real) -> Real {
     let t = tau.clamp(0.0, 1.0);
@@ -442,11 +452,7 @@ impl<'a> Driver<'a> {
             let [v_max, a_max] = self.slew[k];
             let (x, v) = (self.slew_pose[k], self.slew_rate[k]);
             let to_go = target_array[k] - x;
-            let stop = |d: Real| {
-                let room = (d - a_max * t * t / 8.0).max(0.0);
-                let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
-                braking.max((d.max(0.0) / t).min(a_max * t))
-            };
+            let stop = |d: Real| stopping_speed(d, a_max, t);
             let wanted = (to_go / t)
                 .clamp(-stop(-to_go), stop(to_go))
                 .clamp(-v_max, v_max);
@@ -475,14 +481,7 @@ impl<'a> Driver<'a> {
             let v = self.rates[k];
             // Arrive without overshoot: the speed from which braking at a_max stops at the goal.
             let to_goal = goal[k] - q;
-            // Moving at v now and braking by a_max·T each tick after covers at most
-            // v²/(2a) + vT/2 + aT²/8: the largest v that stops within d.
-            // Within a_max·T² of the goal or limit, one step lands on it and the next stops.
-            let stop = |d: Real| {
-                let room = (d - a_max * t * t / 8.0).max(0.0);
-                let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
-                braking.max((d.max(0.0) / t).min(a_max * t))
-            };
+            let stop = |d: Real| stopping_speed(d, a_max, t);
             let mut wanted = (to_goal / t).clamp(-stop(-to_goal), stop(to_goal));
             if wanted.abs() > v_max {
                 wanted = wanted.clamp(-v_max, v_max);
@@ -551,11 +550,7 @@ impl<'a> Driver<'a> {
         let v = self.turntable[1];
         let wanted = if matches!(self.phase, Phase::Engaged | Phase::Engaging { .. }) {
             let to_go = turntable_target[0] - self.turntable[0];
-            let stop = |d: Real| {
-                let room = (d - a_max * t * t / 8.0).max(0.0);
-                let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
-                braking.max((d.max(0.0) / t).min(a_max * t))
-            };
+            let stop = |d: Real| stopping_speed(d, a_max, t);
             (to_go / t).clamp(-stop(-to_go), stop(to_go))
         } else {
             0.0

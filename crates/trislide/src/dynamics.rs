@@ -220,6 +220,31 @@ pub struct MotionState {
 }
 
 impl MotionState {
+    /// Checks that the pose, the twist and its derivative are finite.
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] naming what is not.
+    pub fn ensure_finite(&self) -> Result<()> {
+        self.pose.ensure_finite("pose")?;
+        let finite = |v: &Vector3| v.iter().all(|x| x.is_finite());
+        if [
+            self.twist.linear,
+            self.twist.angular,
+            self.acceleration.linear,
+            self.acceleration.angular,
+        ]
+        .iter()
+        .all(finite)
+        {
+            Ok(())
+        } else {
+            Err(Error::InvalidInput {
+                what: "motion".into(),
+                reason: "a rate or acceleration is not a finite number".into(),
+            })
+        }
+    }
+
     /// At rest at a pose.
     #[must_use]
     pub fn at_rest(pose: Pose) -> Self {
@@ -304,18 +329,7 @@ pub struct LegMotion {
 /// [`Error::InvalidInput`] for a non-finite state; [`Error::Singular`] for a leg of zero
 /// length (a serial singularity: its direction is lost).
 pub fn leg_motions(platform: &Platform, state: &MotionState) -> Result<[LegMotion; 3]> {
-    state.pose.ensure_finite("pose")?;
-    let finite = |v: &Vector3| v.iter().all(|x| x.is_finite());
-    if !(finite(&state.twist.linear)
-        && finite(&state.twist.angular)
-        && finite(&state.acceleration.linear)
-        && finite(&state.acceleration.angular))
-    {
-        return Err(Error::InvalidInput {
-            what: "motion".into(),
-            reason: "a rate or acceleration is not a finite number".into(),
-        });
-    }
+    state.ensure_finite()?;
     let placement = Placement::from_pose(&state.pose, platform.home_height());
     let (v, omega) = (state.twist.linear, state.twist.angular);
     let (a, alpha) = (state.acceleration.linear, state.acceleration.angular);
@@ -727,8 +741,7 @@ pub fn inverse_dynamics_virtual_work(
     state: &MotionState,
 ) -> Result<[Real; 6]> {
     let m = &model.mass;
-    let legs = leg_motions(platform, state)?; // validation and the serial check only
-    let _ = legs;
+    state.ensure_finite()?;
     let g = gravity_vector(m);
     let rotation = state.pose.rotation();
     let origin = state.pose.origin(platform.home_height());
@@ -822,6 +835,70 @@ pub fn inverse_dynamics_virtual_work(
     }))
 }
 
+/// One moving body at an instant (SI, `{B}`): mass, centre of mass, its velocity, angular
+/// velocity, and inertia tensor about the centre of mass.
+struct BodyState {
+    mass: Real,
+    centre: Vector3,
+    velocity: Vector3,
+    omega: Vector3,
+    inertia: Matrix3,
+}
+
+/// Every moving body of the mechanism: the platform, then per leg the carriage (a point
+/// mass), the housing and the rod (turning at `θ̇ u`, inertia `I_t (1 - w wᵀ) + I_a w wᵀ`).
+fn body_states(
+    platform: &Platform,
+    mass: &MassProperties,
+    state: &MotionState,
+) -> Result<Vec<BodyState>> {
+    let legs = leg_motions(platform, state)?;
+    let rotation = state.pose.rotation();
+    let origin = state.pose.origin(platform.home_height());
+    let (v, omega) = (state.twist.linear, state.twist.angular);
+    let com = origin + rotation * mass.platform_com;
+    let mut bodies = vec![BodyState {
+        mass: mass.platform_mass,
+        centre: com,
+        velocity: v + omega.cross(&(com - origin)),
+        omega,
+        inertia: rotation * mass.platform_inertia * rotation.transpose(),
+    }];
+    for leg in &legs {
+        let [_, d_rate, _] = leg.slide;
+        let [l, l_rate, _] = leg.length;
+        let [tilt_rate, _] = leg.tilt_rate;
+        let leg_omega = leg.u * tilt_rate;
+        let inertia = |[axial, transverse]: [Real; 2]| {
+            Matrix3::identity() * transverse + leg.w * leg.w.transpose() * (axial - transverse)
+        };
+        let carriage = leg.u * d_rate;
+        let s = l - mass.rod_com;
+        bodies.push(BodyState {
+            mass: mass.carriage_mass,
+            centre: leg.b,
+            velocity: carriage,
+            omega: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        });
+        bodies.push(BodyState {
+            mass: mass.housing_mass,
+            centre: leg.b + leg.w * mass.housing_com,
+            velocity: carriage + leg.t * (tilt_rate * mass.housing_com),
+            omega: leg_omega,
+            inertia: inertia(mass.housing_inertia),
+        });
+        bodies.push(BodyState {
+            mass: mass.rod_mass,
+            centre: leg.b + leg.w * s,
+            velocity: carriage + leg.w * l_rate + leg.t * (tilt_rate * s),
+            omega: leg_omega,
+            inertia: inertia(mass.rod_inertia),
+        });
+    }
+    Ok(bodies)
+}
+
 /// Kinetic and potential energy of the mechanism in a motion state, J (potential zero at
 /// `z = 0` of `{B}`): `Σ ½ m |v|² + ½ ω·I ω + m g z` over the platform, carriages, housings
 /// and rods.
@@ -833,33 +910,10 @@ pub fn energy(
     mass: &MassProperties,
     state: &MotionState,
 ) -> Result<(Real, Real)> {
-    let legs = leg_motions(platform, state)?;
-    let rotation = state.pose.rotation();
-    let origin = state.pose.origin(platform.home_height());
-    let (v, omega) = (state.twist.linear, state.twist.angular);
-    let com = origin + rotation * mass.platform_com;
-    let v_com = v + omega.cross(&(com - origin));
-    let inertia = rotation * mass.platform_inertia * rotation.transpose();
-    let mut kinetic =
-        0.5 * mass.platform_mass * v_com.norm_squared() + 0.5 * omega.dot(&(inertia * omega));
-    let mut potential = mass.platform_mass * mass.gravity * com.z;
-    for leg in &legs {
-        let [_, d_rate, _] = leg.slide;
-        let [l, l_rate, _] = leg.length;
-        let [tilt_rate, _] = leg.tilt_rate;
-        let carriage = leg.u * d_rate;
-        let housing = carriage + leg.t * (tilt_rate * mass.housing_com);
-        let s = l - mass.rod_com;
-        let rod = carriage + leg.w * l_rate + leg.t * (tilt_rate * s);
-        kinetic += 0.5
-            * (mass.carriage_mass * carriage.norm_squared()
-                + mass.housing_mass * housing.norm_squared()
-                + mass.rod_mass * rod.norm_squared()
-                + (mass.housing_inertia[1] + mass.rod_inertia[1]) * tilt_rate * tilt_rate);
-        potential += mass.gravity
-            * (mass.carriage_mass * leg.b.z
-                + mass.housing_mass * (leg.b + leg.w * mass.housing_com).z
-                + mass.rod_mass * (leg.b + leg.w * s).z);
+    let (mut kinetic, mut potential) = (0.0, 0.0);
+    for b in body_states(platform, mass, state)? {
+        kinetic += 0.5 * (b.mass * b.velocity.norm_squared() + b.omega.dot(&(b.inertia * b.omega)));
+        potential += b.mass * mass.gravity * b.centre.z;
     }
     Ok((kinetic, potential))
 }
@@ -879,49 +933,12 @@ pub fn vertical_angular_momentum(
     state: &MotionState,
     turntable_rate: Real,
 ) -> Result<Real> {
-    let legs = leg_motions(platform, state)?;
-    let z = Vector3::z();
-    let spin = z * turntable_rate;
-    let rotation = state.pose.rotation();
-    let origin = state.pose.origin(platform.home_height());
-    let (v, omega) = (state.twist.linear, state.twist.angular);
-    let body = |m: Real, inertia: &Matrix3, r: Vector3, v_rel: Vector3, w_rel: Vector3| -> Real {
-        let w = w_rel + spin;
-        let v_abs = v_rel + spin.cross(&r);
-        (inertia * w + r.cross(&v_abs) * m).dot(&z)
-    };
-    let com = origin + rotation * mass.platform_com;
-    let v_com = v + omega.cross(&(com - origin));
-    let platform_inertia = rotation * mass.platform_inertia * rotation.transpose();
-    let mut h = body(mass.platform_mass, &platform_inertia, com, v_com, omega);
-    for leg in &legs {
-        let [_, d_rate, _] = leg.slide;
-        let [l, l_rate, _] = leg.length;
-        let [tilt_rate, _] = leg.tilt_rate;
-        let w_leg = leg.u * tilt_rate;
-        let axial =
-            |[a, t]: [Real; 2]| Matrix3::identity() * t + leg.w * leg.w.transpose() * (a - t);
-        let carriage = leg.u * d_rate;
-        h += body(
-            mass.carriage_mass,
-            &Matrix3::zeros(),
-            leg.b,
-            carriage,
-            Vector3::zeros(),
-        );
-        let housing_r = leg.b + leg.w * mass.housing_com;
-        let housing_v = carriage + leg.t * (tilt_rate * mass.housing_com);
-        h += body(
-            mass.housing_mass,
-            &axial(mass.housing_inertia),
-            housing_r,
-            housing_v,
-            w_leg,
-        );
-        let s = l - mass.rod_com;
-        let rod_r = leg.b + leg.w * s;
-        let rod_v = carriage + leg.w * l_rate + leg.t * (tilt_rate * s);
-        h += body(mass.rod_mass, &axial(mass.rod_inertia), rod_r, rod_v, w_leg);
-    }
-    Ok(h)
+    let spin = Vector3::z() * turntable_rate;
+    Ok(body_states(platform, mass, state)?
+        .iter()
+        .map(|b| {
+            let velocity = b.velocity + spin.cross(&b.centre);
+            (b.inertia * (b.omega + spin) + b.centre.cross(&velocity) * b.mass).z
+        })
+        .sum())
 }

@@ -88,6 +88,16 @@ pub fn jacobian(platform: &Platform, pose: &Pose) -> Result<Matrix6> {
     Ok(jacobian_of_legs(&legs_at(platform, &placement)))
 }
 
+/// `J` with its angular columns divided by `r_p` (the platform joints' radius, metres), so
+/// that its singular values and condition number have no units: the measure of
+/// [`crate::workspace::dexterity`], [`crate::singularity::singularity`] and
+/// [`crate::tracking`].
+#[must_use]
+pub fn scaled_jacobian(platform: &Platform, j: &Matrix6) -> Matrix6 {
+    let r = platform.platform_radius();
+    Matrix6::from_fn(|row, c| if c < 3 { j[(row, c)] } else { j[(row, c)] / r })
+}
+
 /// The 2-norm condition number `σ_max / σ_min` of a matrix (infinite when singular).
 #[must_use]
 pub fn condition_number(j: &Matrix6) -> Real {

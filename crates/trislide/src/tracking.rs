@@ -18,7 +18,7 @@ use crate::assembly_modes::assembly_modes;
 use crate::error::Result;
 use crate::forward_kinematics::{FkOptions, ForwardKinematics, forward_kinematics_with};
 use crate::geometry::Platform;
-use crate::jacobian::jacobian;
+use crate::jacobian::{jacobian, scaled_jacobian};
 use crate::math::{Matrix6, Real, Vector6};
 use crate::pose::{JointVector, Pose};
 
@@ -123,13 +123,6 @@ pub struct TrackedPose {
     pub warnings: Vec<BranchWarning>,
 }
 
-/// The Jacobian with its angular columns divided by `r_p`, so that its condition number has
-/// no units.
-fn scaled(platform: &Platform, j: &Matrix6) -> Matrix6 {
-    let r = platform.platform_radius();
-    Matrix6::from_fn(|row, c| if c < 3 { j[(row, c)] } else { j[(row, c)] / r })
-}
-
 /// The inverse of the scaled Jacobian from the inverse of `J`: `(J D)⁻¹ = D⁻¹ J⁻¹` with
 /// `D = diag(1, 1, 1, 1/r_p, 1/r_p, 1/r_p)`.
 fn unscaled_inverse(platform: &Platform, inverse: &Matrix6) -> Matrix6 {
@@ -221,7 +214,7 @@ impl<'a> Tracker<'a> {
         let inverse = lu.try_inverse();
         let inverse_condition = inverse.as_ref().map_or(0.0, |inverse| {
             inverse_condition_of(
-                &scaled(self.platform, &j),
+                &scaled_jacobian(self.platform, &j),
                 &unscaled_inverse(self.platform, inverse),
             )
         });

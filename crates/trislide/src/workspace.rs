@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use crate::geometry::Platform;
 use crate::jacobian::{condition_number, jacobian};
 use crate::kinematics::{Violation, inverse_kinematics, is_reachable, joint_margin};
-use crate::math::{Matrix6, Real, Vector3};
+use crate::math::{Real, Vector3};
 use crate::pose::Pose;
 
 /// One of the six pose axes.
@@ -514,8 +514,7 @@ pub fn dexterity(platform: &Platform, pose: &Pose) -> Option<(Real, Real)> {
         return None;
     }
     let j = jacobian(platform, pose).ok()?;
-    let scale = platform.platform_radius();
-    let scaled = Matrix6::from_fn(|r, c| if c < 3 { j[(r, c)] } else { j[(r, c)] / scale });
+    let scaled = crate::jacobian::scaled_jacobian(platform, &j);
     let k = condition_number(&scaled);
     Some((k, if k.is_finite() { 1.0 / k } else { 0.0 }))
 }
