@@ -43,6 +43,17 @@ pub const FK_OUTPUT_HEADER: [&str; 10] = [
     "violations",
 ];
 
+/// The CSV reader the motion and trajectory inputs share: fields trimmed, `#` lines skipped,
+/// rows of any length (a short row is reported by the field it lacks).
+pub(crate) fn csv_reader() -> csv::ReaderBuilder {
+    let mut builder = csv::ReaderBuilder::new();
+    builder
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true);
+    builder
+}
+
 /// The positions of `names` in a CSV header; the message names the first one missing.
 ///
 /// # Errors

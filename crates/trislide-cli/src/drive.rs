@@ -283,10 +283,7 @@ pub fn read_vehicle(
     diagnostics: &mut dyn FnMut(String),
 ) -> Result<(Vec<VehicleSample>, usize)> {
     let origin = path.display().to_string();
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
+    let mut reader = crate::batch::csv_reader()
         .from_path(path)
         .with_context(|| format!("cannot read vehicle motion {origin}"))?;
     let headers = reader.headers()?.clone();

@@ -319,10 +319,7 @@ pub fn read_trajectory(
     diagnostics: &mut dyn FnMut(String),
 ) -> Result<(Vec<PoseSample>, usize)> {
     let origin = path.display().to_string();
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
+    let mut reader = crate::batch::csv_reader()
         .from_path(path)
         .with_context(|| format!("cannot read trajectory {origin}"))?;
     let headers = reader
@@ -923,9 +920,7 @@ fn plot(path: &Path, machine: &Machine, rows: &[Row]) -> Result<()> {
 /// Reads an efforts CSV (`t_s,slide1_N,..,leg3_N`).
 fn read_efforts(path: &Path) -> Result<Vec<(f64, [f64; 6])>> {
     let origin = path.display().to_string();
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
+    let mut reader = crate::batch::csv_reader()
         .from_path(path)
         .with_context(|| format!("cannot read efforts {origin}"))?;
     let headers = reader.headers()?.clone();

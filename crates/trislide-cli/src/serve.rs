@@ -190,11 +190,7 @@ async fn ik(
 /// # Errors
 /// The first bad line and its reason.
 pub fn parse_trajectory(text: &str) -> Result<Vec<Value>, String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
+    let mut reader = crate::batch::csv_reader().from_reader(text.as_bytes());
     let headers = reader
         .headers()
         .map_err(|e| format!("header: {e}"))?
