@@ -1,6 +1,8 @@
-//! The crate's one error type.
+//! The crate's one error type, and the limit violations it reports ([`Violation`],
+//! [`LimitKind`]).
 
-use crate::kinematics::Violation;
+use std::fmt;
+
 use crate::math::Real;
 
 /// Everything that can go wrong in a trislide computation.
@@ -29,7 +31,7 @@ pub enum Error {
         reason: String,
     },
     /// The joint vector has no forward-kinematics solution at all, or not a finite set of
-    /// them (see [`crate::assembly_modes::assembly_modes`]).
+    /// them (see [`crate::kinematics::assembly_modes::assembly_modes`]).
     #[error("no assembly: {reason}")]
     NoAssembly {
         /// Why, in words.
@@ -75,3 +77,148 @@ fn format_violations(violations: &[Violation]) -> String {
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The kinds of limit a pose can violate (SPEC.md "Inverse kinematics", reachability).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum LimitKind {
+    /// `d_i < 0`: the carriage is before the start of its slideway.
+    SlideMin,
+    /// `d_i > S_i`: the carriage is past the end of its slideway.
+    SlideMax,
+    /// `l_i < l_min`.
+    LegMin,
+    /// `l_i > l_max`.
+    LegMax,
+    /// A spherical joint is bent beyond its cone angle.
+    SphericalCone,
+    /// A leg tilts below the tilt range.
+    TiltMin,
+    /// A leg tilts above the tilt range.
+    TiltMax,
+    /// Two legs come closer than the minimum clearance.
+    Clearance,
+}
+
+impl LimitKind {
+    /// Whether the limit is one of the optional `[limits]` of a description.
+    #[must_use]
+    pub fn is_optional(self) -> bool {
+        matches!(
+            self,
+            Self::SphericalCone | Self::TiltMin | Self::TiltMax | Self::Clearance
+        )
+    }
+
+    /// Whether the limit is a slideway travel limit.
+    #[must_use]
+    pub fn is_slide(self) -> bool {
+        matches!(self, Self::SlideMin | Self::SlideMax)
+    }
+
+    /// Whether the limit's values are angles (radians) rather than lengths (metres).
+    #[must_use]
+    pub fn is_angle(self) -> bool {
+        matches!(self, Self::SphericalCone | Self::TiltMin | Self::TiltMax)
+    }
+
+    /// The platform-description key that sets this limit.
+    #[must_use]
+    pub fn description_key(self) -> &'static str {
+        match self {
+            Self::SlideMin | Self::SlideMax => "slide_range_mm",
+            Self::LegMin => "leg_min_length_mm",
+            Self::LegMax => "leg_stroke_mm",
+            Self::SphericalCone => "spherical_joint_cone_deg",
+            Self::TiltMin | Self::TiltMax => "leg_tilt_range_deg",
+            Self::Clearance => "leg_clearance_mm",
+        }
+    }
+}
+
+/// One violated limit: which, where, the value and the bound it crosses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// Which limit.
+    pub limit: LimitKind,
+    /// The leg (1-based) it concerns.
+    pub leg: usize,
+    /// For [`LimitKind::Clearance`], the other leg (1-based).
+    pub other_leg: Option<usize>,
+    /// The value reached: metres, or radians when [`LimitKind::is_angle`].
+    pub value: Real,
+    /// The bound crossed, in the same unit.
+    pub bound: Real,
+}
+
+impl Violation {
+    /// By how much the bound is crossed (positive), metres or radians.
+    #[must_use]
+    pub fn excess(&self) -> Real {
+        (self.value - self.bound).abs()
+    }
+
+    /// A short machine-readable name: `d1_min`, `l2_max`, `cone3`, `tilt1_min`,
+    /// `clearance12`, ...
+    #[must_use]
+    pub fn code(&self) -> String {
+        let i = self.leg;
+        match self.limit {
+            LimitKind::SlideMin => format!("d{i}_min"),
+            LimitKind::SlideMax => format!("d{i}_max"),
+            LimitKind::LegMin => format!("l{i}_min"),
+            LimitKind::LegMax => format!("l{i}_max"),
+            LimitKind::SphericalCone => format!("cone{i}"),
+            LimitKind::TiltMin => format!("tilt{i}_min"),
+            LimitKind::TiltMax => format!("tilt{i}_max"),
+            LimitKind::Clearance => format!("clearance{i}{}", self.other_leg.unwrap_or(0)),
+        }
+    }
+
+    /// The value, bound and excess in display units (mm or degrees), and the unit's name.
+    #[must_use]
+    pub fn in_display_units(&self) -> (Real, Real, Real, &'static str) {
+        if self.limit.is_angle() {
+            (
+                self.value.to_degrees(),
+                self.bound.to_degrees(),
+                self.excess().to_degrees(),
+                "deg",
+            )
+        } else {
+            (
+                self.value * 1000.0,
+                self.bound * 1000.0,
+                self.excess() * 1000.0,
+                "mm",
+            )
+        }
+    }
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (value, bound, excess, unit) = self.in_display_units();
+        let i = self.leg;
+        let (what, side) = match self.limit {
+            LimitKind::SlideMin => (format!("carriage {i} d{i}"), "below its minimum"),
+            LimitKind::SlideMax => (format!("carriage {i} d{i}"), "above its maximum"),
+            LimitKind::LegMin => (format!("leg {i} length l{i}"), "below its minimum"),
+            LimitKind::LegMax => (format!("leg {i} length l{i}"), "above its maximum"),
+            LimitKind::SphericalCone => (format!("spherical joint {i} angle"), "beyond its cone"),
+            LimitKind::TiltMin => (format!("leg {i} tilt"), "below its minimum"),
+            LimitKind::TiltMax => (format!("leg {i} tilt"), "above its maximum"),
+            LimitKind::Clearance => (
+                format!(
+                    "distance between legs {i} and {}",
+                    self.other_leg.unwrap_or(0)
+                ),
+                "below the minimum clearance",
+            ),
+        };
+        write!(
+            f,
+            "{what} = {value:.3} {unit} is {side} {bound:.3} {unit} by {excess:.3} {unit}"
+        )
+    }
+}

@@ -236,7 +236,8 @@ impl Slideway {
 ///
 /// Build one with [`Platform::paper_optimum`], [`Platform::from_geometry`] or
 /// [`Platform::from_explicit`]; every constructor validates and checks that the home pose is
-/// reachable.
+/// reachable. (Those constructors live in `kinematics::home`, beside the inverse kinematics
+/// that the home check needs; this module only validates and assembles.)
 #[derive(Debug, Clone, PartialEq)]
 pub struct Platform {
     name: String,
@@ -245,13 +246,13 @@ pub struct Platform {
     home_height: Real,
     leg_min: Real,
     leg_max: Real,
-    limits: Limits,
+    pub(crate) limits: Limits,
     /// Leg axes at home, in `{P}` (the spherical joints' cone axes).
-    cone_axes: [Vector3; 3],
+    pub(crate) cone_axes: [Vector3; 3],
     symmetric: Option<SymmetricGeometry>,
 }
 
-fn invalid(field: &str, reason: impl Into<String>) -> Error {
+pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> Error {
     Error::InvalidPlatform {
         field: field.to_owned(),
         reason: reason.into(),
@@ -282,31 +283,16 @@ fn check_finite_point(field: &str, p: &Vector3) -> Result<()> {
     }
 }
 
-impl Platform {
-    /// The built-in default machine: the paper's optimum A1 B2 C2 D3, no optional limits.
-    #[must_use]
-    #[allow(clippy::missing_panics_doc)]
-    pub fn paper_optimum() -> Self {
-        #[allow(clippy::expect_used)]
-        Self::from_geometry(
-            "paper-optimum",
-            SymmetricGeometry::PAPER_OPTIMUM,
-            Limits::default(),
-        )
-        .expect("the paper's optimum is a valid platform")
-    }
-
-    /// Builds the symmetric machine of SPEC.md from its parameters.
+impl SymmetricGeometry {
+    /// The explicit form of the symmetric machine of SPEC.md: slideways tangent to the circle
+    /// of radius `r_s`, centred on it, joints on the circle of radius `r_p`.
     ///
     /// # Errors
     /// [`Error::InvalidPlatform`] naming the description key at fault when a size is not
-    /// finite or not positive, when the slideways would overlap, or when home is unreachable.
-    pub fn from_geometry(
-        name: impl Into<String>,
-        geometry: SymmetricGeometry,
-        limits: Limits,
-    ) -> Result<Self> {
-        let g = geometry;
+    /// finite or not positive, when the slideways would cross, or when half the stroke is
+    /// longer than the home leg.
+    pub fn to_explicit(&self) -> Result<ExplicitGeometry> {
+        let g = *self;
         check_positive("geometry.platform_height_mm", g.platform_height)?;
         check_positive("geometry.base_height_mm", g.base_height)?;
         check_positive("geometry.home_height_mm", g.home_height)?;
@@ -355,34 +341,28 @@ impl Platform {
             ends[i] = centre + half;
             joints[i] = radial_direction(i) * r_p;
         }
-        let explicit = ExplicitGeometry {
+        Ok(ExplicitGeometry {
             slideway_starts: starts,
             slideway_ends: ends,
             platform_joints: joints,
             home_height: g.home_height,
             leg_min_length: l_min,
             leg_stroke: g.leg_stroke,
-        };
-        let mut platform = Self::build(name.into(), explicit, limits, "geometry")?;
-        platform.symmetric = Some(g);
-        Ok(platform)
+        })
     }
+}
 
-    /// Builds a machine from its explicit form.
-    ///
-    /// # Errors
-    /// [`Error::InvalidPlatform`] naming the description key at fault (under `explicit.`) when
-    /// a point is not finite, a slideway is degenerate or vertical, a size is not positive,
-    /// the platform joints coincide, or home is unreachable.
-    pub fn from_explicit(
-        name: impl Into<String>,
-        geometry: ExplicitGeometry,
+impl Platform {
+    /// Validates the explicit form and assembles the machine, without checking home: its
+    /// cone axes are placeholders and its `limits` are the ones asked for. The public
+    /// constructors (`kinematics::home`) check home and record the cone axes.
+    pub(crate) fn assemble(
+        name: String,
+        g: ExplicitGeometry,
+        symmetric: Option<SymmetricGeometry>,
         limits: Limits,
+        table: &str,
     ) -> Result<Self> {
-        Self::build(name.into(), geometry, limits, "explicit")
-    }
-
-    fn build(name: String, g: ExplicitGeometry, limits: Limits, table: &str) -> Result<Self> {
         let key = |k: &str| format!("{table}.{k}");
         for i in 0..3 {
             check_finite_point(&key("slideway_starts_mm"), &g.slideway_starts[i])?;
@@ -416,45 +396,17 @@ impl Platform {
             }
         }
         validate_limits(&limits)?;
-        let mut platform = Self {
+        let platform = Self {
             name,
             slideways,
             joints: g.platform_joints,
             home_height: g.home_height,
             leg_min: g.leg_min_length,
             leg_max: g.leg_min_length + g.leg_stroke,
-            limits: Limits::default(),
+            limits,
             cone_axes: [Vector3::z(); 3],
-            symmetric: None,
+            symmetric,
         };
-        // Home must be reachable, first on the joint ranges alone; the cone axes are the
-        // home leg axes (in {P} = {B} orientation at home).
-        let home = crate::kinematics::inverse_kinematics(&platform, &crate::Pose::HOME)
-            .map_err(|e| invalid(&key("home_height_mm"), format!("home pose: {e}")))?;
-        platform.cone_axes = [home.legs[0].axis, home.legs[1].axis, home.legs[2].axis];
-        platform.limits = limits;
-        let home = crate::kinematics::inverse_kinematics(&platform, &crate::Pose::HOME)
-            .map_err(|e| invalid(&key("home_height_mm"), format!("home pose: {e}")))?;
-        if let Some(v) = home.violations.first() {
-            let field = if v.limit.is_optional() {
-                format!("limits.{}", v.limit.description_key())
-            } else if table == "explicit" && v.limit.is_slide() {
-                key("slideway_ends_mm")
-            } else {
-                key(v.limit.description_key())
-            };
-            return Err(invalid(
-                &field,
-                format!(
-                    "the platform cannot reach its own home pose: {}",
-                    home.violations
-                        .iter()
-                        .map(ToString::to_string)
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                ),
-            ));
-        }
         Ok(platform)
     }
 

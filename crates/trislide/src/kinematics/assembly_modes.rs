@@ -18,9 +18,9 @@
 use nalgebra::Complex;
 
 use crate::error::{Error, Result};
-use crate::forward_kinematics::{FkOptions, forward_kinematics_with};
 use crate::geometry::Platform;
-use crate::jacobian::jacobian;
+use crate::kinematics::forward::{FkOptions, forward_kinematics_with};
+use crate::kinematics::jacobian::jacobian;
 use crate::kinematics::{Placement, joint_vector};
 use crate::math::{Matrix3, Real, Vector3};
 use crate::pose::{JointVector, Pose};
@@ -749,7 +749,7 @@ pub enum OddCount {
     SingularMode {
         /// Index of the mode in the list.
         index: usize,
-        /// Its distance to the singularity, [`crate::singularity::SingularityReport::inverse_condition`].
+        /// Its distance to the singularity, [`crate::kinematics::singularity::SingularityReport::inverse_condition`].
         inverse_condition: Real,
     },
     /// No returned solution is near a singularity: two solutions closer than the
@@ -780,10 +780,10 @@ impl std::fmt::Display for OddCount {
 
 /// `None` when `modes` has an even number of solutions, else the reason it is odd: the most
 /// singular mode when its inverse condition number is below
-/// [`crate::singularity::NEAR_SINGULAR_INVERSE_CONDITION`], else [`OddCount::Unexplained`].
+/// [`crate::kinematics::singularity::NEAR_SINGULAR_INVERSE_CONDITION`], else [`OddCount::Unexplained`].
 ///
 /// # Errors
-/// Only from [`crate::singularity::singularity`] (non-finite poses cannot come from
+/// Only from [`crate::kinematics::singularity::singularity`] (non-finite poses cannot come from
 /// [`assembly_modes`]).
 pub fn odd_count_reason(platform: &Platform, modes: &[AssemblyMode]) -> Result<Option<OddCount>> {
     if modes.len().is_multiple_of(2) {
@@ -791,14 +791,16 @@ pub fn odd_count_reason(platform: &Platform, modes: &[AssemblyMode]) -> Result<O
     }
     let mut worst: Option<(usize, Real)> = None;
     for (index, mode) in modes.iter().enumerate() {
-        let d = crate::singularity::singularity(platform, &mode.pose)?.inverse_condition;
+        let d =
+            crate::kinematics::singularity::singularity(platform, &mode.pose)?.inverse_condition;
         if worst.is_none_or(|(_, w)| d < w) {
             worst = Some((index, d));
         }
     }
     Ok(Some(match worst {
         Some((index, inverse_condition))
-            if inverse_condition < crate::singularity::NEAR_SINGULAR_INVERSE_CONDITION =>
+            if inverse_condition
+                < crate::kinematics::singularity::NEAR_SINGULAR_INVERSE_CONDITION =>
         {
             OddCount::SingularMode {
                 index,

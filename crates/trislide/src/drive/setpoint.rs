@@ -22,11 +22,11 @@
 // Index loops over the parallel per-axis arrays read better than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use crate::cueing::{CueingParams, Washout};
+use crate::drive::cueing::{CueingParams, Washout};
 use crate::dynamics::ActuatorRatings;
 use crate::error::{Error, Result};
-use crate::forward_kinematics::forward_kinematics;
 use crate::geometry::Platform;
+use crate::kinematics::forward::forward_kinematics;
 use crate::kinematics::{is_reachable, joint_vector};
 use crate::math::Real;
 use crate::pose::{JointVector, Pose};

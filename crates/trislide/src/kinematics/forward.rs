@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
-use crate::jacobian::{condition_number, jacobian_from_axes};
 use crate::kinematics::Placement;
+use crate::kinematics::jacobian::{condition_number, jacobian_from_axes};
 use crate::math::{Real, Vector3, Vector6, rotation_from_vector};
 use crate::pose::{JointVector, Pose};
 

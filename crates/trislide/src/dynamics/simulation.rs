@@ -15,8 +15,8 @@
 use crate::dynamics::{DynamicModel, InverseDynamics, MotionState, inverse_dynamics};
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
-use crate::jacobian::Twist;
 use crate::kinematics::Placement;
+use crate::kinematics::jacobian::Twist;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6};
 use crate::pose::{JointVector, Pose};
 
@@ -206,7 +206,7 @@ impl Controller for ComputedTorque<'_> {
             + (desired.rates.to_vector() - qd) * self.kd
             + (desired.joints.to_vector() - q) * self.kp;
         // q̈ = J ν̇ + (q̈ at ν̇ = 0): solve for the platform acceleration that gives it.
-        let j = crate::jacobian::jacobian(self.platform, &state.pose(self.platform))?;
+        let j = crate::kinematics::jacobian::jacobian(self.platform, &state.pose(self.platform))?;
         let bias = actual.accelerations.to_vector();
         let nu_dot = j.lu().solve(&(command - bias)).ok_or(Error::Singular {
             condition: Real::INFINITY,

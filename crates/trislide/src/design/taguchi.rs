@@ -4,11 +4,11 @@
 
 use rayon::prelude::*;
 
-use crate::arrays::OrthogonalArray;
+use crate::design::arrays::OrthogonalArray;
+use crate::design::workspace::single_axis_ranges;
 use crate::error::{Error, Result};
 use crate::geometry::{Limits, Platform, SymmetricGeometry};
 use crate::math::Real;
-use crate::workspace::single_axis_ranges;
 
 /// A control factor: a geometry key and its levels.
 #[derive(Debug, Clone, PartialEq)]

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
-use crate::kinematics::{LegState, Placement, check_pose, legs_at};
+use crate::kinematics::inverse::{LegState, Placement, check_pose, legs_at};
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6};
 use crate::pose::{JointVector, Pose};
 
@@ -90,7 +90,7 @@ pub fn jacobian(platform: &Platform, pose: &Pose) -> Result<Matrix6> {
 
 /// `J` with its angular columns divided by `r_p` (the platform joints' radius, metres), so
 /// that its singular values and condition number have no units: the measure of
-/// [`crate::workspace::dexterity`], [`crate::singularity::singularity`] and
+/// [`crate::design::workspace::dexterity`], [`crate::kinematics::singularity::singularity`] and
 /// [`crate::tracking`].
 #[must_use]
 pub fn scaled_jacobian(platform: &Platform, j: &Matrix6) -> Matrix6 {

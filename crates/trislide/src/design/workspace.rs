@@ -3,9 +3,10 @@
 
 use rayon::prelude::*;
 
+use crate::error::Violation;
 use crate::geometry::Platform;
-use crate::jacobian::{condition_number, jacobian};
-use crate::kinematics::{Violation, inverse_kinematics, is_reachable, joint_margin};
+use crate::kinematics::jacobian::{condition_number, jacobian};
+use crate::kinematics::{inverse_kinematics, is_reachable, joint_margin};
 use crate::math::{Real, Vector3};
 use crate::pose::Pose;
 
@@ -514,7 +515,7 @@ pub fn dexterity(platform: &Platform, pose: &Pose) -> Option<(Real, Real)> {
         return None;
     }
     let j = jacobian(platform, pose).ok()?;
-    let scaled = crate::jacobian::scaled_jacobian(platform, &j);
+    let scaled = crate::kinematics::jacobian::scaled_jacobian(platform, &j);
     let k = condition_number(&scaled);
     Some((k, if k.is_finite() { 1.0 / k } else { 0.0 }))
 }

@@ -13,8 +13,8 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
-use crate::jacobian::{Twist, jacobian};
 use crate::kinematics::inverse_kinematics;
+use crate::kinematics::jacobian::{Twist, jacobian};
 use crate::math::{Real, Vector3};
 use crate::pose::Pose;
 
@@ -118,7 +118,7 @@ pub fn singularity(platform: &Platform, pose: &Pose) -> Result<SingularityReport
     let ik = inverse_kinematics(platform, pose)?;
     let j = jacobian(platform, pose)?;
     let r = platform.platform_radius();
-    let scaled = crate::jacobian::scaled_jacobian(platform, &j);
+    let scaled = crate::kinematics::jacobian::scaled_jacobian(platform, &j);
     let svd = scaled.svd(false, true);
     let (mut k_min, mut s_min, mut s_max) = (0, Real::INFINITY, 0.0);
     for (k, &s) in svd.singular_values.iter().enumerate() {

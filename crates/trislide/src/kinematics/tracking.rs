@@ -7,18 +7,18 @@
 //!   angular columns divided by `r_p`) falls below [`TrackOptions::near_singular`]. There two
 //!   assembly modes come close, and which one the joints lead to is ambiguous; the distance to
 //!   the nearest other mode is then computed from every assembly mode
-//!   ([`crate::assembly_modes::assembly_modes`]) and reported.
+//!   ([`crate::kinematics::assembly_modes::assembly_modes`]) and reported.
 //! - **branch changed**: the sign of `det J` differs from the previous sample's: the solution
 //!   crossed a parallel singularity or jumped to another branch.
 //! - **jump**: the pose moved much further than the joints' change predicts to first order,
 //!   `ΔX ≈ J⁻¹ Δq` at the previous pose (more than [`TrackOptions::jump_ratio`] times the
 //!   predicted step away from the prediction).
 
-use crate::assembly_modes::assembly_modes;
 use crate::error::Result;
-use crate::forward_kinematics::{FkOptions, ForwardKinematics, forward_kinematics_with};
 use crate::geometry::Platform;
-use crate::jacobian::{jacobian, scaled_jacobian};
+use crate::kinematics::assembly_modes::assembly_modes;
+use crate::kinematics::forward::{FkOptions, ForwardKinematics, forward_kinematics_with};
+use crate::kinematics::jacobian::{jacobian, scaled_jacobian};
 use crate::math::{Matrix6, Real, Vector6};
 use crate::pose::{JointVector, Pose};
 
@@ -54,7 +54,7 @@ pub enum BranchWarning {
         /// The inverse condition number at the sample (1-norm).
         inverse_condition: Real,
         /// Distance (the sum over the pose components of metres and radians, as
-        /// [`crate::assembly_modes::assembly_modes`] sorts by) from the tracked pose to the
+        /// [`crate::kinematics::assembly_modes::assembly_modes`] sorts by) from the tracked pose to the
         /// nearest other assembly mode; `None` when there is no other.
         nearest_other: Option<Real>,
     },

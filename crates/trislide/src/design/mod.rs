@@ -1,0 +1,13 @@
+//! Design: what a machine reaches ([`workspace`]), the orthogonal arrays of a matrix experiment
+//! ([`arrays`]) and the paper's Taguchi design with its continuous optimum ([`taguchi`]).
+//!
+//! The items of [`taguchi`] are re-exported here (`trislide::design::run_experiment`, ...).
+
+pub mod arrays;
+pub mod taguchi;
+pub mod workspace;
+
+pub use taguchi::{
+    AnovaRow, ContinuousOptimum, Effect, Experiment, Factor, Outcome, Plan, Response, Run,
+    SignalToNoise, eta, optimise, recentre, run_experiment, validate_plan,
+};

@@ -1,0 +1,10 @@
+//! Driving the machine: motion cueing from a vehicle's motion to a platform pose ([`cueing`])
+//! and the safe set-point generator of the real-time loop ([`setpoint`]).
+//!
+//! The items of [`setpoint`] are re-exported here (`trislide::drive::Driver`,
+//! `trislide::drive::status`, ...).
+
+pub mod cueing;
+pub mod setpoint;
+
+pub use setpoint::{DriveOptions, Driver, Input, SetPoint, status};
