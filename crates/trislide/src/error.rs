@@ -22,6 +22,26 @@ pub enum Error {
         /// Why it is wrong.
         reason: String,
     },
+    /// A description file (a machine, a plan, a motion) is not valid TOML, has unknown or
+    /// missing keys, or a value that fails validation. `reason` names the key where there is
+    /// one (`key mass.rod_kg: ...`).
+    #[error("{origin}: {reason}")]
+    InvalidDescription {
+        /// Where the text came from: a file's path, or `built-in paper-optimum`.
+        origin: String,
+        /// What is wrong, and where.
+        reason: String,
+    },
+    /// A file could not be read.
+    #[error("cannot read {what} {path}: {reason}")]
+    Unreadable {
+        /// What the file was to hold, such as `platform description`.
+        what: String,
+        /// The file's path.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
     /// An input value (a pose, a joint vector, a guess) is not usable, such as NaN.
     #[error("invalid input: {what}: {reason}")]
     InvalidInput {

@@ -250,6 +250,8 @@ pub struct Platform {
     /// Leg axes at home, in `{P}` (the spherical joints' cone axes).
     pub(crate) cone_axes: [Vector3; 3],
     symmetric: Option<SymmetricGeometry>,
+    /// The explicit form it was assembled from, as given (a description writes it back).
+    explicit: ExplicitGeometry,
 }
 
 pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> Error {
@@ -406,6 +408,7 @@ impl Platform {
             limits,
             cone_axes: [Vector3::z(); 3],
             symmetric,
+            explicit: g,
         };
         Ok(platform)
     }
@@ -457,6 +460,13 @@ impl Platform {
     #[must_use]
     pub fn cone_axes(&self) -> &[Vector3; 3] {
         &self.cone_axes
+    }
+
+    /// The explicit form the machine was built from: the slideway segments and joint points
+    /// as given (or as computed from its [`SymmetricGeometry`]), metres.
+    #[must_use]
+    pub fn explicit_geometry(&self) -> &ExplicitGeometry {
+        &self.explicit
     }
 
     /// The symmetric parameters the machine was built from, if it was.

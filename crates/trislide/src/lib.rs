@@ -1,12 +1,15 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+#[cfg(feature = "toml")]
+pub mod description;
 pub mod design;
 pub mod drive;
 pub mod dynamics;
 pub mod error;
 pub mod geometry;
 pub mod kinematics;
+pub mod machine;
 pub mod math;
 pub mod pose;
 
@@ -18,6 +21,7 @@ pub use kinematics::forward as forward_kinematics;
 pub use kinematics::{assembly_modes, jacobian, singularity, tracking};
 
 pub use error::{Error, LimitKind, Result, Violation};
+pub use machine::{Machine, Turntable};
 pub use geometry::{ExplicitGeometry, Limits, Platform, Slideway, SymmetricGeometry};
 pub use kinematics::forward::{
     FkOptions, ForwardKinematics, forward_kinematics, forward_kinematics_from_home,

@@ -1,4 +1,4 @@
-//! Motion cueing (issue 7): the classical washout filter (Reid and Nahon), from the vehicle's
+//! Motion cueing: the classical washout filter (Reid and Nahon), from the vehicle's
 //! specific force and angular velocity at the driver's head to a platform pose.
 //!
 //! Frames: the vehicle frame has x forward, y left, z up (ISO 8855), and maps onto the

@@ -1,4 +1,4 @@
-//! The safe set-point generator (issue 7): cueing, workspace limiter, actuator speed and
+//! The safe set-point generator: cueing, workspace limiter, actuator speed and
 //! acceleration limits, engage / park ramps and the input watchdog, one tick at a time.
 //!
 //! Each [`Driver::tick`]:

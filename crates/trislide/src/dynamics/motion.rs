@@ -1,4 +1,4 @@
-//! Platform motions for the dynamics (issue 4): sums of per-axis sinusoids, point-to-point
+//! Platform motions for the dynamics: sums of per-axis sinusoids, point-to-point
 //! moves, and sampled trajectories whose rates and accelerations are estimated when absent.
 //!
 //! A motion gives, at any time, the pose and the time derivatives of its six components

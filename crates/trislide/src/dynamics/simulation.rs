@@ -1,4 +1,4 @@
-//! Forward dynamics (issue 4): the platform's motion under actuator efforts, integrated in
+//! Forward dynamics: the platform's motion under actuator efforts, integrated in
 //! time, open loop or under a joint-space controller tracking a motion.
 //!
 //! The efforts are affine in the platform's acceleration at a given pose and twist:

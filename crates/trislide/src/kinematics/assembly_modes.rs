@@ -1,5 +1,5 @@
 //! Every forward-kinematics solution (assembly mode) of a joint vector (SPEC.md "Forward
-//! kinematics"; issue 5).
+//! kinematics").
 //!
 //! Given `q`, spherical joint `i` lies on a circle: `P_i(θ_i) = b_i + l_i (cos θ_i v_i +
 //! sin θ_i n_i)`, centre `b_i` on the slideway, in the plane normal to `u_i`. The three joints
@@ -8,12 +8,17 @@
 //! Eliminating `t_2` (Sylvester resultant of two quadratics) leaves a quartic in `t_3` whose
 //! coefficients are quartics in `t_1`; eliminating `t_3` against the third equation (the 6×6
 //! Sylvester determinant) leaves one polynomial in `t_1` of degree at most 16. Its coefficients
-//! are found by evaluating that determinant on 17 points of a circle in the complex plane and
-//! interpolating (a discrete Fourier transform); its roots are the eigenvalues of the
-//! companion matrix. Each real root gives `t_3` and `t_2` back from the quadratics, every
-//! candidate is polished by Newton on the original equations (then on the six joint
-//! constraints), and candidates that do not satisfy them are dropped. A tilt of 180° (the root
-//! at infinity of the half-angle substitution) is tried separately.
+//! are found by evaluating that determinant at the 17th roots of unity (half of them, the rest
+//! by conjugate symmetry, the coefficients being real) and interpolating (a discrete Fourier
+//! transform). Its roots come from the Aberth-Ehrlich iteration (starts on circles from the
+//! Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style split); near-real
+//! roots are candidates, and so is the mean of each cluster of near-real roots (a multiple
+//! root smeared by rounding). Each candidate, and a tilt of 180° for leg 1 (the root at
+//! infinity of the half-angle substitution), gives `t_3` and `t_2` back from the quadratics,
+//! all held as `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly
+//! close the third side are polished by Newton in the three tilt angles (the analytic 3×3
+//! Jacobian), then, if rounding is left, on the six joint constraints; candidates that do not
+//! satisfy the joint constraints to 1 nm are dropped, and duplicates merged.
 
 use nalgebra::Complex;
 

@@ -1,4 +1,4 @@
-//! Singularity analysis of a pose (part of issue 5): how far the Jacobian is from losing
+//! Singularity analysis of a pose: how far the Jacobian is from losing
 //! rank, of which kind, and in which direction the platform would move uncontrolled.
 //!
 //! With `q̇ = J (v, ω)` (see [`crate::jacobian()`]) two things can go wrong:

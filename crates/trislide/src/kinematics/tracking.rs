@@ -1,4 +1,4 @@
-//! Forward kinematics along a trajectory (issue 5, "Tracking"): each sample is solved by
+//! Forward kinematics along a trajectory: each sample is solved by
 //! continuation from the previous one, so the platform stays on one assembly branch, and
 //! every sample where that could fail says so instead of jumping silently.
 //!

@@ -1,0 +1,186 @@
+//! The tables of a description file, as serde reads and writes them (millimetres, degrees).
+
+use serde::{Deserialize, Serialize};
+
+/// A whole description file.
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct Description {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<GeometryTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub explicit: Option<ExplicitTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitsTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass: Option<MassTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<ActuatorsTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cueing: Option<CueingTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub turntable: Option<TurntableTable>,
+}
+
+/// `[geometry]`: the symmetric parameters of SPEC.md, millimetres. Also a plan's inline
+/// `base`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeometryTable {
+    /// ρ, mm.
+    pub platform_height_mm: f64,
+    /// B, mm.
+    pub base_height_mm: f64,
+    /// Z_h, mm.
+    pub home_height_mm: f64,
+    /// L, mm.
+    pub leg_stroke_mm: f64,
+    /// S, mm.
+    pub slide_range_mm: f64,
+    /// `l_min`, mm (default: home at mid-stroke).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_min_length_mm: Option<f64>,
+}
+
+/// `[explicit]`: three slideway segments in {B} and three joint points in {P}, millimetres.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ExplicitTable {
+    pub slideway_starts_mm: [[f64; 3]; 3],
+    pub slideway_ends_mm: [[f64; 3]; 3],
+    pub platform_joints_mm: [[f64; 3]; 3],
+    pub home_height_mm: f64,
+    pub leg_stroke_mm: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_min_length_mm: Option<f64>,
+}
+
+/// `[limits]`: each key optional.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct LimitsTable {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spherical_joint_cone_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_tilt_range_deg: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_clearance_mm: Option<f64>,
+}
+
+/// `[mass]`: kg, mm, kg·m² (see SPEC.md "Dynamics").
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct MassTable {
+    pub platform_kg: f64,
+    pub platform_com_mm: [f64; 3],
+    pub platform_inertia_kgm2: Vec<f64>,
+    pub carriage_kg: f64,
+    pub housing_kg: f64,
+    pub housing_com_mm: f64,
+    pub housing_inertia_kgm2: [f64; 2],
+    pub rod_kg: f64,
+    pub rod_com_mm: f64,
+    pub rod_inertia_kgm2: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity_mps2: Option<f64>,
+}
+
+/// `[friction]`: viscous N·s/m and Coulomb N per actuator kind (each absent key is 0).
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FrictionTable {
+    #[serde(
+        rename = "slide_viscous_N_s_per_m",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub slide_viscous_n_s_per_m: Option<f64>,
+    #[serde(rename = "slide_coulomb_N", skip_serializing_if = "Option::is_none")]
+    pub slide_coulomb_n: Option<f64>,
+    #[serde(
+        rename = "leg_viscous_N_s_per_m",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub leg_viscous_n_s_per_m: Option<f64>,
+    #[serde(rename = "leg_coulomb_N", skip_serializing_if = "Option::is_none")]
+    pub leg_coulomb_n: Option<f64>,
+}
+
+/// `[actuators]`: ratings, N, mm/s, mm/s² (each absent key: not rated).
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ActuatorsTable {
+    #[serde(rename = "slide_peak_force_N", skip_serializing_if = "Option::is_none")]
+    pub slide_peak_force_n: Option<f64>,
+    #[serde(
+        rename = "slide_continuous_force_N",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub slide_continuous_force_n: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slide_max_speed_mm_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slide_max_acceleration_mm_s2: Option<f64>,
+    #[serde(rename = "leg_peak_force_N", skip_serializing_if = "Option::is_none")]
+    pub leg_peak_force_n: Option<f64>,
+    #[serde(
+        rename = "leg_continuous_force_N",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub leg_continuous_force_n: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_max_speed_mm_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_max_acceleration_mm_s2: Option<f64>,
+}
+
+/// `[cueing]`: the washout's parameters (each key optional; defaults of
+/// [`crate::drive::cueing::CueingParams`]).
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct CueingTable {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub translational_scale: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub translational_limit_mps2: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub translational_break_rad_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub translational_damping: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub return_break_rad_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_break_rad_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_damping: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_max_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_rate_max_deg_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotational_scale: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotational_limit_deg_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotational_break_rad_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotational_damping: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity_mps2: Option<f64>,
+}
+
+/// `[turntable]`: the 360° yaw turntable under the base.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct TurntableTable {
+    pub inertia_kgm2: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_rate_deg_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_acceleration_deg_s2: Option<f64>,
+}

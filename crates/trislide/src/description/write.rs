@@ -1,0 +1,211 @@
+//! Writing a [`Machine`] as a description file.
+
+use super::RATING_SCALES;
+use super::tables::{
+    ActuatorsTable, CueingTable, Description, ExplicitTable, FrictionTable, GeometryTable,
+    LimitsTable, MassTable, TurntableTable,
+};
+use crate::drive::cueing::CueingParams;
+use crate::dynamics::{Rating, STANDARD_GRAVITY};
+use crate::machine::{Machine, Turntable};
+use crate::math::Vector3;
+
+/// The file value near `approx` that reads back to `si` through `read` (the reader's own
+/// conversion), the shortest such decimal; `approx` when none within a few ulps does (a value
+/// made in code that no file value reads to exactly: it then reads back within an ulp).
+fn file_value(si: f64, approx: f64, read: impl Fn(f64) -> f64) -> f64 {
+    if !approx.is_finite() {
+        return approx;
+    }
+    let mut best: Option<(usize, f64)> = None;
+    let (mut down, mut up) = (approx, approx);
+    let mut consider = |v: f64| {
+        if read(v) == si {
+            let len = v.to_string().len();
+            if best.is_none_or(|(l, _)| len < l) {
+                best = Some((len, v));
+            }
+        }
+    };
+    consider(approx);
+    for _ in 0..8 {
+        down = down.next_down();
+        up = up.next_up();
+        consider(down);
+        consider(up);
+    }
+    best.map_or(approx, |(_, v)| v)
+}
+
+fn mm(si: f64) -> f64 {
+    file_value(si, si * 1000.0, |v| v / 1000.0)
+}
+
+fn mm3(v: &Vector3) -> [f64; 3] {
+    [mm(v.x), mm(v.y), mm(v.z)]
+}
+
+fn deg(si: f64) -> f64 {
+    file_value(si, si.to_degrees(), f64::to_radians)
+}
+
+fn scaled(si: f64, scale: f64) -> f64 {
+    file_value(si, si / scale, |v| v * scale)
+}
+
+/// `Some(v)` unless `v` is `default` (then the key is left out).
+fn unless(v: f64, default: f64) -> Option<f64> {
+    (v != default).then_some(v)
+}
+
+pub(super) fn to_toml(machine: &Machine) -> String {
+    let platform = &machine.platform;
+    let mut d = Description {
+        name: Some(platform.name().to_owned()),
+        description: machine.description.clone(),
+        ..Description::default()
+    };
+    if let Some(g) = platform.symmetric_geometry() {
+        d.geometry = Some(GeometryTable {
+            platform_height_mm: mm(g.platform_height),
+            base_height_mm: mm(g.base_height),
+            home_height_mm: mm(g.home_height),
+            leg_stroke_mm: mm(g.leg_stroke),
+            slide_range_mm: mm(g.slide_range),
+            leg_min_length_mm: g.leg_min_length.map(mm),
+        });
+    } else {
+        let e = platform.explicit_geometry();
+        d.explicit = Some(ExplicitTable {
+            slideway_starts_mm: e.slideway_starts.each_ref().map(mm3),
+            slideway_ends_mm: e.slideway_ends.each_ref().map(mm3),
+            platform_joints_mm: e.platform_joints.each_ref().map(mm3),
+            home_height_mm: mm(e.home_height),
+            leg_stroke_mm: mm(e.leg_stroke),
+            leg_min_length_mm: Some(mm(e.leg_min_length)),
+        });
+    }
+    let l = platform.limits();
+    if l.has_optional() {
+        d.limits = Some(LimitsTable {
+            spherical_joint_cone_deg: l.spherical_joint_cone.map(deg),
+            leg_tilt_range_deg: l.leg_tilt_range.map(|r| r.map(deg)),
+            leg_clearance_mm: l.leg_clearance.map(mm),
+        });
+    }
+    if let Some(model) = &machine.dynamics {
+        let m = &model.mass;
+        let i = &m.platform_inertia;
+        let inertia = if i[(0, 1)] == 0.0 && i[(0, 2)] == 0.0 && i[(1, 2)] == 0.0 {
+            vec![i[(0, 0)], i[(1, 1)], i[(2, 2)]]
+        } else {
+            vec![
+                i[(0, 0)],
+                i[(1, 1)],
+                i[(2, 2)],
+                i[(0, 1)],
+                i[(0, 2)],
+                i[(1, 2)],
+            ]
+        };
+        d.mass = Some(MassTable {
+            platform_kg: m.platform_mass,
+            platform_com_mm: mm3(&m.platform_com),
+            platform_inertia_kgm2: inertia,
+            carriage_kg: m.carriage_mass,
+            housing_kg: m.housing_mass,
+            housing_com_mm: mm(m.housing_com),
+            housing_inertia_kgm2: m.housing_inertia,
+            rod_kg: m.rod_mass,
+            rod_com_mm: mm(m.rod_com),
+            rod_inertia_kgm2: m.rod_inertia,
+            gravity_mps2: unless(m.gravity, STANDARD_GRAVITY),
+        });
+        let f = &model.friction;
+        let friction = FrictionTable {
+            slide_viscous_n_s_per_m: unless(f.slide.viscous, 0.0),
+            slide_coulomb_n: unless(f.slide.coulomb, 0.0),
+            leg_viscous_n_s_per_m: unless(f.leg.viscous, 0.0),
+            leg_coulomb_n: unless(f.leg.coulomb, 0.0),
+        };
+        let any = [
+            friction.slide_viscous_n_s_per_m,
+            friction.slide_coulomb_n,
+            friction.leg_viscous_n_s_per_m,
+            friction.leg_coulomb_n,
+        ]
+        .iter()
+        .any(Option::is_some);
+        d.friction = any.then_some(friction);
+    }
+    d.actuators = actuators(&machine.ratings.slide, &machine.ratings.leg);
+    d.cueing = cueing(&machine.cueing);
+    d.turntable = machine.turntable.as_ref().map(turntable);
+    let body = toml::to_string(&d).unwrap_or_else(|e| format!("# cannot write: {e}\n"));
+    format!(
+        "# Machine description written by trislide (millimetres and degrees; see the README's \
+         \"Platform descriptions\").\n{body}"
+    )
+}
+
+fn rating_values(r: &Rating) -> [Option<f64>; 4] {
+    let si = [
+        r.peak_force,
+        r.continuous_force,
+        r.max_speed,
+        r.max_acceleration,
+    ];
+    std::array::from_fn(|k| si[k].is_finite().then(|| scaled(si[k], RATING_SCALES[k])))
+}
+
+fn actuators(slide: &Rating, leg: &Rating) -> Option<ActuatorsTable> {
+    let s = rating_values(slide);
+    let l = rating_values(leg);
+    if s.iter().chain(&l).all(Option::is_none) {
+        return None;
+    }
+    Some(ActuatorsTable {
+        slide_peak_force_n: s[0],
+        slide_continuous_force_n: s[1],
+        slide_max_speed_mm_s: s[2],
+        slide_max_acceleration_mm_s2: s[3],
+        leg_peak_force_n: l[0],
+        leg_continuous_force_n: l[1],
+        leg_max_speed_mm_s: l[2],
+        leg_max_acceleration_mm_s2: l[3],
+    })
+}
+
+fn cueing(p: &CueingParams) -> Option<CueingTable> {
+    let d = CueingParams::default();
+    if *p == d {
+        return None;
+    }
+    let vec3 = |v: [f64; 3], dv: [f64; 3]| (v != dv).then_some(v);
+    let angle = |v: f64, dv: f64| (v != dv).then(|| deg(v));
+    Some(CueingTable {
+        translational_scale: vec3(p.translational_scale, d.translational_scale),
+        translational_limit_mps2: unless(p.translational_limit, d.translational_limit),
+        translational_break_rad_s: unless(p.translational_break, d.translational_break),
+        translational_damping: unless(p.translational_damping, d.translational_damping),
+        return_break_rad_s: unless(p.return_break, d.return_break),
+        tilt_break_rad_s: unless(p.tilt_break, d.tilt_break),
+        tilt_damping: unless(p.tilt_damping, d.tilt_damping),
+        tilt_max_deg: angle(p.tilt_max, d.tilt_max),
+        tilt_rate_max_deg_s: angle(p.tilt_rate_max, d.tilt_rate_max),
+        rotational_scale: vec3(p.rotational_scale, d.rotational_scale),
+        rotational_limit_deg_s: angle(p.rotational_limit, d.rotational_limit),
+        rotational_break_rad_s: unless(p.rotational_break, d.rotational_break),
+        rotational_damping: unless(p.rotational_damping, d.rotational_damping),
+        gravity_mps2: unless(p.gravity, d.gravity),
+    })
+}
+
+fn turntable(t: &Turntable) -> TurntableTable {
+    let per_deg = 1f64.to_radians();
+    TurntableTable {
+        inertia_kgm2: t.inertia,
+        max_rate_deg_s: Some(scaled(t.limits[0], per_deg)),
+        max_acceleration_deg_s2: Some(scaled(t.limits[1], per_deg)),
+    }
+}
