@@ -11,7 +11,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use trislide::Platform;
-use trislide_cli::batch::{OutputFormat, echo_poses, ik_batch};
+use trislide_cli::shared::batch::{OutputFormat, echo_poses, ik_batch};
 
 const ROWS: usize = 1_000_000;
 

@@ -19,12 +19,16 @@ fn main() -> anyhow::Result<()> {
         anyhow::bail!("usage: replay VEHICLE_CSV|SCENARIO DRIVE_LISTEN_ADDR RECEIVE_ADDR OUT_CSV");
     };
     let samples = if std::path::Path::new(input).exists() {
-        trislide_cli::drive::read_vehicle(std::path::Path::new(input), &mut |m| eprintln!("{m}"))?.0
+        trislide_cli::shared::vehicle::read_vehicle(std::path::Path::new(input), &mut |m| {
+            eprintln!("{m}")
+        })?
+        .0
     } else {
-        trislide_cli::drive::scenario(input)?
+        trislide_cli::shared::vehicle::scenario(input)?
     };
     let socket = UdpSocket::bind(listen)?;
-    let received = trislide_cli::drive::replay(&socket, to.parse()?, &samples, 60.0, 1.0)?;
+    let received =
+        trislide_cli::shared::packets::replay(&socket, to.parse()?, &samples, 60.0, 1.0)?;
     let mut out = std::io::BufWriter::new(std::fs::File::create(output)?);
     writeln!(
         out,

@@ -1,22 +1,19 @@
-//! The `trislide` command as a library: argument parsing, platform description files,
-//! batch CSV processing and output formatting. `main.rs` only calls [`run`].
+//! The `trislide` command as a library: the command line ([`cli`]), one module per subcommand
+//! ([`commands`]) and what they share ([`shared`]: batch CSV processing, reports, plots, the
+//! UDP packets, ...). `main.rs` only calls [`run`].
 //!
 //! Everything here speaks the units of files and the command line (millimetres and degrees);
-//! the `trislide` library crate underneath speaks SI.
+//! the `trislide` library crate underneath speaks SI, and reads the description files.
 
-pub mod batch;
 pub mod cli;
 pub mod commands;
-pub mod description;
-pub mod design;
-pub mod drive;
-pub mod dynamics;
-pub mod plot;
-pub mod report;
-pub mod serve;
-pub mod workspace;
+pub mod shared;
 
 use clap::Parser;
+
+use crate::commands::{
+    cue, describe, design, drive, dynamics, fk, ik, serve, simulate, singularity, workspace,
+};
 
 /// Parses `args` (the first being the program name) and runs the command.
 ///
@@ -31,19 +28,19 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     let cli = cli::Cli::parse_from(args);
-    let machine = description::load_machine(cli.platform.as_deref())?;
+    let machine = shared::machine::load_machine(cli.platform.as_deref())?;
     let platform = &machine.platform;
     match &cli.command {
-        cli::Command::Describe(a) => commands::describe(platform, a),
-        cli::Command::Ik(a) => commands::ik(platform, a),
-        cli::Command::Fk(a) => commands::fk(platform, a),
+        cli::Command::Describe(a) => describe::run(platform, a),
+        cli::Command::Ik(a) => ik::run(platform, a),
+        cli::Command::Fk(a) => fk::run(platform, a),
         cli::Command::Workspace(a) => workspace::run(platform, a),
         cli::Command::Design(a) => design::run(a),
-        cli::Command::Singularity(a) => commands::singularity(platform, a),
-        cli::Command::Dynamics(a) => dynamics::run_dynamics(&machine, a),
-        cli::Command::Simulate(a) => dynamics::run_simulate(&machine, a),
-        cli::Command::Cue(a) => drive::run_cue(&machine, a),
-        cli::Command::Drive(a) => drive::run_drive(&machine, a),
+        cli::Command::Singularity(a) => singularity::run(platform, a),
+        cli::Command::Dynamics(a) => dynamics::run(&machine, a),
+        cli::Command::Simulate(a) => simulate::run(&machine, a),
+        cli::Command::Cue(a) => cue::run(&machine, a),
+        cli::Command::Drive(a) => drive::run(&machine, a),
         cli::Command::Serve(a) => serve::run(platform, a),
     }
 }

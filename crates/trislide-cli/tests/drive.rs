@@ -7,7 +7,7 @@ use std::net::UdpSocket;
 use std::process::{Command, Stdio};
 
 use trislide::drive::status;
-use trislide_cli::drive::{InputPacket, OutputPacket, replay};
+use trislide_cli::shared::packets::{InputPacket, OutputPacket, replay};
 
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("trislide-drive-test-{}", std::process::id()));

@@ -7,7 +7,7 @@ use std::process::{Command, Output};
 
 use trislide::dynamics::inverse_dynamics;
 use trislide::motion::{Motion, Sinusoid};
-use trislide_cli::description::load_machine;
+use trislide_cli::shared::machine::load_machine;
 
 fn trislide(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_trislide"))

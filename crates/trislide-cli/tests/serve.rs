@@ -11,7 +11,9 @@ use trislide::{Platform, Pose, inverse_kinematics};
 fn start() -> SocketAddr {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let address = listener.local_addr().unwrap();
-    std::thread::spawn(move || trislide_cli::serve::serve_on(listener, Platform::paper_optimum()));
+    std::thread::spawn(move || {
+        trislide_cli::commands::serve::serve_on(listener, Platform::paper_optimum())
+    });
     address
 }
 

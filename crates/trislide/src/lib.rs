@@ -21,7 +21,6 @@ pub use kinematics::forward as forward_kinematics;
 pub use kinematics::{assembly_modes, jacobian, singularity, tracking};
 
 pub use error::{Error, LimitKind, Result, Violation};
-pub use machine::{Machine, Turntable};
 pub use geometry::{ExplicitGeometry, Limits, Platform, Slideway, SymmetricGeometry};
 pub use kinematics::forward::{
     FkOptions, ForwardKinematics, forward_kinematics, forward_kinematics_from_home,
@@ -36,5 +35,6 @@ pub use kinematics::jacobian::{
     euler_rates_to_angular_velocity, forward_velocity, inverse_velocity, jacobian, leg_tilt_rates,
     twist_from_pose_rates,
 };
+pub use machine::{Machine, Turntable};
 pub use math::Real;
 pub use pose::{JointVector, Pose};

@@ -162,7 +162,10 @@ fn reason(e: &Error) -> String {
 fn errors_name_the_origin_and_the_key() {
     let unknown = EXPLICIT.replace("rod_kg = 3.3", "rod_kg = 3.3\nrod_colour = 1.0");
     let e = reason(&Machine::from_toml_str(&unknown, "odd.toml", "x").unwrap_err());
-    assert!(e.starts_with("odd.toml: ") && e.contains("rod_colour"), "{e}");
+    assert!(
+        e.starts_with("odd.toml: ") && e.contains("rod_colour"),
+        "{e}"
+    );
 
     let negative = EXPLICIT.replace("rod_kg = 3.3", "rod_kg = -3.3");
     let e = reason(&Machine::from_toml_str(&negative, "odd.toml", "x").unwrap_err());
@@ -180,7 +183,10 @@ fn errors_name_the_origin_and_the_key() {
     let e = reason(&Machine::from_toml_str(&rating, "odd.toml", "x").unwrap_err());
     assert!(e.contains("key actuators.slide_peak_force_N"), "{e}");
 
-    let geometry = EXPLICIT.replace("leg_stroke_mm = 330.7", "leg_stroke_mm = 330.7\nleg_min_length_mm = 5000.0");
+    let geometry = EXPLICIT.replace(
+        "leg_stroke_mm = 330.7",
+        "leg_stroke_mm = 330.7\nleg_min_length_mm = 5000.0",
+    );
     let e = reason(&Machine::from_toml_str(&geometry, "odd.toml", "x").unwrap_err());
     assert!(e.starts_with("odd.toml: key explicit."), "{e}");
 
@@ -190,7 +196,10 @@ fn errors_name_the_origin_and_the_key() {
         "{e}"
     );
     let e = reason(&Machine::builtin("paper-nine").unwrap_err());
-    assert!(e.contains("paper-nine") && e.contains("paper-round3"), "{e}");
+    assert!(
+        e.contains("paper-nine") && e.contains("paper-round3"),
+        "{e}"
+    );
 
     let m = Machine::from_platform(Platform::paper_optimum());
     let e = reason(&m.dynamics().unwrap_err());
@@ -211,10 +220,16 @@ fn motion_files_read_and_name_their_errors() {
     let to = f.motion.moves[0].to.to_mm_deg();
     assert!((to[2] - 60.0).abs() < 1e-12 && (to[4] - 4.0).abs() < 1e-12);
 
-    let e = motion_file::read_motion("[[sine]]\naxis = \"w\"\namplitude = 1\nfrequency_hz = 1\n", "m.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("m.toml") && e.contains("sine 1") && e.contains("'w'"), "{e}");
+    let e = motion_file::read_motion(
+        "[[sine]]\naxis = \"w\"\namplitude = 1\nfrequency_hz = 1\n",
+        "m.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("m.toml") && e.contains("sine 1") && e.contains("'w'"),
+        "{e}"
+    );
     let e = motion_file::read_motion(
         "[[move]]\nto = [0,0,1,0,0,0]\nduration_s = 1\nprofile = \"cubic\"\n",
         "m.toml",
@@ -226,7 +241,10 @@ fn motion_files_read_and_name_their_errors() {
 
 #[test]
 fn plan_files_read_their_base_and_name_their_errors() {
-    let path = format!("{}/../../plans/paper-table3.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../plans/paper-table3.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let p = plan_file::load_plan(&path).unwrap();
     assert_eq!(p.plan.array.name, "L9");
     assert_eq!(p.plan.factors.len(), 4);
@@ -247,5 +265,8 @@ fn plan_files_read_their_base_and_name_their_errors() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("key base") && e.contains("no-such-machine.toml"), "{e}");
+    assert!(
+        e.contains("key base") && e.contains("no-such-machine.toml"),
+        "{e}"
+    );
 }

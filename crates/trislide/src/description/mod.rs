@@ -21,9 +21,7 @@ mod write;
 use std::path::Path;
 
 pub use tables::GeometryTable;
-use tables::{
-    ActuatorsTable, CueingTable, Description, FrictionTable, MassTable, TurntableTable,
-};
+use tables::{ActuatorsTable, CueingTable, Description, FrictionTable, MassTable, TurntableTable};
 
 use crate::drive::cueing::CueingParams;
 use crate::dynamics::{
@@ -102,16 +100,17 @@ impl Machine {
     /// # Errors
     /// [`Error::InvalidInput`] for a name that is not built in, listing those that are.
     pub fn builtin(name: &str) -> Result<Self> {
-        let (name, text) = BUILT_IN
-            .iter()
-            .find(|(n, _)| *n == name)
-            .ok_or_else(|| Error::InvalidInput {
-                what: "machine name".into(),
-                reason: format!(
-                    "'{name}' is not a built-in machine (built in: {})",
-                    BUILT_IN.map(|(n, _)| n).join(", ")
-                ),
-            })?;
+        let (name, text) =
+            BUILT_IN
+                .iter()
+                .find(|(n, _)| *n == name)
+                .ok_or_else(|| Error::InvalidInput {
+                    what: "machine name".into(),
+                    reason: format!(
+                        "'{name}' is not a built-in machine (built in: {})",
+                        BUILT_IN.map(|(n, _)| n).join(", ")
+                    ),
+                })?;
         Self::from_toml_str(text, &format!("built-in {name}"), name)
     }
 
@@ -261,7 +260,12 @@ fn cueing(t: &CueingTable, origin: &str) -> Result<CueingParams> {
 fn turntable(t: &TurntableTable, origin: &str) -> Result<Turntable> {
     let inertia = non_negative(origin, "turntable.inertia_kgm2", Some(t.inertia_kgm2), 0.0)?;
     let per_deg = 1f64.to_radians();
-    let rate = positive(origin, "turntable.max_rate_deg_s", t.max_rate_deg_s, per_deg)?;
+    let rate = positive(
+        origin,
+        "turntable.max_rate_deg_s",
+        t.max_rate_deg_s,
+        per_deg,
+    )?;
     let accel = positive(
         origin,
         "turntable.max_acceleration_deg_s2",

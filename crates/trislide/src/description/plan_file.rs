@@ -97,7 +97,11 @@ pub fn parse_response(axis: &str, ratio: &str) -> Result<Response> {
         "larger" => SignalToNoise::LargerTheBetter,
         "smaller" => SignalToNoise::SmallerTheBetter,
         "nominal" => SignalToNoise::NominalTheBest,
-        other => return Err(bad(format!("unknown ratio '{other}' (larger, smaller, nominal)"))),
+        other => {
+            return Err(bad(format!(
+                "unknown ratio '{other}' (larger, smaller, nominal)"
+            )));
+        }
     };
     Ok(Response::Axis { axis, ratio })
 }

@@ -31,7 +31,7 @@ use serde_json::{Value, json};
 use trislide::{Platform, Pose, inverse_kinematics};
 
 /// The page, embedded.
-pub const PAGE: &str = include_str!("../web/index.html");
+pub const PAGE: &str = include_str!("../../web/index.html");
 
 /// Largest request body, bytes.
 pub const BODY_LIMIT: usize = 1 << 20;
@@ -120,7 +120,7 @@ pub fn ik_answer(platform: &Platform, pose: &Pose) -> trislide::Result<Value> {
             })
         })
         .collect();
-    let mut value = crate::report::ik_json(platform, &pose.to_mm_deg(), &ik);
+    let mut value = crate::shared::report::ik_json(platform, &pose.to_mm_deg(), &ik);
     value["legs_3d"] = legs.into();
     value["violation_text"] = ik
         .violations
@@ -190,14 +190,14 @@ async fn ik(
 /// # Errors
 /// The first bad line and its reason.
 pub fn parse_trajectory(text: &str) -> Result<Vec<Value>, String> {
-    let mut reader = crate::batch::csv_reader().from_reader(text.as_bytes());
+    let mut reader = crate::shared::batch::csv_reader().from_reader(text.as_bytes());
     let headers = reader
         .headers()
         .map_err(|e| format!("header: {e}"))?
         .clone();
     let mut names = vec!["t_s"];
-    names.extend(crate::batch::POSE_COLUMNS);
-    let columns = crate::batch::header_columns(&headers, &names)?;
+    names.extend(crate::shared::batch::POSE_COLUMNS);
+    let columns = crate::shared::batch::header_columns(&headers, &names)?;
     let mut out = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
     for record in reader.records() {

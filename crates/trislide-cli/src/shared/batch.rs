@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use trislide::tracking::{TrackOptions, Tracker};
 use trislide::{Error, FkOptions, JointVector, Platform, Pose, inverse_kinematics};
 
-use crate::report::{fk_json, ik_json, violations_cell};
+use crate::shared::report::{fk_json, ik_json, violations_cell};
 
 /// Header columns of a batch IK input (and of a trajectory's pose part).
 pub const POSE_COLUMNS: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
@@ -562,16 +562,18 @@ fn fk_all_block(
                     out.push(b'\n');
                 }
             }
-            OutputFormat::JsonLines => match crate::report::assembly_modes_json(platform, &modes) {
-                Ok(mut value) => {
-                    value["line"] = line.into();
-                    out.extend_from_slice(value.to_string().as_bytes());
-                    out.push(b'\n');
+            OutputFormat::JsonLines => {
+                match crate::shared::report::assembly_modes_json(platform, &modes) {
+                    Ok(mut value) => {
+                        value["line"] = line.into();
+                        out.extend_from_slice(value.to_string().as_bytes());
+                        out.push(b'\n');
+                    }
+                    Err(e) => block
+                        .diagnostics
+                        .push(format!("{input_name} line {line}: {e}")),
                 }
-                Err(e) => block
-                    .diagnostics
-                    .push(format!("{input_name} line {line}: {e}")),
-            },
+            }
         }
     }
     block

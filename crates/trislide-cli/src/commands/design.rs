@@ -5,20 +5,30 @@
 //! machine that gives every key no factor varies.
 
 use std::io::{self, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use clap::Args;
-use serde::Deserialize;
 use serde_json::{Map, Value, json};
-use trislide::arrays::{OrthogonalArray, STANDARD_ARRAYS};
 use trislide::design::{
-    ContinuousOptimum, Experiment, Factor, Outcome, Plan, Response, Run, SignalToNoise, optimise,
-    recentre, run_experiment,
+    ContinuousOptimum, Experiment, Outcome, Plan, Response, Run, SignalToNoise, optimise, recentre,
+    run_experiment,
 };
 use trislide::workspace::Axis;
 
-use crate::description::{BUILT_IN, GeometryTable, load_platform};
+use trislide::description::plan_file::{PlanFile, load_plan, parse_response};
+
+/// Examples shown after `--help`.
+pub const EXAMPLES: &str = "\
+Examples:
+  trislide design plans/paper-table3.toml
+  trislide design plans/paper-table3.toml --rounds 3
+  trislide design plans/paper-table3.toml --json
+
+Each run builds the machine of its factor levels (the plan's base machine gives the other
+keys), finds its six single-axis spans, and scores it by eq. 46:
+eta = 10 log10(sum_k w_k (span_k / max span_k)^2). A run whose machine is invalid is shown
+with the reason and left out of the level means.";
 
 /// Options of `trislide design`.
 #[derive(Debug, Args)]
@@ -51,205 +61,6 @@ pub struct DesignArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PlanFile {
-    name: Option<String>,
-    #[allow(dead_code)]
-    description: Option<String>,
-    array: String,
-    #[serde(alias = "base_platform", alias = "platform")]
-    base: Option<toml::Value>,
-    weights: Option<toml::Value>,
-    response: Option<ResponseTable>,
-    #[serde(alias = "factor")]
-    factors: Vec<FactorTable>,
-}
-
-/// The base machine: a built-in name or a description file, or its `[geometry]` keys inline.
-enum BaseSpec {
-    Named(String),
-    Inline(GeometryTable),
-}
-
-/// Reads a value of a plan that may take two forms, naming the key in errors.
-fn from_value<T: serde::de::DeserializeOwned>(
-    value: toml::Value,
-    origin: &str,
-    key: &str,
-) -> Result<T> {
-    value
-        .try_into()
-        .map_err(|e: toml::de::Error| anyhow!("{origin}: key {key}: {}", e.to_string().trim_end()))
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct WeightsTable {
-    x: Option<f64>,
-    y: Option<f64>,
-    z: Option<f64>,
-    roll: Option<f64>,
-    pitch: Option<f64>,
-    yaw: Option<f64>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ResponseTable {
-    axis: String,
-    ratio: String,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FactorTable {
-    name: String,
-    key: String,
-    levels: Vec<f64>,
-    column: Option<usize>,
-}
-
-/// A loaded plan: the library's plan and the names to print.
-pub struct LoadedPlan {
-    /// The plan's name.
-    pub name: String,
-    /// The base machine's name.
-    pub base_name: String,
-    /// The plan, in SI.
-    pub plan: Plan,
-}
-
-/// Reads and checks a plan file.
-///
-/// # Errors
-/// A message naming the file and the key when it cannot be read, is not valid TOML, has
-/// unknown or missing keys, names an unknown array, axis or ratio, or its base machine is
-/// invalid or not symmetric.
-pub fn load_plan(path: &Path) -> Result<LoadedPlan> {
-    let origin = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read plan {origin}"))?;
-    let file: PlanFile =
-        toml::from_str(&text).map_err(|e| anyhow!("{origin}: {}", e.to_string().trim_end()))?;
-    let array = OrthogonalArray::standard(&file.array).ok_or_else(|| {
-        anyhow!(
-            "{origin}: key array: unknown array '{}' (known: {})",
-            file.array,
-            STANDARD_ARRAYS.join(", ")
-        )
-    })?;
-    let base_spec = match file.base {
-        None => None,
-        Some(toml::Value::String(name)) => Some(BaseSpec::Named(name)),
-        Some(table @ toml::Value::Table(_)) => {
-            Some(BaseSpec::Inline(from_value(table, &origin, "base")?))
-        }
-        Some(_) => bail!(
-            "{origin}: key base: expected a machine's name or file, or a table of [geometry] keys"
-        ),
-    };
-    let (base, base_name) = match base_spec {
-        Some(BaseSpec::Inline(g)) => {
-            let platform = trislide::Platform::from_geometry(
-                "plan base",
-                g.to_geometry(),
-                trislide::Limits::default(),
-            )
-            .map_err(|e| anyhow!("{origin}: key base: {e}"))?;
-            (platform, "inline".to_owned())
-        }
-        named => {
-            let base_ref = match &named {
-                Some(BaseSpec::Named(n)) => n.as_str(),
-                _ => "paper-optimum",
-            };
-            // A built-in name, else a file relative to the plan, else relative to here.
-            let beside_plan = path.parent().unwrap_or(Path::new(".")).join(base_ref);
-            let base_path = if BUILT_IN.iter().any(|(n, _)| *n == base_ref) || !beside_plan.exists()
-            {
-                PathBuf::from(base_ref)
-            } else {
-                beside_plan
-            };
-            let platform = load_platform(Some(&base_path))
-                .with_context(|| format!("{origin}: key base: the base machine '{base_ref}'"))?;
-            let name = platform.name().to_owned();
-            (platform, name)
-        }
-    };
-    let geometry = *base.symmetric_geometry().ok_or_else(|| {
-        anyhow!("{origin}: key base: '{base_name}' is in explicit form; a plan varies the [geometry] keys of a symmetric machine")
-    })?;
-    let weights = match file.weights {
-        None => [1.0; 6],
-        Some(list @ toml::Value::Array(_)) => from_value::<[f64; 6]>(list, &origin, "weights")?,
-        Some(table) => {
-            let w: WeightsTable = from_value(table, &origin, "weights")?;
-            [w.x, w.y, w.z, w.roll, w.pitch, w.yaw].map(|v| v.unwrap_or(1.0))
-        }
-    };
-    let response = match file.response {
-        None => Response::Eta,
-        Some(r) => {
-            parse_response(&r.axis, &r.ratio).map_err(|e| anyhow!("{origin}: key response: {e}"))?
-        }
-    };
-    let factors = file
-        .factors
-        .into_iter()
-        .enumerate()
-        .map(|(i, f)| {
-            let column = match f.column {
-                Some(0) => bail!(
-                    "{origin}: factor {}: key column: columns count from 1",
-                    f.name
-                ),
-                Some(c) => c - 1,
-                None => i,
-            };
-            Ok(Factor {
-                levels: f.levels.iter().map(|v| v / 1000.0).collect(),
-                name: f.name,
-                key: f.key,
-                column,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let plan = Plan {
-        array,
-        factors,
-        weights,
-        base: geometry,
-        limits: *base.limits(),
-        response,
-    };
-    trislide::design::validate_plan(&plan).map_err(|e| anyhow!("{origin}: {e}"))?;
-    Ok(LoadedPlan {
-        name: file.name.unwrap_or_else(|| {
-            path.file_stem()
-                .map_or("plan".into(), |s| s.to_string_lossy().into_owned())
-        }),
-        base_name,
-        plan,
-    })
-}
-
-/// An S/N response from an axis name and a ratio name.
-fn parse_response(axis: &str, ratio: &str) -> Result<Response> {
-    let axis = Axis::ALL
-        .iter()
-        .position(|a| a.name() == axis)
-        .ok_or_else(|| anyhow!("unknown axis '{axis}' (x, y, z, roll, pitch, yaw)"))?;
-    let ratio = match ratio {
-        "larger" => SignalToNoise::LargerTheBetter,
-        "smaller" => SignalToNoise::SmallerTheBetter,
-        "nominal" => SignalToNoise::NominalTheBest,
-        other => bail!("unknown ratio '{other}' (larger, smaller, nominal)"),
-    };
-    Ok(Response::Axis { axis, ratio })
 }
 
 fn axis_scale(k: usize) -> f64 {
@@ -292,7 +103,7 @@ fn run_json(plan: &Plan, run: &Run) -> Value {
 
 /// The whole result as JSON: `runs`, `effects`, `optimum`, `anova` and the rest.
 #[must_use]
-pub fn experiment_json(loaded: &LoadedPlan, plan: &Plan, e: &Experiment) -> Value {
+pub fn experiment_json(loaded: &PlanFile, plan: &Plan, e: &Experiment) -> Value {
     let mut effects = Map::new();
     let mut delta = Map::new();
     let mut rank = Map::new();
@@ -501,8 +312,10 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
         let (axis, ratio) = spec.split_once(':').ok_or_else(|| {
             anyhow!("--response: expected AXIS:RATIO such as yaw:larger, got '{spec}'")
         })?;
-        loaded.plan.response =
-            parse_response(axis.trim(), ratio.trim()).map_err(|e| anyhow!("--response: {e}"))?;
+        loaded.plan.response = parse_response(axis.trim(), ratio.trim()).map_err(|e| match e {
+            trislide::Error::InvalidInput { reason, .. } => anyhow!("--response: {reason}"),
+            other => anyhow!("--response: {other}"),
+        })?;
     }
     let mut plan = loaded.plan.clone();
     let mut rounds = Vec::new();
@@ -520,7 +333,7 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
     if let Some(path) = &args.plot {
         let responses: Vec<f64> = last.runs.iter().filter_map(|r| r.response).collect();
         let grand_mean = responses.iter().sum::<f64>() / responses.len().max(1) as f64;
-        let figure = crate::plot::MainEffects {
+        let figure = crate::shared::plot::MainEffects {
             title: format!(
                 "Main effects on {} ({})",
                 response_name(last_plan.response),
@@ -546,7 +359,7 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
                 })
                 .collect(),
         };
-        crate::plot::render(path, (1200, 450), &figure)?;
+        crate::shared::plot::render(path, (1200, 450), &figure)?;
     }
     let continuous = if args.optimise {
         Some(optimise(last_plan, last).map_err(|e| anyhow!("{}: {e}", args.plan.display()))?)
@@ -622,7 +435,7 @@ fn print_continuous(out: &mut impl Write, plan: &Plan, c: &ContinuousOptimum) ->
             f.name,
             f.key,
             v * 1000.0,
-            crate::report::tidy(-d * 1000.0),
+            crate::shared::report::tidy(-d * 1000.0),
             lo * 1000.0,
             hi * 1000.0
         )?;
@@ -641,7 +454,7 @@ fn print_continuous(out: &mut impl Write, plan: &Plan, c: &ContinuousOptimum) ->
         response_name(plan.response),
         opt(c.run.response, 0, 3).trim(),
         match c.improvement {
-            Some(d) => format!("{:+.3} dB better", crate::report::tidy(d)),
+            Some(d) => format!("{:+.3} dB better", crate::shared::report::tidy(d)),
             None => "not comparable".into(),
         }
     )?;

@@ -15,8 +15,22 @@ use trislide::workspace::{
 };
 use trislide::{Platform, Pose};
 
-use crate::cli::parse_n;
-use crate::report::violation_json;
+use crate::shared::parse_n;
+use crate::shared::report::violation_json;
+
+/// Examples shown after `--help`.
+pub const EXAMPLES: &str = "\
+Examples:
+  trislide workspace                        # X, Y, Z, roll, pitch, yaw ranges and their limits
+  trislide workspace --json
+  trislide workspace volume --resolution 5 --points workspace.ply
+  trislide workspace volume --orientation 0,10,0 --json
+  trislide workspace orientation --position 0,0,50 --resolution 2
+  trislide workspace dexterity --z 0 --output slice.csv
+
+Single-axis ranges step outward from home along one axis at a time (1 mm or 0.5°), then
+bisect the first crossing; a reachable island beyond a gap does not count. The volume and
+orientation workspaces count grid cells reachable and connected to home.";
 
 /// Options of `trislide workspace`.
 #[derive(Debug, Args)]
@@ -272,7 +286,7 @@ fn volume(platform: &Platform, args: &VolumeArgs) -> Result<u8> {
             .collect::<Result<_>>()?;
         let orientation = [roll.to_radians(), pitch.to_radians(), yaw.to_radians()];
         let figure = slices_figure(platform, &w, orientation, &heights);
-        crate::plot::render(path, (1400, 900), &figure)?;
+        crate::shared::plot::render(path, (1400, 900), &figure)?;
     }
     let litres = w.volume() * 1000.0;
     let mut out = io::stdout().lock();
@@ -387,13 +401,13 @@ fn dexterity(platform: &Platform, args: &DexterityArgs) -> Result<u8> {
             .map(|s| s.inverse_condition)
             .fold(f64::NEG_INFINITY, f64::max);
         let span = (hi - lo).max(1e-12);
-        let figure = crate::plot::PanelGrid {
+        let figure = crate::shared::plot::PanelGrid {
             title: format!("Dexterity of {} at z = {} mm", platform.name(), args.z),
             legend: format!(
                 "inverse condition number of J (angular columns / r_p): red {lo:.3} .. green {hi:.3}"
             ),
             columns: 1,
-            panels: vec![crate::plot::Panel {
+            panels: vec![crate::shared::plot::Panel {
                 title: format!("x-y slice, roll {roll}°, pitch {pitch}°, yaw {yaw}°"),
                 x_label: "x (mm)".into(),
                 y_label: "y (mm)".into(),
@@ -411,7 +425,7 @@ fn dexterity(platform: &Platform, args: &DexterityArgs) -> Result<u8> {
                     .collect(),
             }],
         };
-        crate::plot::render(path, (900, 900), &figure)?;
+        crate::shared::plot::render(path, (900, 900), &figure)?;
     }
     if let Some(path) = &args.output {
         let mut w = create(path)?;
@@ -488,7 +502,7 @@ fn slices_figure(
     w: &SampledWorkspace,
     orientation: [f64; 3],
     heights_mm: &[f64],
-) -> crate::plot::PanelGrid {
+) -> crate::shared::plot::PanelGrid {
     let h = w.resolution;
     let margin = |p: &Vector3| {
         let pose = Pose::new(
@@ -505,7 +519,7 @@ fn slices_figure(
     let top = margins.iter().copied().fold(0.0, f64::max).max(1e-12);
     let near = |a: f64, b: f64| (a - b).abs() < 0.5 * h;
     let panel = |title: String, x: &str, y: &str, pick: &dyn Fn(&Vector3) -> Option<(f64, f64)>| {
-        crate::plot::Panel {
+        crate::shared::plot::Panel {
             title,
             x_label: x.into(),
             y_label: y.into(),
@@ -519,7 +533,7 @@ fn slices_figure(
                 .collect(),
         }
     };
-    let mut panels: Vec<crate::plot::Panel> = heights_mm
+    let mut panels: Vec<crate::shared::plot::Panel> = heights_mm
         .iter()
         .map(|&z_mm| {
             let z = z_mm / 1e3;
@@ -534,7 +548,7 @@ fn slices_figure(
     panels.push(panel("y-z at x = 0".into(), "y (mm)", "z (mm)", &|p| {
         near(p.x, 0.0).then_some((p.y, p.z))
     }));
-    crate::plot::PanelGrid {
+    crate::shared::plot::PanelGrid {
         title: format!(
             "Constant-orientation workspace of {} ({:.3} l)",
             platform.name(),

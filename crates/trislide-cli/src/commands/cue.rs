@@ -1,0 +1,268 @@
+//! `trislide cue`: motion cueing offline, from vehicle motion (a CSV or a built-in scenario)
+//! through the washout, the limiter and the actuator limits to set-points.
+
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, anyhow};
+use clap::Args;
+use serde_json::json;
+use trislide::Machine;
+use trislide::drive::{Driver, Input, SetPoint, status};
+
+use crate::shared::vehicle::{
+    CUE_HEADER, DriveSettings, VehicleSample, read_vehicle, scenario, set_point_row, vehicle_at,
+};
+
+/// Examples shown after `--help`.
+pub const EXAMPLES: &str = "Examples:
+  trislide cue --scenario braking -o setpoints.csv --plot cues.svg
+  trislide cue --input vehicle.csv -o setpoints.csv --turntable
+  trislide cue --scenario sustained-turn --turntable --json
+
+Input columns: t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s (specific force at the
+driver's head, vehicle frame x forward, y left, z up: fz = +9.81 at rest). Output columns:
+t_s, x_mm..yaw_deg, d1_mm..l3_mm, d1_mm_s..l3_mm_s, status (then turntable_deg,
+turntable_deg_s with a turntable, and turntable_Nm when the description has [turntable] and
+[mass]). Scenarios: braking, accelerating, cornering,
+sustained-turn, drive (all four).";
+
+/// Options of `trislide cue`.
+#[derive(Debug, Args)]
+pub struct CueArgs {
+    /// Vehicle motion CSV: t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s.
+    #[arg(long, short = 'i', value_name = "CSV", conflicts_with = "scenario")]
+    pub input: Option<PathBuf>,
+    /// A built-in scenario instead: braking, accelerating, cornering, sustained-turn, drive.
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Option<String>,
+    /// Write the set-points to this CSV file ('-' for standard output). Without it they go to
+    /// standard output (the summary to standard error), unless --json.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Plot the vehicle's cues beside the platform's motion (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Tick rate, ramps, watchdog, turntable.
+    #[command(flatten)]
+    pub settings: DriveSettings,
+}
+
+/// The turntable's torque at each tick (N·m), when the description has `[turntable]` and
+/// `[mass]`: the rate of change of the vertical angular momentum of the turntable
+/// (`I Ω`) and of the whole mechanism on it
+/// ([`trislide::dynamics::vertical_angular_momentum`], the platform's twist from the
+/// set-point's joint rates), by central differences over the ticks (one-sided at the ends).
+fn turntable_torque(machine: &Machine, points: &[SetPoint], period: f64) -> Option<Vec<f64>> {
+    let table = machine.turntable?;
+    let model = machine.dynamics.as_ref()?;
+    let platform = &machine.platform;
+    let momentum: Vec<f64> = points
+        .iter()
+        .map(|p| {
+            let twist = trislide::forward_velocity(platform, &p.pose, &p.rates).unwrap_or(
+                trislide::Twist {
+                    linear: Default::default(),
+                    angular: Default::default(),
+                },
+            );
+            let state = trislide::dynamics::MotionState {
+                twist,
+                ..trislide::dynamics::MotionState::at_rest(p.pose)
+            };
+            table.inertia * p.turntable[1]
+                + trislide::dynamics::vertical_angular_momentum(
+                    platform,
+                    &model.mass,
+                    &state,
+                    p.turntable[1],
+                )
+                .unwrap_or(0.0)
+        })
+        .collect();
+    let n = momentum.len();
+    if n < 2 {
+        return Some(vec![0.0; n]);
+    }
+    Some(
+        (0..n)
+            .map(|k| {
+                let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+                (momentum[b] - momentum[a]) / ((b - a) as f64 * period)
+            })
+            .collect(),
+    )
+}
+
+/// `trislide cue`.
+///
+/// # Errors
+/// On bad input or when writing fails.
+pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
+    let options = args.settings.options(machine)?;
+    let mut diagnostics = |m: String| eprintln!("trislide: {m}");
+    let (samples, bad) = match (&args.input, &args.scenario) {
+        (Some(path), _) => read_vehicle(path, &mut diagnostics)?,
+        (None, Some(name)) => (scenario(name)?, 0),
+        (None, None) => (scenario("drive")?, 0),
+    };
+    let mut driver = Driver::new(&machine.platform, options).map_err(|e| anyhow!("{e}"))?;
+    let start = samples[0].0;
+    let end = samples[samples.len() - 1].0;
+    let ticks = ((end - start) / options.period).floor() as usize + 1;
+    let mut points = Vec::with_capacity(ticks);
+    for k in 0..ticks {
+        let t = start + k as f64 * options.period;
+        let (f, w) = vehicle_at(&samples, t);
+        points.push(driver.tick(
+            t - start,
+            Some(Input::Vehicle {
+                specific_force: f,
+                angular_velocity: w.map(f64::to_radians),
+            }),
+        ));
+    }
+    let torque = turntable_torque(machine, &points, options.period);
+    let destination = crate::shared::rows_destination(args.output.as_deref(), args.json);
+    if let Some(path) = &destination {
+        let mut out = crate::shared::report::open_output(Some(path))?;
+        let mut header = CUE_HEADER.to_owned();
+        if options.turntable {
+            header.push_str(",turntable_deg,turntable_deg_s");
+        }
+        if torque.is_some() {
+            header.push_str(",turntable_Nm");
+        }
+        writeln!(out, "{header}")?;
+        let mut buffer = ryu::Buffer::new();
+        for (k, p) in points.iter().enumerate() {
+            let mut line = set_point_row(p, options.turntable, &mut buffer);
+            if let Some(t) = &torque {
+                line.push(',');
+                line.push_str(buffer.format(t[k]));
+            }
+            writeln!(out, "{line}")?;
+        }
+        out.flush()?;
+    }
+    if let Some(path) = &args.plot {
+        plot(path, machine, &samples, &points, start)?;
+    }
+    let limited = |bit: u16| points.iter().filter(|p| p.status & bit != 0).count();
+    let peak = |k: usize| {
+        points
+            .iter()
+            .map(|p| p.pose.to_mm_deg()[k].abs())
+            .fold(0.0, f64::max)
+    };
+    let peak_speed = points
+        .iter()
+        .flat_map(|p| p.rates.to_mm())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    if args.json {
+        writeln!(
+            io::stdout().lock(),
+            "{:#}",
+            json!({
+                "machine": machine.platform.name(),
+                "ticks": points.len(),
+                "rate_hz": 1.0 / options.period,
+                "bad_rows": bad,
+                "peak_pose": {"x_mm": peak(0), "y_mm": peak(1), "z_mm": peak(2), "roll_deg": peak(3), "pitch_deg": peak(4), "yaw_deg": peak(5)},
+                "peak_joint_speed_mm_s": peak_speed,
+                "ticks_workspace_limited": limited(status::WORKSPACE_LIMIT),
+                "ticks_speed_limited": limited(status::SPEED_LIMIT),
+                "ticks_acceleration_limited": limited(status::ACCELERATION_LIMIT),
+            })
+        )?;
+    } else {
+        eprintln!(
+            "cued {} ticks at {} Hz on {}: peak x {:.1} y {:.1} z {:.1} mm, roll {:.2} pitch {:.2} yaw {:.2}°; workspace-limited {} ticks, speed {} , acceleration {}",
+            points.len(),
+            1.0 / options.period,
+            machine.platform.name(),
+            peak(0),
+            peak(1),
+            peak(2),
+            peak(3),
+            peak(4),
+            peak(5),
+            limited(status::WORKSPACE_LIMIT),
+            limited(status::SPEED_LIMIT),
+            limited(status::ACCELERATION_LIMIT)
+        );
+    }
+    Ok(if bad > 0 { 2 } else { 0 })
+}
+
+fn plot(
+    path: &Path,
+    machine: &Machine,
+    samples: &[VehicleSample],
+    points: &[SetPoint],
+    start: f64,
+) -> Result<()> {
+    use crate::shared::plot::{SeriesPanel, TimeSeries};
+    let stride = (points.len() / 4000).max(1);
+    let vehicle = |f: &dyn Fn(&VehicleSample) -> f64| {
+        samples
+            .iter()
+            .map(|s| (s.0 - start, f(s)))
+            .collect::<Vec<_>>()
+    };
+    let platform = |f: &dyn Fn(&SetPoint) -> f64| {
+        points
+            .iter()
+            .step_by(stride)
+            .map(|p| (p.t, f(p)))
+            .collect::<Vec<_>>()
+    };
+    let figure = TimeSeries {
+        title: format!("Motion cueing on {}", machine.platform.name()),
+        panels: vec![
+            SeriesPanel {
+                title: "vehicle specific force".into(),
+                y_label: "m/s²".into(),
+                series: vec![
+                    ("fx".into(), vehicle(&|s| s.1[0])),
+                    ("fy".into(), vehicle(&|s| s.1[1])),
+                    (
+                        "fz - g".into(),
+                        vehicle(&|s| s.1[2] - machine.cueing.gravity),
+                    ),
+                ],
+            },
+            SeriesPanel {
+                title: "vehicle angular velocity".into(),
+                y_label: "deg/s".into(),
+                series: vec![
+                    ("wx".into(), vehicle(&|s| s.2[0])),
+                    ("wy".into(), vehicle(&|s| s.2[1])),
+                    ("wz".into(), vehicle(&|s| s.2[2])),
+                ],
+            },
+            SeriesPanel {
+                title: "platform position".into(),
+                y_label: "mm".into(),
+                series: vec![
+                    ("x".into(), platform(&|p| p.pose.x * 1e3)),
+                    ("y".into(), platform(&|p| p.pose.y * 1e3)),
+                    ("z".into(), platform(&|p| p.pose.z * 1e3)),
+                ],
+            },
+            SeriesPanel {
+                title: "platform orientation".into(),
+                y_label: "deg".into(),
+                series: vec![
+                    ("roll".into(), platform(&|p| p.pose.roll.to_degrees())),
+                    ("pitch".into(), platform(&|p| p.pose.pitch.to_degrees())),
+                    ("yaw".into(), platform(&|p| p.pose.yaw.to_degrees())),
+                ],
+            },
+        ],
+    };
+    crate::shared::plot::render(path, (1100, 1300), &figure)
+}

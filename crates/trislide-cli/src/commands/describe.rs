@@ -1,0 +1,168 @@
+//! `trislide describe`: the resolved machine.
+
+use std::io::{self, Write};
+
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+use trislide::{Platform, Pose, inverse_kinematics};
+
+use crate::shared::report;
+
+/// Options of `trislide describe`.
+#[derive(Debug, Args)]
+pub struct DescribeArgs {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `trislide describe`.
+///
+/// # Errors
+/// When writing to standard output fails.
+pub fn run(platform: &Platform, args: &DescribeArgs) -> Result<u8> {
+    let home = inverse_kinematics(platform, &Pose::HOME)?;
+    let [l_min, l_max] = platform.leg_length_range();
+    let mut out = io::stdout().lock();
+    if args.json {
+        let slideways: Vec<_> = platform
+            .slideways()
+            .iter()
+            .map(|s| {
+                let e = s.end();
+                json!({
+                    "start_mm": [s.start.x * 1e3, s.start.y * 1e3, s.start.z * 1e3],
+                    "end_mm": [e.x * 1e3, e.y * 1e3, e.z * 1e3],
+                    "direction": [s.direction.x, s.direction.y, s.direction.z],
+                    "travel_mm": s.length * 1e3,
+                })
+            })
+            .collect();
+        let joints: Vec<_> = platform
+            .platform_joints()
+            .iter()
+            .map(|p| json!([p.x * 1e3, p.y * 1e3, p.z * 1e3]))
+            .collect();
+        let limits = platform.limits();
+        let geometry = platform.symmetric_geometry().map(|g| {
+            json!({
+                "platform_height_mm": g.platform_height * 1e3,
+                "base_height_mm": g.base_height * 1e3,
+                "home_height_mm": g.home_height * 1e3,
+                "leg_stroke_mm": g.leg_stroke * 1e3,
+                "slide_range_mm": g.slide_range * 1e3,
+                "leg_min_length_mm": l_min * 1e3,
+            })
+        });
+        let value = json!({
+            "name": platform.name(),
+            "geometry": geometry,
+            "r_p_mm": platform.platform_radius() * 1e3,
+            "r_s_mm": platform.slideway_radius() * 1e3,
+            "home_height_mm": platform.home_height() * 1e3,
+            "leg_length_mm": {"min": l_min * 1e3, "max": l_max * 1e3},
+            "slideways": slideways,
+            "platform_joints_mm": joints,
+            "limits": {
+                "spherical_joint_cone_deg": limits.spherical_joint_cone.map(f64::to_degrees),
+                "leg_tilt_range_deg": limits.leg_tilt_range.map(|r| r.map(f64::to_degrees)),
+                "leg_clearance_mm": limits.leg_clearance.map(|c| c * 1e3),
+            },
+            "home": {
+                "joints": report::joints_json(&home.joints),
+                "tilt_deg": home.legs.map(|l| l.tilt().to_degrees()),
+            },
+        });
+        writeln!(out, "{value:#}")?;
+        return Ok(0);
+    }
+    writeln!(out, "machine        {}", platform.name())?;
+    if let Some(g) = platform.symmetric_geometry() {
+        writeln!(
+            out,
+            "parameters     rho {:.3} mm, B {:.3} mm, Z_h {:.3} mm, L {:.3} mm, S {:.3} mm",
+            g.platform_height * 1e3,
+            g.base_height * 1e3,
+            g.home_height * 1e3,
+            g.leg_stroke * 1e3,
+            g.slide_range * 1e3
+        )?;
+    } else {
+        writeln!(out, "parameters     explicit form")?;
+    }
+    writeln!(
+        out,
+        "r_p            {:.3} mm (spherical joints' circle)",
+        platform.platform_radius() * 1e3
+    )?;
+    writeln!(
+        out,
+        "r_s            {:.3} mm (slideway axes from the centre)",
+        platform.slideway_radius() * 1e3
+    )?;
+    writeln!(out, "home height    {:.3} mm", platform.home_height() * 1e3)?;
+    writeln!(
+        out,
+        "leg length     {:.3} .. {:.3} mm (stroke {:.3} mm)",
+        l_min * 1e3,
+        l_max * 1e3,
+        (l_max - l_min) * 1e3
+    )?;
+    for (i, s) in platform.slideways().iter().enumerate() {
+        let e = s.end();
+        writeln!(
+            out,
+            "slideway {}     ({:.3}, {:.3}, {:.3}) -> ({:.3}, {:.3}, {:.3}) mm, travel {:.3} mm",
+            i + 1,
+            s.start.x * 1e3,
+            s.start.y * 1e3,
+            s.start.z * 1e3,
+            e.x * 1e3,
+            e.y * 1e3,
+            e.z * 1e3,
+            s.length * 1e3
+        )?;
+    }
+    for (i, p) in platform.platform_joints().iter().enumerate() {
+        writeln!(
+            out,
+            "joint {}        ({:.3}, {:.3}, {:.3}) mm in the platform frame",
+            i + 1,
+            p.x * 1e3,
+            p.y * 1e3,
+            p.z * 1e3
+        )?;
+    }
+    let limits = platform.limits();
+    let none = || "none".to_string();
+    writeln!(
+        out,
+        "limits         cone {}, tilt {}, clearance {}",
+        limits
+            .spherical_joint_cone
+            .map_or_else(none, |c| format!("{:.3}°", c.to_degrees())),
+        limits.leg_tilt_range.map_or_else(none, |[a, b]| format!(
+            "[{:.3}, {:.3}]°",
+            a.to_degrees(),
+            b.to_degrees()
+        )),
+        limits
+            .leg_clearance
+            .map_or_else(none, |c| format!("{:.3} mm", c * 1e3)),
+    )?;
+    let q = home.joints.to_mm();
+    writeln!(
+        out,
+        "home joints    d = ({:.3}, {:.3}, {:.3}) mm, l = ({:.3}, {:.3}, {:.3}) mm",
+        q[0], q[1], q[2], q[3], q[4], q[5]
+    )?;
+    writeln!(
+        out,
+        "home tilt      ({:.3}, {:.3}, {:.3})°",
+        home.legs[0].tilt().to_degrees(),
+        home.legs[1].tilt().to_degrees(),
+        home.legs[2].tilt().to_degrees()
+    )?;
+    Ok(0)
+}

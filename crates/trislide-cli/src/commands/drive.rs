@@ -1,0 +1,219 @@
+//! `trislide drive`: the real-time loop, vehicle motion or poses in over UDP, set-points out
+//! over UDP at a fixed rate, with its log and jitter figures.
+
+use std::io::{self, Write};
+use std::net::{SocketAddr, UdpSocket};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use clap::Args;
+use serde_json::json;
+use trislide::Machine;
+use trislide::drive::{Driver, Input, status};
+
+use crate::shared::packets::{INPUT_SIZE, InputPacket, OUTPUT_SIZE, OutputPacket, VERSION};
+use crate::shared::vehicle::{CUE_HEADER, DriveSettings, set_point_row};
+
+/// Examples shown after `--help`.
+pub const EXAMPLES: &str = "Examples:
+  trislide drive --listen 127.0.0.1:9000 --send 127.0.0.1:9001 --log drive.csv
+  trislide drive --duration 60 --watchdog 0.2 --json
+
+Packets (version 1, little-endian) are documented byte by byte in the module docs of
+crates/trislide-cli/src/shared/packets.rs and in README.md: 68-byte input (TSIN, kind 1 vehicle
+motion, 2 pose, 3 park), 132-byte output (TSOU, status word, sequence, set-point positions
+and speeds). The machine engages on the first valid packet and parks when input stops.";
+
+/// Options of `trislide drive`.
+#[derive(Debug, Args)]
+pub struct DriveArgs {
+    /// Address to receive input packets on.
+    #[arg(long, default_value = "127.0.0.1:9000", value_name = "ADDR")]
+    pub listen: SocketAddr,
+    /// Address to send set-point packets to.
+    #[arg(long, default_value = "127.0.0.1:9001", value_name = "ADDR")]
+    pub send: SocketAddr,
+    /// Stop after this many seconds (parking first); default: run until Ctrl-C, which parks the
+    /// machine too before the loop ends.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// CSV log of every tick: what was received and what was sent.
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// Print the end-of-run summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Tick rate, ramps, watchdog, turntable.
+    #[command(flatten)]
+    pub settings: DriveSettings,
+}
+
+/// Waits until `deadline`: the OS sleep to within 200 µs of it, then spinning. (Spinning the
+/// whole period measured worse on a shared 2-core machine: the spinning loop gets preempted
+/// for whole milliseconds.)
+fn wait_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline > now {
+        let left = deadline - now;
+        if left > Duration::from_micros(300) {
+            std::thread::sleep(left - Duration::from_micros(200));
+        }
+        while Instant::now() < deadline {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let k = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[k]
+}
+
+/// `trislide drive`: the real-time loop.
+///
+/// # Errors
+/// When the sockets cannot be opened or the log written.
+pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
+    let options = args.settings.options(machine)?;
+    let socket = UdpSocket::bind(args.listen)
+        .with_context(|| format!("cannot listen on {}", args.listen))?;
+    socket.set_nonblocking(true)?;
+    let local = socket.local_addr()?;
+    eprintln!(
+        "trislide drive: listening on {local}, sending to {} at {} Hz (packets v{VERSION}: {INPUT_SIZE} bytes in, {OUTPUT_SIZE} out)",
+        args.send,
+        1.0 / options.period
+    );
+    let mut driver = Driver::new(&machine.platform, options).map_err(|e| anyhow!("{e}"))?;
+    let mut log = match &args.log {
+        Some(path) => {
+            let mut w = crate::shared::report::open_output(Some(path))?;
+            writeln!(w, "{CUE_HEADER},received,in_kind,in_sequence,in_values")?;
+            Some(w)
+        }
+        None => None,
+    };
+    // Ctrl-C (SIGINT) parks the machine before the loop ends, like --duration.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        if ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst))
+            .is_err()
+        {
+            eprintln!("trislide drive: cannot catch Ctrl-C; it will stop the loop without parking");
+        }
+    }
+    let period = Duration::from_secs_f64(options.period);
+    let start = Instant::now();
+    let mut stop_at: Option<f64> = args.duration;
+    let mut buffer = [0u8; 2048];
+    let mut ryu_buffer = ryu::Buffer::new();
+    let mut sequence: u32 = 0;
+    let mut last_tick: Option<Instant> = None;
+    let mut jitter: Vec<f64> = Vec::new();
+    let (mut received, mut rejected, mut sent) = (0usize, 0usize, 0usize);
+    let mut parking_requested = false;
+    loop {
+        let deadline = start + period * sequence;
+        wait_until(deadline);
+        let now = Instant::now();
+        if let Some(last) = last_tick {
+            jitter.push((now - last).as_secs_f64() - options.period);
+        }
+        last_tick = Some(now);
+        let t = (now - start).as_secs_f64();
+        // The newest valid packet since the last tick.
+        let mut newest: Option<InputPacket> = None;
+        let mut count = 0;
+        loop {
+            match socket.recv_from(&mut buffer) {
+                Ok((n, _)) => match InputPacket::decode(&buffer[..n]) {
+                    Some(p) => {
+                        received += 1;
+                        count += 1;
+                        newest = Some(p);
+                    }
+                    None => rejected += 1,
+                },
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                Err(_) => break,
+            }
+        }
+        if stop_at.is_none() && interrupted.load(std::sync::atomic::Ordering::SeqCst) {
+            eprintln!("trislide drive: interrupted: parking");
+            stop_at = Some(t);
+        }
+        let finishing = stop_at.is_some_and(|d| t >= d);
+        let input = if finishing && !parking_requested {
+            parking_requested = true;
+            Some(Input::Park)
+        } else if finishing {
+            None
+        } else {
+            newest.map(|p| p.to_input())
+        };
+        let point = driver.tick(t, input);
+        let packet = OutputPacket::from_set_point(sequence, &point).encode();
+        if socket.send_to(&packet, args.send).is_ok() {
+            sent += 1;
+        }
+        if let Some(w) = &mut log {
+            let mut line = set_point_row(&point, false, &mut ryu_buffer);
+            match newest {
+                Some(p) => {
+                    line.push_str(&format!(",{count},{},{},", p.kind, p.sequence));
+                    line.push_str(
+                        &p.values
+                            .iter()
+                            .map(|v| ryu_buffer.format(*v).to_owned())
+                            .collect::<Vec<_>>()
+                            .join(" "),
+                    );
+                }
+                None => line.push_str(",0,,,"),
+            }
+            writeln!(w, "{line}")?;
+        }
+        sequence = sequence.wrapping_add(1);
+        if finishing && point.status & status::PARKED != 0 {
+            break;
+        }
+        if let Some(d) = stop_at
+            && t > d + 2.0 * options.ramp + 5.0
+        {
+            break;
+        }
+    }
+    if let Some(w) = &mut log {
+        w.flush()?;
+    }
+    let mut magnitude: Vec<f64> = jitter.iter().map(|j| j.abs() * 1e6).collect();
+    magnitude.sort_by(f64::total_cmp);
+    let (median, p99, worst) = (
+        percentile(&magnitude, 0.5),
+        percentile(&magnitude, 0.99),
+        magnitude.last().copied().unwrap_or(0.0),
+    );
+    if args.json {
+        writeln!(
+            io::stdout().lock(),
+            "{:#}",
+            json!({
+                "ticks": sequence,
+                "received": received,
+                "rejected": rejected,
+                "sent": sent,
+                "period_jitter_us": {"median": median, "p99": p99, "max": worst},
+            })
+        )?;
+    } else {
+        eprintln!(
+            "trislide drive: {sequence} ticks, {received} packets received ({rejected} rejected), {sent} sent; period jitter median {median:.1} µs, p99 {p99:.1} µs, max {worst:.1} µs"
+        );
+    }
+    Ok(0)
+}

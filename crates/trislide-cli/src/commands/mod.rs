@@ -1,0 +1,14 @@
+//! One module per subcommand, each with its clap arguments and its `run`; what several of them
+//! use lives in [`crate::shared`].
+
+pub mod cue;
+pub mod describe;
+pub mod design;
+pub mod drive;
+pub mod dynamics;
+pub mod fk;
+pub mod ik;
+pub mod serve;
+pub mod simulate;
+pub mod singularity;
+pub mod workspace;

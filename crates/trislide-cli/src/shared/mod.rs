@@ -1,0 +1,109 @@
+//! What several commands use: the machine they work on, the parsers of the command line's
+//! number tuples, where input comes from and output goes, batch CSV processing, the JSON and
+//! text reports, plots, motions, vehicle input and the UDP packets. No command module
+//! imports another; each imports from here.
+
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use crate::shared::batch::OutputFormat;
+
+pub mod batch;
+pub mod machine;
+pub mod motion;
+pub mod packets;
+pub mod plot;
+pub mod report;
+pub mod vehicle;
+
+/// How a pose argument is named in messages.
+pub const POSE_NAMES: &str = "X,Y,Z,ROLL,PITCH,YAW";
+/// How a joint-vector argument is named in messages.
+pub const JOINT_NAMES: &str = "D1,D2,D3,L1,L2,L3";
+
+/// Opens a batch input: a file, or standard input for `-`; with the name to use in messages.
+///
+/// # Errors
+/// When the file cannot be opened.
+pub fn open_input(path: &Path) -> Result<(Box<dyn BufRead>, String)> {
+    if path.as_os_str() == "-" {
+        Ok((Box::new(io::stdin().lock()), "<stdin>".into()))
+    } else {
+        let file =
+            File::open(path).with_context(|| format!("cannot open input {}", path.display()))?;
+        Ok((
+            Box::new(BufReader::with_capacity(1 << 16, file)),
+            path.display().to_string(),
+        ))
+    }
+}
+
+/// The batch output format: JSON lines with `--json`, else CSV.
+pub fn format_of(json: bool) -> OutputFormat {
+    if json {
+        OutputFormat::JsonLines
+    } else {
+        OutputFormat::Csv
+    }
+}
+
+/// Writes each diagnostic line to stderr, buffered (a batch may report a million rows).
+pub fn stderr_diagnostics() -> impl FnMut(std::fmt::Arguments<'_>) {
+    let mut stderr = io::BufWriter::new(io::stderr());
+    move |line| {
+        let _ = writeln!(stderr, "trislide: {line}");
+    }
+}
+
+/// Where the per-sample rows go: `--output`, or standard output when neither `--output` nor
+/// `--json` is given (then the summary goes to standard error).
+pub fn rows_destination(output: Option<&Path>, json: bool) -> Option<PathBuf> {
+    match output {
+        Some(p) => Some(p.to_path_buf()),
+        None if json => None,
+        None => Some(PathBuf::from("-")),
+    }
+}
+
+/// Parses `N` numbers separated by commas (spaces allowed) from one argument.
+///
+/// # Errors
+/// As [`parse_six`].
+pub fn parse_n<const N: usize>(text: &str, what: &str, names: &str) -> anyhow::Result<[f64; N]> {
+    let fields: Vec<&str> = text
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if fields.len() != N {
+        anyhow::bail!(
+            "{what}: expected {N} numbers {names}, got {} in '{text}'",
+            fields.len()
+        );
+    }
+    let labels: Vec<&str> = names.split(',').collect();
+    let mut values = [0.0; N];
+    for (k, field) in fields.iter().enumerate() {
+        let label = labels.get(k).copied().unwrap_or("?");
+        let v: f64 = field
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{what}: {label}: '{field}' is not a number"))?;
+        if !v.is_finite() {
+            anyhow::bail!("{what}: {label}: '{field}' is not a finite number");
+        }
+        values[k] = v;
+    }
+    Ok(values)
+}
+
+/// Parses six numbers separated by commas (spaces allowed) from one or more arguments.
+///
+/// # Errors
+/// A message naming `what` and the `names` of the expected values when there are not exactly
+/// six numbers, or one is not a finite number.
+pub fn parse_six(parts: &[String], what: &str, names: &str) -> anyhow::Result<[f64; 6]> {
+    parse_n::<6>(&parts.join(","), what, names)
+}

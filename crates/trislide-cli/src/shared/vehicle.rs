@@ -1,0 +1,234 @@
+//! Vehicle motion for `cue` and `drive`: the built-in scenarios, vehicle CSVs, the settings
+//! both commands share, and the set-point rows they write.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use trislide::Machine;
+use trislide::drive::{DriveOptions, SetPoint, status};
+
+/// One vehicle sample: time (s), specific force (m/s²), angular velocity (deg/s).
+pub type VehicleSample = (f64, [f64; 3], [f64; 3]);
+
+/// The built-in scenarios' names.
+pub const SCENARIOS: [&str; 5] = [
+    "braking",
+    "accelerating",
+    "cornering",
+    "sustained-turn",
+    "drive",
+];
+
+/// A built-in vehicle scenario at 100 Hz: `braking` (a stop from 100 km/h at 0.8 g with a
+/// 0.3 s onset), `accelerating` (0.3 g for 6 s), `cornering` (a 0.5 g left turn with its yaw
+/// rate), `sustained-turn` (a 30°/s turn for 20 s: the disorientation profile; the canals
+/// stop signalling it after some 10-20 s), or `drive` (all of them in a row).
+///
+/// # Errors
+/// For an unknown name.
+pub fn scenario(name: &str) -> Result<Vec<VehicleSample>> {
+    let g = trislide::dynamics::STANDARD_GRAVITY;
+    let ramp = |t: f64, start: f64, end: f64, rise: f64| -> f64 {
+        let up = ((t - start) / rise).clamp(0.0, 1.0);
+        let down = ((end - t) / rise).clamp(0.0, 1.0);
+        let s = up.min(down);
+        s * s * (3.0 - 2.0 * s)
+    };
+    type Profile = (f64, Box<dyn Fn(f64) -> VehicleSample>);
+    let profile = |name: &str| -> Option<Profile> {
+        Some(match name {
+            "braking" => (
+                8.0,
+                Box::new(move |t| (t, [-0.8 * g * ramp(t, 1.0, 4.54, 0.3), 0.0, g], [0.0; 3])),
+            ),
+            "accelerating" => (
+                9.0,
+                Box::new(move |t| (t, [0.3 * g * ramp(t, 1.0, 7.0, 0.5), 0.0, g], [0.0; 3])),
+            ),
+            "cornering" => (10.0, {
+                Box::new(move |t| {
+                    let s = ramp(t, 1.0, 7.0, 1.0);
+                    // 0.5 g at 25 m/s: yaw rate a/v.
+                    (
+                        t,
+                        [0.0, 0.5 * g * s, g],
+                        [0.0, 0.0, (0.5 * g / 25.0 * s).to_degrees()],
+                    )
+                })
+            }),
+            "sustained-turn" => (
+                26.0,
+                Box::new(move |t| (t, [0.0, 0.0, g], [0.0, 0.0, 30.0 * ramp(t, 1.0, 21.0, 1.0)])),
+            ),
+            _ => return None,
+        })
+    };
+    let names: Vec<&str> = if name == "drive" {
+        SCENARIOS[..4].to_vec()
+    } else {
+        vec![name]
+    };
+    let mut out = Vec::new();
+    let mut offset = 0.0;
+    for n in names {
+        let (length, f) = profile(n)
+            .ok_or_else(|| anyhow!("--scenario: '{n}' is not one of {}", SCENARIOS.join(", ")))?;
+        let count = (length * 100.0) as usize;
+        for k in 0..count {
+            let (t, fs, w) = f(k as f64 / 100.0);
+            out.push((offset + t, fs, w));
+        }
+        offset += length;
+    }
+    Ok(out)
+}
+
+/// Reads a vehicle CSV (`t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s`); bad rows
+/// are reported through `diagnostics` with their line and left out.
+///
+/// # Errors
+/// When the file cannot be read, a column is missing, or no good row remains.
+pub fn read_vehicle(
+    path: &Path,
+    diagnostics: &mut dyn FnMut(String),
+) -> Result<(Vec<VehicleSample>, usize)> {
+    let origin = path.display().to_string();
+    let mut reader = crate::shared::batch::csv_reader()
+        .from_path(path)
+        .with_context(|| format!("cannot read vehicle motion {origin}"))?;
+    let headers = reader.headers()?.clone();
+    let names = [
+        "t_s", "fx_mps2", "fy_mps2", "fz_mps2", "wx_deg_s", "wy_deg_s", "wz_deg_s",
+    ];
+    let columns = crate::shared::batch::header_columns(&headers, &names)
+        .map_err(|e| anyhow!("{origin}: {e}"))?;
+    let mut out: Vec<VehicleSample> = Vec::new();
+    let mut bad = 0;
+    for record in reader.records() {
+        let Ok(record) = record else {
+            bad += 1;
+            diagnostics(format!("{origin}: an unreadable row"));
+            continue;
+        };
+        let line = record.position().map_or(0, |p| p.line());
+        let mut v = [0.0; 7];
+        let mut error = None;
+        for (k, &c) in columns.iter().enumerate() {
+            let text = record.get(c).unwrap_or("");
+            match text.parse::<f64>() {
+                Ok(x) if x.is_finite() => v[k] = x,
+                _ => {
+                    error = Some(format!("{}: '{text}' is not a finite number", names[k]));
+                    break;
+                }
+            }
+        }
+        if error.is_none()
+            && let Some(last) = out.last()
+            && v[0] <= last.0
+        {
+            error = Some(format!("t_s {} does not increase from {}", v[0], last.0));
+        }
+        match error {
+            Some(e) => {
+                bad += 1;
+                diagnostics(format!("{origin} line {line}: {e}; row skipped"));
+            }
+            None => out.push((v[0], [v[1], v[2], v[3]], [v[4], v[5], v[6]])),
+        }
+    }
+    if out.is_empty() {
+        bail!("{origin}: no usable row");
+    }
+    Ok((out, bad))
+}
+
+/// The vehicle sample at time `t`, linear between samples and held at the ends.
+pub fn vehicle_at(samples: &[VehicleSample], t: f64) -> ([f64; 3], [f64; 3]) {
+    let k = samples.partition_point(|s| s.0 <= t);
+    if k == 0 {
+        return (samples[0].1, samples[0].2);
+    }
+    if k >= samples.len() {
+        let last = samples[samples.len() - 1];
+        return (last.1, last.2);
+    }
+    let (a, b) = (samples[k - 1], samples[k]);
+    let f = (t - a.0) / (b.0 - a.0);
+    (
+        std::array::from_fn(|i| a.1[i] + (b.1[i] - a.1[i]) * f),
+        std::array::from_fn(|i| a.2[i] + (b.2[i] - a.2[i]) * f),
+    )
+}
+
+/// Options shared by `cue` and `drive`.
+#[derive(Debug, Args)]
+pub struct DriveSettings {
+    /// Tick rate, Hz.
+    #[arg(long, default_value_t = 1000.0, value_name = "HZ")]
+    pub rate: f64,
+    /// Engage and park ramp, s.
+    #[arg(long, default_value_t = 2.0, value_name = "S")]
+    pub ramp: f64,
+    /// Park when no valid input came for this long, s.
+    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    pub watchdog: f64,
+    /// Send yaw to a 360° turntable under the platform (continuous, no washout); implied by a
+    /// `[turntable]` table in the description.
+    #[arg(long)]
+    pub turntable: bool,
+}
+
+impl DriveSettings {
+    /// The set-point generator's options for `machine` (its ratings, cueing and turntable).
+    ///
+    /// # Errors
+    /// For a tick rate that is not a positive number of Hz up to 20 000.
+    pub fn options(&self, machine: &Machine) -> Result<DriveOptions> {
+        if !(self.rate.is_finite() && self.rate > 0.0 && self.rate <= 20_000.0) {
+            bail!(
+                "--rate: must be a positive number of Hz up to 20000, got {}",
+                self.rate
+            );
+        }
+        let mut o = DriveOptions::with_ratings(machine.ratings);
+        o.period = 1.0 / self.rate;
+        o.ramp = self.ramp;
+        o.watchdog = self.watchdog;
+        o.turntable = self.turntable || machine.turntable.is_some();
+        if let Some(t) = machine.turntable {
+            o.turntable_limits = t.limits;
+        }
+        o.cueing = machine.cueing;
+        Ok(o)
+    }
+}
+
+/// Header of `trislide cue --output` (and of `drive --log`'s sent part).
+pub const CUE_HEADER: &str = "t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,d1_mm_s,d2_mm_s,d3_mm_s,l1_mm_s,l2_mm_s,l3_mm_s,status";
+
+/// One row of [`CUE_HEADER`] for a set-point (with the turntable's angle and rate when it
+/// turns), without the line end.
+pub fn set_point_row(p: &SetPoint, turntable: bool, buffer: &mut ryu::Buffer) -> String {
+    let mut line = String::from(buffer.format(p.t));
+    for v in p
+        .pose
+        .to_mm_deg()
+        .into_iter()
+        .chain(p.joints.to_mm())
+        .chain(p.rates.to_mm())
+    {
+        line.push(',');
+        line.push_str(buffer.format(v));
+    }
+    line.push(',');
+    line.push_str(&status::describe(p.status));
+    if turntable {
+        for v in p.turntable {
+            line.push(',');
+            line.push_str(buffer.format(v.to_degrees()));
+        }
+    }
+    line
+}
