@@ -1,21 +1,23 @@
-//! Batch IK from CSV to CSV over a million poses, against the same I/O without the
-//! kinematics (seeded, in memory, so the disk does not enter the figure).
-//!
-//! Issue target: the batch in well under a second more than the I/O itself costs.
+//! Batch IK over 300 000 poses (seeded, about half of them unreachable), CSV to CSV and CSV to
+//! JSON lines, against the same I/O without the kinematics (parse and re-format the poses),
+//! in memory so the disk does not enter the figure. The peer outside Rust is
+//! `benches/numpy_ik.py` (the same IK vectorised in numpy between `loadtxt` and `savetxt`),
+//! timed on the same file by hand (see BENCHMARKS.md).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use trislide::Platform;
 use trislide_cli::shared::batch::{OutputFormat, echo_poses, ik_batch};
+use trislide_cli::shared::diagnostics::Diagnostics;
 
-const ROWS: usize = 1_000_000;
+const ROWS: usize = 300_000;
 
-/// A million random poses (seed 7) as CSV text, with full-precision numbers.
+/// 300 000 random poses (seed 7) as CSV text, with full-precision numbers.
 fn poses_csv() -> Vec<u8> {
     let mut rng = StdRng::seed_from_u64(7);
     let mut text = String::from("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n");
@@ -38,33 +40,44 @@ fn poses_csv() -> Vec<u8> {
 fn bench_batch(c: &mut Criterion) {
     let machine = Platform::paper_optimum();
     let input = poses_csv();
-    let mut group = c.benchmark_group("batch_1M_poses");
-    group.sample_size(10);
-    group.measurement_time(std::time::Duration::from_secs(20));
+    let mut group = c.benchmark_group("batch_300k_poses");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(ROWS as u64));
     group.bench_function("io_only_parse_and_write", |b| {
         b.iter(|| {
             let mut out = Vec::with_capacity(input.len() * 2);
-            let report = echo_poses(input.as_slice(), "bench", &mut out, &mut |_| {}).unwrap();
-            assert_eq!(report.rows, ROWS);
-            black_box(out.len())
-        });
-    });
-    group.bench_function("ik_csv_to_csv", |b| {
-        b.iter(|| {
-            let mut out = Vec::with_capacity(input.len() * 2);
-            let report = ik_batch(
-                &machine,
+            let report = echo_poses(
                 input.as_slice(),
                 "bench",
                 &mut out,
-                OutputFormat::Csv,
-                &mut |_| {},
+                &mut Diagnostics::silent(),
             )
             .unwrap();
             assert_eq!(report.rows, ROWS);
             black_box(out.len())
         });
     });
+    for (name, format) in [
+        ("ik_csv_to_csv", OutputFormat::Csv),
+        ("ik_csv_to_json_lines", OutputFormat::JsonLines),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut out = Vec::with_capacity(input.len() * 4);
+                let report = ik_batch(
+                    &machine,
+                    input.as_slice(),
+                    "bench",
+                    &mut out,
+                    format,
+                    &mut Diagnostics::silent(),
+                )
+                .unwrap();
+                assert_eq!(report.rows, ROWS);
+                black_box(out.len())
+            });
+        });
+    }
     group.finish();
 }
 

@@ -19,10 +19,9 @@ fn main() -> anyhow::Result<()> {
         anyhow::bail!("usage: replay VEHICLE_CSV|SCENARIO DRIVE_LISTEN_ADDR RECEIVE_ADDR OUT_CSV");
     };
     let samples = if std::path::Path::new(input).exists() {
-        trislide_cli::shared::vehicle::read_vehicle(std::path::Path::new(input), &mut |m| {
-            eprintln!("{m}")
-        })?
-        .0
+        let mut diagnostics = trislide_cli::shared::diagnostics::Diagnostics::stderr(true);
+        trislide_cli::shared::vehicle::read_vehicle(std::path::Path::new(input), &mut diagnostics)?
+            .0
     } else {
         trislide_cli::shared::vehicle::scenario(input)?
     };

@@ -691,6 +691,7 @@ fn fk_batch_warns_near_a_singularity() {
             "--guess",
             guess,
             "--json",
+            "--verbose",
         ],
         None,
     );

@@ -12,6 +12,7 @@ use trislide::dynamics::{ActuatorRatings, DynamicModel, Rating, inverse_dynamics
 use trislide::motion::PoseSample;
 use trislide::{Machine, Platform};
 
+use crate::shared::diagnostics::Diagnostics;
 use crate::shared::motion::{MotionArgs, motion_samples};
 use crate::shared::rows_destination;
 
@@ -182,8 +183,11 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
     if args.no_friction {
         model.friction = Default::default();
     }
-    let mut diagnostics = |m: String| eprintln!("trislide: {m}");
+    let mut diagnostics = Diagnostics::stderr(args.motion.verbose);
     let (samples, _, bad_rows) = motion_samples(&args.motion, &mut diagnostics)?;
+    if let Some(note) = diagnostics.hidden_note() {
+        eprintln!("trislide: {note}");
+    }
     let rows = solve_rows(&machine.platform, &model, &machine.ratings, &samples);
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {

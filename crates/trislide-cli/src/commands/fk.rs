@@ -13,10 +13,9 @@ use trislide::{
 };
 
 use crate::shared::batch::{self};
+use crate::shared::diagnostics::Diagnostics;
 use crate::shared::report;
-use crate::shared::{
-    JOINT_NAMES, POSE_NAMES, format_of, open_input, parse_six, stderr_diagnostics,
-};
+use crate::shared::{JOINT_NAMES, POSE_NAMES, format_of, open_input, parse_six};
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -70,6 +69,11 @@ pub struct FkArgs {
     /// Print JSON: one object, or one per line for a batch.
     #[arg(long)]
     pub json: bool,
+
+    /// Print every problem row on standard error (default: the first 20, then a count; the
+    /// output has every row's detail either way).
+    #[arg(long, short = 'v')]
+    pub verbose: bool,
 }
 
 /// `trislide fk`.
@@ -89,6 +93,7 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
         let (reader, name) = open_input(input)?;
         let writer = report::open_output(args.output.as_deref())?;
         let settings = batch::FkSettings { guess, options };
+        let mut diagnostics = Diagnostics::stderr(args.verbose);
         let report = if args.all {
             batch::fk_all_batch(
                 platform,
@@ -97,7 +102,7 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
                 writer,
                 format_of(args.json),
                 &guess,
-                &mut stderr_diagnostics(),
+                &mut diagnostics,
             )?
         } else {
             batch::fk_batch(
@@ -107,9 +112,10 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
                 writer,
                 format_of(args.json),
                 &settings,
-                &mut stderr_diagnostics(),
+                &mut diagnostics,
             )?
         };
+        report.summarise(&name, "not solved or unreachable", &mut diagnostics);
         return Ok(report.exit_status());
     }
     let joints = JointVector::from_mm(parse_six(args.joints.as_slice(), "joints", JOINT_NAMES)?);

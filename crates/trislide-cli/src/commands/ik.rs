@@ -8,8 +8,9 @@ use clap::Args;
 use trislide::{Platform, Pose, inverse_kinematics};
 
 use crate::shared::batch::{self};
+use crate::shared::diagnostics::Diagnostics;
 use crate::shared::report;
-use crate::shared::{POSE_NAMES, format_of, open_input, parse_six, stderr_diagnostics};
+use crate::shared::{POSE_NAMES, format_of, open_input, parse_six};
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -49,6 +50,11 @@ pub struct IkArgs {
     /// Print JSON: one object, or one per line for a batch.
     #[arg(long)]
     pub json: bool,
+
+    /// Print every problem row on standard error (default: the first 20, then a count; the
+    /// output has every row's detail either way).
+    #[arg(long, short = 'v')]
+    pub verbose: bool,
 }
 
 /// `trislide ik`.
@@ -59,14 +65,16 @@ pub fn run(platform: &Platform, args: &IkArgs) -> Result<u8> {
     if let Some(input) = &args.input {
         let (reader, name) = open_input(input)?;
         let writer = report::open_output(args.output.as_deref())?;
+        let mut diagnostics = Diagnostics::stderr(args.verbose);
         let report = batch::ik_batch(
             platform,
             reader,
             &name,
             writer,
             format_of(args.json),
-            &mut stderr_diagnostics(),
+            &mut diagnostics,
         )?;
+        report.summarise(&name, "unreachable", &mut diagnostics);
         return Ok(report.exit_status());
     }
     let pose_mm_deg = parse_six(args.pose.as_slice(), "pose", POSE_NAMES)?;

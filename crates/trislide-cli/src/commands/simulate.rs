@@ -10,6 +10,7 @@ use serde_json::json;
 use trislide::dynamics::{MotionState, inverse_dynamics};
 use trislide::{Machine, Pose};
 
+use crate::shared::diagnostics::Diagnostics;
 use crate::shared::motion::{MotionArgs, motion_samples};
 use crate::shared::rows_destination;
 
@@ -132,7 +133,7 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate};
     let model = *machine.dynamics()?;
     let platform = &machine.platform;
-    let mut diagnostics = |m: String| eprintln!("trislide: {m}");
+    let mut diagnostics = Diagnostics::stderr(args.motion.verbose);
     let given = !args.motion.motion.is_empty()
         || args.motion.motion_file.is_some()
         || args.motion.trajectory.is_some();
@@ -143,6 +144,9 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     } else {
         bail!("no motion to follow: give --motion, --motion-file or --trajectory");
     };
+    if let Some(note) = diagnostics.hidden_note() {
+        eprintln!("trislide: {note}");
+    }
     // The reference at any time: the analytic motion, or the trajectory interpolated linearly
     // (held at its ends).
     let reference = |t: f64| -> MotionState {

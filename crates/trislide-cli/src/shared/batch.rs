@@ -1,8 +1,9 @@
 //! Batch inverse and forward kinematics, CSV to CSV (or to JSON lines).
 //!
 //! Every input row gives exactly one output row, in order. A row that cannot be parsed, or
-//! whose solve fails, keeps its place in the output with its error, is reported through the
-//! `diagnostics` callback with its line number (formatted only if the callback does), and does not stop the rest.
+//! whose solve fails, keeps its place in the output with its error, is reported to the
+//! [`Diagnostics`] with its line number (which show the first few and count the rest;
+//! messages past the limit are never formatted), and does not stop the rest.
 
 use std::borrow::Cow;
 use std::io::{BufRead, Write};
@@ -10,9 +11,12 @@ use std::io::{BufRead, Write};
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use trislide::tracking::{TrackOptions, Tracker};
-use trislide::{Error, FkOptions, JointVector, Platform, Pose, inverse_kinematics};
+use trislide::{
+    Error, FkOptions, JointVector, LimitKind, Platform, Pose, Violation, inverse_kinematics,
+};
 
-use crate::shared::report::{fk_json, ik_json, violations_cell};
+use crate::shared::diagnostics::Diagnostics;
+use crate::shared::report::{fk_json, violations_cell, write_ik_json, write_violations_cell};
 
 /// Header columns of a batch IK input (and of a trajectory's pose part).
 pub const POSE_COLUMNS: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
@@ -83,7 +87,7 @@ pub enum OutputFormat {
 }
 
 /// What a batch did.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct BatchReport {
     /// Rows read.
     pub rows: usize,
@@ -91,6 +95,11 @@ pub struct BatchReport {
     pub failed: usize,
     /// Rows that could not be parsed or were invalid input.
     pub bad: usize,
+    /// Rows solved with a tracking warning (near a singularity, a change of branch, a jump).
+    pub warnings: usize,
+    /// How many rows violate each limit, by its code (`d3_max`, `cone1`, ...), most rows
+    /// first (a row over two limits counts under both).
+    pub limits: Vec<(String, usize)>,
 }
 
 impl BatchReport {
@@ -105,6 +114,610 @@ impl BatchReport {
             0
         }
     }
+
+    /// The summary of a batch on standard error: the row counts, the rows over each limit,
+    /// how many problem rows were not shown, and what the exit status means. `failed` names
+    /// what a failed row is (`unreachable`, `not solved`, ...).
+    pub fn summarise(&self, input_name: &str, failed: &str, diagnostics: &mut Diagnostics) {
+        let ok = self.rows - self.failed - self.bad;
+        if self.failed == 0 && self.bad == 0 && self.warnings == 0 {
+            diagnostics.summary(format_args!("{input_name}: {} rows, all fine", self.rows));
+            return;
+        }
+        diagnostics.summary(format_args!(
+            "{input_name}: {} rows: {ok} fine, {} {failed}, {} bad",
+            self.rows, self.failed, self.bad
+        ));
+        if self.warnings > 0 {
+            diagnostics.summary(format_args!(
+                "{} rows with a tracking warning (near a singularity, a change of branch, or a \
+                 jump)",
+                self.warnings
+            ));
+        }
+        if !self.limits.is_empty() {
+            let list: Vec<String> = self
+                .limits
+                .iter()
+                .map(|(code, n)| format!("{code} {n}"))
+                .collect();
+            diagnostics.summary(format_args!("rows over each limit: {}", list.join(", ")));
+        }
+        if let Some(note) = diagnostics.hidden_note() {
+            diagnostics.summary(format_args!("{note}"));
+        }
+        let meaning = match self.exit_status() {
+            0 => "every row solved",
+            1 => "some row failed",
+            _ => "some row is bad input",
+        };
+        diagnostics.summary(format_args!(
+            "exit status {}: {meaning}",
+            self.exit_status()
+        ));
+    }
+}
+
+/// A violated limit: its kind, its leg and the other leg of a clearance.
+type LimitKey = (LimitKind, usize, Option<usize>);
+
+/// Rows per limit, keyed by the violated limit.
+#[derive(Default)]
+struct LimitCounts(Vec<(LimitKey, usize)>);
+
+impl LimitCounts {
+    fn add(&mut self, violations: &[Violation]) {
+        for v in violations {
+            let key = (v.limit, v.leg, v.other_leg);
+            match self.0.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, n)) => *n += 1,
+                None => self.0.push((key, 1)),
+            }
+        }
+    }
+
+    fn merge(&mut self, other: &Self) {
+        for (key, n) in &other.0 {
+            match self.0.iter_mut().find(|(k, _)| k == key) {
+                Some((_, m)) => *m += n,
+                None => self.0.push((*key, *n)),
+            }
+        }
+    }
+
+    fn into_codes(self) -> Vec<(String, usize)> {
+        let mut codes: Vec<(String, usize)> = self
+            .0
+            .into_iter()
+            .map(|((limit, leg, other_leg), n)| {
+                let v = Violation {
+                    limit,
+                    leg,
+                    other_leg,
+                    value: 0.0,
+                    bound: 0.0,
+                };
+                (v.code(), n)
+            })
+            .collect();
+        codes.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        codes
+    }
+}
+
+/// The fields of a row that a batch reads, in column order, without allocating for a row
+/// without quotes; `Err` with the row's message when a field is missing or not a finite
+/// number (the first such column named, as [`parse_row`] does).
+fn parse_fields(text: &str, columns: &Columns) -> Result<[f64; 6], String> {
+    let bytes = text.as_bytes();
+    if memchr::memchr(b'"', bytes).is_some() {
+        return parse_row(Ok(text), columns);
+    }
+    let mut fields: [Option<&str>; 6] = [None; 6];
+    let mut count = 0;
+    let mut start = 0;
+    let ends = memchr::memchr_iter(b',', bytes).chain(std::iter::once(bytes.len()));
+    for (j, end) in ends.enumerate() {
+        for (k, &index) in columns.indices.iter().enumerate() {
+            if index == j {
+                // Commas are ASCII, so both ends are character boundaries.
+                fields[k] = text.get(start..end).map(trim);
+            }
+        }
+        start = end + 1;
+        count = j + 1;
+    }
+    let mut values = [0.0; 6];
+    for k in 0..6 {
+        values[k] = number(fields[k], columns.names[k], count)?;
+    }
+    Ok(values)
+}
+
+/// `field.trim()`, without the Unicode tables for the usual field that needs none.
+fn trim(field: &str) -> &str {
+    let plain = |b: Option<&u8>| b.is_some_and(|&b| b.is_ascii() && !b.is_ascii_whitespace());
+    let b = field.as_bytes();
+    if plain(b.first()) && plain(b.last()) {
+        field
+    } else {
+        field.trim()
+    }
+}
+
+/// One field as a finite number, or the message naming its column.
+fn number(field: Option<&str>, name: &str, fields: usize) -> Result<f64, String> {
+    let field =
+        field.ok_or_else(|| format!("{name}: missing value (the row has {fields} fields)"))?;
+    if field.is_empty() {
+        return Err(format!("{name}: empty value"));
+    }
+    // fast-float2 first (it reads what the standard library reads, faster); the standard
+    // library's parser has the last word on anything it rejects.
+    let value: f64 = match fast_float2::parse(field) {
+        Ok(v) => v,
+        Err(_) => field
+            .parse()
+            .map_err(|_| format!("{name}: '{field}' is not a number"))?,
+    };
+    if !value.is_finite() {
+        return Err(format!("{name}: '{field}' is not a finite number"));
+    }
+    Ok(value)
+}
+
+/// How a batch cuts its input: bytes read before they are handed to the workers, and bytes
+/// of a chunk per work unit (each rounded up to a line end).
+#[derive(Debug, Clone, Copy)]
+struct Sizes {
+    chunk: usize,
+    part: usize,
+}
+
+/// The sizes batches use: 8 MiB chunks in parts of 128 KiB.
+const SIZES: Sizes = Sizes {
+    chunk: 8 << 20,
+    part: 128 << 10,
+};
+
+/// What a worker made of a part of the input, in order.
+struct Part {
+    bytes: Vec<u8>,
+    /// The problem messages to show (at most `budget`).
+    messages: Vec<String>,
+    budget: usize,
+    /// Problem messages beyond the budget, counted but never formatted.
+    unshown: usize,
+    rows: usize,
+    failed: usize,
+    bad: usize,
+    limits: LimitCounts,
+}
+
+impl Part {
+    fn new() -> Self {
+        Self {
+            bytes: Vec::new(),
+            messages: Vec::new(),
+            budget: 0,
+            unshown: 0,
+            rows: 0,
+            failed: 0,
+            bad: 0,
+            limits: LimitCounts::default(),
+        }
+    }
+
+    /// Empties the part for the next chunk, keeping its buffer (no fresh pages per chunk).
+    fn reset(&mut self, budget: usize) {
+        self.bytes.clear();
+        self.messages.clear();
+        self.budget = budget;
+        self.unshown = 0;
+        self.rows = 0;
+        self.failed = 0;
+        self.bad = 0;
+        self.limits.0.clear();
+    }
+
+    /// A problem message, formatted only while the budget lasts.
+    fn problem(&mut self, message: impl FnOnce() -> String) {
+        if self.wants_message() {
+            self.messages.push(message());
+        }
+    }
+
+    /// Whether the next problem message is to be shown; if not, it is counted.
+    fn wants_message(&mut self) -> bool {
+        let wants = self.messages.len() < self.budget;
+        if !wants {
+            self.unshown += 1;
+        }
+        wants
+    }
+}
+
+/// Calls `row` with each data line of `bytes` (numbered from `first_line`): its number and
+/// its trimmed text, or why it is not text. Blank lines and `#` comments are skipped.
+fn for_each_row(bytes: &[u8], first_line: u64, mut row: impl FnMut(u64, Result<&str, String>)) {
+    let mut start = 0;
+    let ends = memchr::memchr_iter(b'\n', bytes).chain(std::iter::once(bytes.len()));
+    for (line, end) in (first_line..).zip(ends) {
+        let raw = &bytes[start..end];
+        start = end + 1;
+        if raw.is_empty() && end == bytes.len() {
+            break;
+        }
+        let trimmed = raw.trim_ascii();
+        if !trimmed.is_empty() && !trimmed.starts_with(b"#") {
+            let text =
+                std::str::from_utf8(trimmed).map_err(|_| "the line is not UTF-8 text".to_string());
+            row(line, text);
+        }
+    }
+}
+
+/// Splits `chunk` into parts of about `part_bytes`, each ending at a line end (the last at
+/// the chunk's end), with the line number of each part's first line.
+fn split_parts(chunk: &[u8], first_line: u64, part_bytes: usize) -> Vec<(&[u8], u64)> {
+    let mut bounds = Vec::with_capacity(chunk.len() / part_bytes + 1);
+    let mut start = 0;
+    while start < chunk.len() {
+        let mut end = (start + part_bytes).min(chunk.len());
+        if end < chunk.len() {
+            end = memchr::memchr(b'\n', &chunk[end..]).map_or(chunk.len(), |i| end + i + 1);
+        }
+        bounds.push((start, end));
+        start = end;
+    }
+    let counts: Vec<u64> = bounds
+        .par_iter()
+        .map(|&(a, b)| memchr::memchr_iter(b'\n', &chunk[a..b]).count() as u64)
+        .collect();
+    let mut line = first_line;
+    bounds
+        .iter()
+        .zip(counts)
+        .map(|(&(a, b), n)| {
+            let part = (&chunk[a..b], line);
+            line += n;
+            part
+        })
+        .collect()
+}
+
+/// Reads into `buffer[*filled..]` until it is full or the input ends, and returns where the
+/// chunk ends (after its last line end, or at the input's end) and whether the input ended.
+/// A line longer than the buffer doubles it. The buffer is read straight into: a buffered
+/// reader passes reads as large as its own buffer through.
+fn fill_chunk(
+    input: &mut impl BufRead,
+    buffer: &mut Vec<u8>,
+    filled: &mut usize,
+) -> std::io::Result<(usize, bool)> {
+    loop {
+        while *filled < buffer.len() {
+            let n = input.read(&mut buffer[*filled..])?;
+            if n == 0 {
+                return Ok((*filled, true));
+            }
+            *filled += n;
+        }
+        if let Some(i) = memchr::memrchr(b'\n', &buffer[..*filled]) {
+            return Ok((i + 1, false));
+        }
+        let doubled = buffer.len() * 2;
+        buffer.resize(doubled, 0);
+    }
+}
+
+/// Both halves of a pair, the `i`-th first.
+fn pair<T>(items: &mut [T; 2], i: usize) -> (&mut T, &mut T) {
+    let (a, b) = items.split_at_mut(1);
+    if i == 0 {
+        (&mut a[0], &mut b[0])
+    } else {
+        (&mut b[0], &mut a[0])
+    }
+}
+
+/// Running totals of a batch.
+#[derive(Default)]
+struct Totals {
+    report: BatchReport,
+    limits: LimitCounts,
+}
+
+impl Totals {
+    /// Writes solved parts in order, with their problem messages.
+    fn write(
+        &mut self,
+        parts: &[Part],
+        output: &mut impl Write,
+        diagnostics: &mut Diagnostics,
+    ) -> std::io::Result<()> {
+        for part in parts {
+            output.write_all(&part.bytes)?;
+            for message in &part.messages {
+                diagnostics.report(format_args!("{message}"));
+            }
+            diagnostics.count_hidden(part.unshown);
+            self.report.rows += part.rows;
+            self.report.failed += part.failed;
+            self.report.bad += part.bad;
+            self.limits.merge(&part.limits);
+        }
+        Ok(())
+    }
+}
+
+/// Reads the rest of `input` after the header in chunks of about `sizes.chunk` bytes cut at
+/// line ends, solves each chunk's parts on all cores with `solve`, and writes the parts'
+/// output and problem messages in the input's order. While the workers solve a chunk, this
+/// thread writes the previous chunk's output and reads the next chunk (two input buffers and
+/// two sets of parts, reused, so no fresh pages are touched per chunk). The input's last
+/// line needs no line end.
+fn run_parallel<R: BufRead>(
+    sizes: Sizes,
+    reader: LineReader<R>,
+    input_name: &str,
+    output: &mut impl Write,
+    diagnostics: &mut Diagnostics,
+    solve: impl Fn(&[u8], u64, &mut Part) + Sync,
+) -> Result<BatchReport> {
+    let (mut input, header_line) = reader.into_parts();
+    let mut line = header_line + 1;
+    let mut totals = Totals::default();
+    let read_error =
+        |totals: &Totals| format!("{input_name}: read error {}", reader_line(&totals.report));
+    let mut buffers = [vec![0u8; sizes.chunk], vec![0u8; sizes.chunk]];
+    let mut filled = [0usize; 2];
+    let mut outputs: [Vec<Part>; 2] = [Vec::new(), Vec::new()];
+    let (mut end, mut eof) = fill_chunk(&mut input, &mut buffers[0], &mut filled[0])
+        .with_context(|| read_error(&totals))?;
+    let mut current = 0;
+    let mut pending: Option<(usize, usize)> = None;
+    while end > 0 {
+        let (buffer, next_buffer) = pair(&mut buffers, current);
+        let (parts_out, previous_out) = pair(&mut outputs, current);
+        let (filled_now, filled_next) = {
+            let (a, b) = pair(&mut filled, current);
+            (*a, b)
+        };
+        let parts = split_parts(&buffer[..end], line, sizes.part);
+        line = parts.last().map_or(line, |(bytes, first)| {
+            first + memchr::memchr_iter(b'\n', bytes).count() as u64
+        });
+        if parts_out.len() < parts.len() {
+            parts_out.resize_with(parts.len(), Part::new);
+        }
+        let budget = diagnostics.remaining();
+        let next = std::thread::scope(|scope| -> Result<Option<(usize, bool)>> {
+            let solving = scope.spawn(|| {
+                parts.par_iter().zip(parts_out.par_iter_mut()).for_each(
+                    |(&(bytes, first), part)| {
+                        part.reset(budget);
+                        part.bytes.reserve(bytes.len() * 2);
+                        solve(bytes, first, part);
+                    },
+                );
+            });
+            let io = (|| -> Result<Option<(usize, bool)>> {
+                if let Some((index, count)) = pending {
+                    debug_assert_ne!(index, current);
+                    totals.write(&previous_out[..count], output, diagnostics)?;
+                }
+                if eof {
+                    return Ok(None);
+                }
+                let tail = &buffer[end..filled_now];
+                if next_buffer.len() < tail.len() * 2 {
+                    next_buffer.resize(tail.len() * 2, 0);
+                }
+                next_buffer[..tail.len()].copy_from_slice(tail);
+                *filled_next = tail.len();
+                let next = fill_chunk(&mut input, next_buffer, filled_next)
+                    .with_context(|| read_error(&totals))?;
+                Ok(Some(next))
+            })();
+            if let Err(panic) = solving.join() {
+                std::panic::resume_unwind(panic);
+            }
+            io
+        })?;
+        pending = Some((current, parts.len()));
+        match next {
+            None => break,
+            Some((e, f)) => {
+                end = e;
+                eof = f;
+                current = 1 - current;
+            }
+        }
+    }
+    if let Some((index, count)) = pending {
+        totals.write(&outputs[index][..count], output, diagnostics)?;
+    }
+    let mut report = totals.report;
+    report.limits = totals.limits.into_codes();
+    Ok(report)
+}
+
+/// Appends `v` in shortest round-trip form (`135.0`, `570.087712549569`).
+fn push_float(out: &mut Vec<u8>, v: f64, buffer: &mut ryu::Buffer) {
+    out.extend_from_slice(buffer.format(v).as_bytes());
+}
+
+/// Appends a CSV field, quoted when it holds a comma, quote or line break.
+fn push_field(out: &mut Vec<u8>, text: &str) {
+    if text.contains([',', '"', '\n', '\r']) {
+        out.push(b'"');
+        out.extend_from_slice(text.replace('"', "\"\"").as_bytes());
+        out.push(b'"');
+    } else {
+        out.extend_from_slice(text.as_bytes());
+    }
+}
+
+/// What every part of an IK batch shares.
+struct IkJob<'a> {
+    platform: &'a Platform,
+    /// The machine's name as a JSON string.
+    machine_json: String,
+    columns: Columns,
+    format: OutputFormat,
+    input_name: &'a str,
+}
+
+/// Solves and formats the rows of one part (run on a worker thread).
+fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
+    let IkJob {
+        platform,
+        machine_json,
+        columns,
+        format,
+        input_name,
+    } = job;
+    let (platform, format, input_name) = (*platform, *format, *input_name);
+    let mut buffer = ryu::Buffer::new();
+    let mut digits = zmij::Buffer::new();
+    for_each_row(bytes, first_line, |line, text| {
+        part.rows += 1;
+        let result = text.and_then(|t| parse_fields(t, columns)).and_then(|v| {
+            inverse_kinematics(platform, &Pose::from_mm_deg(v))
+                .map(|ik| (v, ik))
+                .map_err(|e| e.to_string())
+        });
+        match result {
+            Ok((pose, ik)) => {
+                let out = &mut part.bytes;
+                match format {
+                    OutputFormat::Csv => {
+                        for v in ik.joints.to_mm() {
+                            push_float(out, v, &mut buffer);
+                            out.push(b',');
+                        }
+                        if ik.is_reachable() {
+                            out.extend_from_slice(b"true,\n");
+                        } else {
+                            out.extend_from_slice(b"false,");
+                            let start = out.len();
+                            write_violations_cell(out, &ik.violations);
+                            out.push(b'\n');
+                            if part.wants_message() {
+                                let cell = &part.bytes[start..part.bytes.len() - 1];
+                                let message = format!(
+                                    "{input_name} line {line}: unreachable: {}",
+                                    String::from_utf8_lossy(cell)
+                                );
+                                part.messages.push(message);
+                            }
+                        }
+                    }
+                    OutputFormat::JsonLines => {
+                        write_ik_json(out, machine_json, &pose, &ik, Some(line), &mut digits);
+                        out.push(b'\n');
+                        if !ik.is_reachable() {
+                            let violations = &ik.violations;
+                            part.problem(|| {
+                                format!(
+                                    "{input_name} line {line}: unreachable: {}",
+                                    violations_cell(violations)
+                                )
+                            });
+                        }
+                    }
+                }
+                if !ik.is_reachable() {
+                    part.failed += 1;
+                    part.limits.add(&ik.violations);
+                }
+            }
+            Err(message) => {
+                let out = &mut part.bytes;
+                match format {
+                    OutputFormat::Csv => {
+                        out.extend_from_slice(b",,,,,,false,");
+                        push_field(out, &format!("error: {message}"));
+                        out.push(b'\n');
+                    }
+                    OutputFormat::JsonLines => {
+                        let value = serde_json::json!({
+                            "line": line, "reachable": false, "error": message,
+                        });
+                        out.extend_from_slice(value.to_string().as_bytes());
+                        out.push(b'\n');
+                    }
+                }
+                part.bad += 1;
+                part.problem(|| format!("{input_name} line {line}: {message}"));
+            }
+        }
+    });
+}
+
+/// Batch inverse kinematics: reads poses (header [`POSE_COLUMNS`], mm and degrees, other
+/// columns ignored) and writes one row per pose (header [`IK_OUTPUT_HEADER`], or JSON lines).
+///
+/// Joint values are written for unreachable poses too, with `reachable` false and the
+/// violated limits in `violations`; a bad row has empty joint values and its error there.
+/// The input is read in chunks of megabytes, each solved in parts on all cores (rayon);
+/// output and problem messages keep the input's order. Each problem row goes to
+/// `diagnostics`, which shows the first few and counts the rest.
+///
+/// # Errors
+/// When the header lacks a column, or reading or writing fails.
+pub fn ik_batch(
+    platform: &Platform,
+    input: impl BufRead,
+    input_name: &str,
+    output: impl Write,
+    format: OutputFormat,
+    diagnostics: &mut Diagnostics,
+) -> Result<BatchReport> {
+    ik_batch_sized(
+        SIZES,
+        platform,
+        input,
+        input_name,
+        output,
+        format,
+        diagnostics,
+    )
+}
+
+/// [`ik_batch`] with its input cut in chunks and parts of the given sizes.
+fn ik_batch_sized(
+    sizes: Sizes,
+    platform: &Platform,
+    input: impl BufRead,
+    input_name: &str,
+    mut output: impl Write,
+    format: OutputFormat,
+    diagnostics: &mut Diagnostics,
+) -> Result<BatchReport> {
+    let mut reader = LineReader::new(input);
+    let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
+    if format == OutputFormat::Csv {
+        writeln!(output, "{}", IK_OUTPUT_HEADER.join(","))?;
+    }
+    let job = IkJob {
+        platform,
+        machine_json: serde_json::Value::from(platform.name()).to_string(),
+        columns,
+        format,
+        input_name,
+    };
+    let report = run_parallel(
+        sizes,
+        reader,
+        input_name,
+        &mut output,
+        diagnostics,
+        |bytes, first, part| ik_part(&job, bytes, first, part),
+    )?;
+    output.flush()?;
+    Ok(report)
 }
 
 struct Columns {
@@ -136,6 +749,11 @@ impl<R: BufRead> LineReader<R> {
             buffer: Vec::with_capacity(256),
             line: 0,
         }
+    }
+
+    /// The input, positioned after the last line read, and that line's number.
+    fn into_parts(self) -> (R, u64) {
+        (self.input, self.line)
     }
 
     /// The next record that is not blank or a comment, or `None` at the end.
@@ -265,191 +883,6 @@ fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], 
     Ok(values)
 }
 
-/// Rows per parallel work unit of [`ik_batch`].
-const BLOCK: usize = 1024;
-/// Rows read before they are handed to the workers.
-const CHUNK: usize = 32 * BLOCK;
-
-/// A read row: its line number and its text (or why it is not text).
-type RawRow = (u64, Result<String, String>);
-
-/// What the workers made of a block of rows, in order.
-#[derive(Default)]
-struct BlockOutput {
-    bytes: Vec<u8>,
-    diagnostics: Vec<String>,
-    failed: usize,
-    bad: usize,
-}
-
-/// Appends `v` in shortest round-trip form (`135.0`, `570.087712549569`).
-fn push_float(out: &mut Vec<u8>, v: f64, buffer: &mut ryu::Buffer) {
-    out.extend_from_slice(buffer.format(v).as_bytes());
-}
-
-/// Appends a CSV field, quoted when it holds a comma, quote or line break.
-fn push_field(out: &mut Vec<u8>, text: &str) {
-    if text.contains([',', '"', '\n', '\r']) {
-        out.push(b'"');
-        out.extend_from_slice(text.replace('"', "\"\"").as_bytes());
-        out.push(b'"');
-    } else {
-        out.extend_from_slice(text.as_bytes());
-    }
-}
-
-/// Solves and formats one block of rows (run on a worker thread).
-fn ik_block(
-    platform: &Platform,
-    columns: &Columns,
-    rows: &[RawRow],
-    format: OutputFormat,
-    input_name: &str,
-) -> BlockOutput {
-    let mut block = BlockOutput {
-        bytes: Vec::with_capacity(rows.len() * 128),
-        ..BlockOutput::default()
-    };
-    let mut buffer = ryu::Buffer::new();
-    for (line, text) in rows {
-        let line = *line;
-        let result = parse_row(text.as_deref().map_err(Clone::clone), columns).and_then(|v| {
-            inverse_kinematics(platform, &Pose::from_mm_deg(v))
-                .map(|ik| (v, ik))
-                .map_err(|e| e.to_string())
-        });
-        let out = &mut block.bytes;
-        match (result, format) {
-            (Ok((_, ik)), OutputFormat::Csv) => {
-                for v in ik.joints.to_mm() {
-                    push_float(out, v, &mut buffer);
-                    out.push(b',');
-                }
-                if ik.is_reachable() {
-                    out.extend_from_slice(b"true,\n");
-                } else {
-                    let cell = violations_cell(&ik.violations);
-                    out.extend_from_slice(b"false,");
-                    out.extend_from_slice(cell.as_bytes());
-                    out.push(b'\n');
-                    block.failed += 1;
-                    block
-                        .diagnostics
-                        .push(format!("{input_name} line {line}: unreachable: {cell}"));
-                }
-            }
-            (Ok((pose, ik)), OutputFormat::JsonLines) => {
-                let mut value = ik_json(platform, &pose, &ik);
-                value["line"] = line.into();
-                out.extend_from_slice(value.to_string().as_bytes());
-                out.push(b'\n');
-                if !ik.is_reachable() {
-                    block.failed += 1;
-                    block.diagnostics.push(format!(
-                        "{input_name} line {line}: unreachable: {}",
-                        violations_cell(&ik.violations)
-                    ));
-                }
-            }
-            (Err(message), format) => {
-                match format {
-                    OutputFormat::Csv => {
-                        out.extend_from_slice(b",,,,,,false,");
-                        push_field(out, &format!("error: {message}"));
-                        out.push(b'\n');
-                    }
-                    OutputFormat::JsonLines => {
-                        let value = serde_json::json!({
-                            "line": line, "reachable": false, "error": message,
-                        });
-                        out.extend_from_slice(value.to_string().as_bytes());
-                        out.push(b'\n');
-                    }
-                }
-                block.bad += 1;
-                block
-                    .diagnostics
-                    .push(format!("{input_name} line {line}: {message}"));
-            }
-        }
-    }
-    block
-}
-
-/// Batch inverse kinematics: reads poses (header [`POSE_COLUMNS`], mm and degrees, other
-/// columns ignored) and writes one row per pose (header [`IK_OUTPUT_HEADER`], or JSON lines).
-///
-/// Joint values are written for unreachable poses too, with `reachable` false and the
-/// violated limits in `violations`; a bad row has empty joint values and its error there.
-/// Rows are read in chunks and solved on all cores (rayon); output and diagnostics keep the
-/// input's order.
-///
-/// # Errors
-/// When the header lacks a column, or reading or writing fails.
-pub fn ik_batch(
-    platform: &Platform,
-    input: impl BufRead,
-    input_name: &str,
-    output: impl Write,
-    format: OutputFormat,
-    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
-) -> Result<BatchReport> {
-    let mut reader = LineReader::new(input);
-    let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
-    let mut output = std::io::BufWriter::with_capacity(1 << 16, output);
-    if format == OutputFormat::Csv {
-        writeln!(output, "{}", IK_OUTPUT_HEADER.join(","))?;
-    }
-    let report = run_blocks(
-        &mut reader,
-        input_name,
-        &mut output,
-        |block| ik_block(platform, &columns, block, format, input_name),
-        diagnostics,
-    )?;
-    output.flush()?;
-    Ok(report)
-}
-
-/// Reads the data rows in chunks, solves each chunk's blocks on all cores with `solve`, and
-/// writes the blocks' output and diagnostics in the input's order.
-fn run_blocks(
-    reader: &mut LineReader<impl BufRead>,
-    input_name: &str,
-    output: &mut impl Write,
-    solve: impl Fn(&[RawRow]) -> BlockOutput + Sync,
-    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
-) -> Result<BatchReport> {
-    let mut report = BatchReport::default();
-    let mut rows: Vec<RawRow> = Vec::with_capacity(CHUNK);
-    loop {
-        rows.clear();
-        while rows.len() < CHUNK {
-            match reader
-                .next_line()
-                .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
-            {
-                Some(line) => rows.push((line.number, line.text.map(str::to_owned))),
-                None => break,
-            }
-        }
-        if rows.is_empty() {
-            break;
-        }
-        report.rows += rows.len();
-        let blocks: Vec<BlockOutput> = rows.par_chunks(BLOCK).map(&solve).collect();
-        for block in blocks {
-            output.write_all(&block.bytes)?;
-            for message in &block.diagnostics {
-                diagnostics(format_args!("{message}"));
-            }
-            report.failed += block.failed;
-            report.bad += block.bad;
-        }
-    }
-    Ok(report)
-}
-
 /// Header of a batch `fk --all` output: one row per solution (`line` is the input line,
 /// `mode` counts from 1, nearest the guess first, `count` is how many the row has).
 pub const FK_ALL_OUTPUT_HEADER: [&str; 13] = [
@@ -468,20 +901,22 @@ pub const FK_ALL_OUTPUT_HEADER: [&str; 13] = [
     "violations",
 ];
 
-/// One block of `fk --all` rows.
-fn fk_all_block(
+/// One part of `fk --all` rows.
+#[allow(clippy::too_many_arguments)]
+fn fk_all_part(
     platform: &Platform,
     columns: &Columns,
-    rows: &[RawRow],
+    bytes: &[u8],
+    first_line: u64,
     format: OutputFormat,
     reference: &Pose,
     input_name: &str,
-) -> BlockOutput {
-    let mut block = BlockOutput::default();
+    block: &mut Part,
+) {
     let mut buffer = ryu::Buffer::new();
-    for (line, text) in rows {
-        let line = *line;
-        let parsed = parse_row(text.as_deref().map_err(Clone::clone), columns);
+    for_each_row(bytes, first_line, |line, text| {
+        block.rows += 1;
+        let parsed = text.and_then(|t| parse_fields(t, columns));
         // A row with no solution has failed; a row that cannot be read is bad input.
         let solved = match parsed {
             Err(message) => Err((message, true)),
@@ -495,7 +930,7 @@ fn fk_all_block(
                 (e.to_string(), bad)
             }),
         };
-        let out = &mut block.bytes;
+
         let modes = match solved {
             Ok(modes) => modes,
             Err((message, bad)) => {
@@ -504,35 +939,35 @@ fn fk_all_block(
                 } else {
                     block.failed += 1;
                 }
-                block
-                    .diagnostics
-                    .push(format!("{input_name} line {line}: {message}"));
+                block.problem(|| format!("{input_name} line {line}: {message}"));
                 match format {
                     OutputFormat::Csv => {
-                        out.extend_from_slice(format!("{line},,0,,,,,,,,false,,").as_bytes());
-                        push_field(out, &format!("error: {message}"));
-                        out.push(b'\n');
+                        block
+                            .bytes
+                            .extend_from_slice(format!("{line},,0,,,,,,,,false,,").as_bytes());
+                        push_field(&mut block.bytes, &format!("error: {message}"));
+                        block.bytes.push(b'\n');
                     }
                     OutputFormat::JsonLines => {
                         let value = serde_json::json!({
                             "line": line, "count": 0, "solutions": [], "error": message,
                         });
-                        out.extend_from_slice(value.to_string().as_bytes());
-                        out.push(b'\n');
+                        block.bytes.extend_from_slice(value.to_string().as_bytes());
+                        block.bytes.push(b'\n');
                     }
                 }
-                continue;
+                return;
             }
         };
         match trislide::assembly_modes::odd_count_reason(platform, &modes) {
-            Ok(Some(reason)) => block.diagnostics.push(format!(
-                "{input_name} line {line}: {} solutions, an odd count: {reason}",
-                modes.len()
-            )),
+            Ok(Some(reason)) => block.problem(|| {
+                format!(
+                    "{input_name} line {line}: {} solutions, an odd count: {reason}",
+                    modes.len()
+                )
+            }),
             Ok(None) => {}
-            Err(e) => block
-                .diagnostics
-                .push(format!("{input_name} line {line}: {e}")),
+            Err(e) => block.problem(|| format!("{input_name} line {line}: {e}")),
         }
         match format {
             OutputFormat::Csv => {
@@ -540,43 +975,42 @@ fn fk_all_block(
                     let ik = match inverse_kinematics(platform, &m.pose) {
                         Ok(ik) => ik,
                         Err(e) => {
-                            block
-                                .diagnostics
-                                .push(format!("{input_name} line {line}: {e}"));
+                            block.problem(|| format!("{input_name} line {line}: {e}"));
                             continue;
                         }
                     };
-                    out.extend_from_slice(format!("{line},{},{},", k + 1, modes.len()).as_bytes());
+                    block
+                        .bytes
+                        .extend_from_slice(format!("{line},{},{},", k + 1, modes.len()).as_bytes());
                     for v in m.pose.to_mm_deg() {
-                        push_float(out, v, &mut buffer);
-                        out.push(b',');
+                        push_float(&mut block.bytes, v, &mut buffer);
+                        block.bytes.push(b',');
                     }
-                    push_float(out, m.residual * 1000.0, &mut buffer);
-                    out.extend_from_slice(if ik.is_reachable() {
+                    push_float(&mut block.bytes, m.residual * 1000.0, &mut buffer);
+                    block.bytes.extend_from_slice(if ik.is_reachable() {
                         b",true,"
                     } else {
                         b",false,"
                     });
-                    out.extend_from_slice(format!("{},", m.det_sign).as_bytes());
-                    push_field(out, &violations_cell(&ik.violations));
-                    out.push(b'\n');
+                    block
+                        .bytes
+                        .extend_from_slice(format!("{},", m.det_sign).as_bytes());
+                    push_field(&mut block.bytes, &violations_cell(&ik.violations));
+                    block.bytes.push(b'\n');
                 }
             }
             OutputFormat::JsonLines => {
                 match crate::shared::report::assembly_modes_json(platform, &modes) {
                     Ok(mut value) => {
                         value["line"] = line.into();
-                        out.extend_from_slice(value.to_string().as_bytes());
-                        out.push(b'\n');
+                        block.bytes.extend_from_slice(value.to_string().as_bytes());
+                        block.bytes.push(b'\n');
                     }
-                    Err(e) => block
-                        .diagnostics
-                        .push(format!("{input_name} line {line}: {e}")),
+                    Err(e) => block.problem(|| format!("{input_name} line {line}: {e}")),
                 }
             }
         }
-    }
-    block
+    });
 }
 
 /// Batch `fk --all`: reads joint vectors (header `d1_mm..l3_mm`) and writes every assembly
@@ -594,7 +1028,7 @@ pub fn fk_all_batch(
     output: impl Write,
     format: OutputFormat,
     reference: &Pose,
-    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
+    diagnostics: &mut Diagnostics,
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
@@ -602,63 +1036,67 @@ pub fn fk_all_batch(
     if format == OutputFormat::Csv {
         writeln!(output, "{}", FK_ALL_OUTPUT_HEADER.join(","))?;
     }
-    let report = run_blocks(
-        &mut reader,
+    let report = run_parallel(
+        SIZES,
+        reader,
         input_name,
         &mut output,
-        |block| fk_all_block(platform, &columns, block, format, reference, input_name),
         diagnostics,
+        |bytes, first, part| {
+            fk_all_part(
+                platform, &columns, bytes, first, format, reference, input_name, part,
+            );
+        },
     )?;
     output.flush()?;
     Ok(report)
 }
 
 /// Reads poses as [`ik_batch`] does and writes them back, parsed and re-formatted, under the
-/// header [`POSE_COLUMNS`] (bad rows are dropped and reported), on one thread. This is a
-/// batch's own I/O, parsing and number formatting without the kinematics: the baseline of
-/// the batch benchmark, and a way to check and normalise a pose file.
+/// header [`POSE_COLUMNS`] (bad rows are dropped and reported), on all cores as
+/// [`ik_batch`] does. This is a batch's own I/O, parsing and number formatting without the
+/// kinematics: the baseline of the batch benchmark, and a way to check and normalise a pose
+/// file.
 ///
 /// # Errors
 /// When the header lacks a column, or reading or writing fails.
 pub fn echo_poses(
     input: impl BufRead,
     input_name: &str,
-    output: impl Write,
-    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
+    mut output: impl Write,
+    diagnostics: &mut Diagnostics,
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
-    let mut output = std::io::BufWriter::with_capacity(1 << 16, output);
     writeln!(output, "{}", POSE_COLUMNS.join(","))?;
-    let mut report = BatchReport::default();
-    let mut buffer = ryu::Buffer::new();
-    let mut bytes = Vec::with_capacity(256);
-    while let Some(record) = reader
-        .next_line()
-        .with_context(|| format!("{input_name}: read error {}", reader_line(&report)))?
-    {
-        report.rows += 1;
-        match parse_row(record.text, &columns) {
-            Ok(values) => {
-                bytes.clear();
-                for (k, v) in values.iter().enumerate() {
-                    if k > 0 {
-                        bytes.push(b',');
+    let report = run_parallel(
+        SIZES,
+        reader,
+        input_name,
+        &mut output,
+        diagnostics,
+        |bytes, first, part| {
+            let mut buffer = ryu::Buffer::new();
+            for_each_row(bytes, first, |line, text| {
+                part.rows += 1;
+                match text.and_then(|t| parse_fields(t, &columns)) {
+                    Ok(values) => {
+                        for (k, v) in values.iter().enumerate() {
+                            if k > 0 {
+                                part.bytes.push(b',');
+                            }
+                            push_float(&mut part.bytes, *v, &mut buffer);
+                        }
+                        part.bytes.push(b'\n');
                     }
-                    push_float(&mut bytes, *v, &mut buffer);
+                    Err(message) => {
+                        part.bad += 1;
+                        part.problem(|| format!("{input_name} line {line}: {message}"));
+                    }
                 }
-                bytes.push(b'\n');
-                output.write_all(&bytes)?;
-            }
-            Err(message) => {
-                report.bad += 1;
-                diagnostics(format_args!(
-                    "{input_name} line {}: {message}",
-                    record.number
-                ));
-            }
-        }
-    }
+            });
+        },
+    )?;
     output.flush()?;
     Ok(report)
 }
@@ -697,7 +1135,7 @@ pub fn fk_batch(
     output: impl Write,
     format: OutputFormat,
     settings: &FkSettings,
-    diagnostics: &mut dyn FnMut(std::fmt::Arguments<'_>),
+    diagnostics: &mut Diagnostics,
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
@@ -711,6 +1149,7 @@ pub fn fk_batch(
             ..TrackOptions::default()
         },
     );
+    let mut limits = LimitCounts::default();
     // The previous row's joints, when it was solved.
     let mut previous: Option<JointVector> = None;
     while let Some(record) = reader
@@ -723,7 +1162,7 @@ pub fn fk_batch(
             Ok(v) => JointVector::from_mm(v),
             Err(message) => {
                 report.bad += 1;
-                diagnostics(format_args!("{input_name} line {line}: {message}"));
+                diagnostics.report(format_args!("{input_name} line {line}: {message}"));
                 sink.write_failure(line, &message, None)?;
                 previous = None;
                 continue;
@@ -747,12 +1186,15 @@ pub fn fk_batch(
                 previous = Some(joints);
                 let fk = tracked.fk;
                 for warning in &tracked.warnings {
-                    diagnostics(format_args!("{input_name} line {line}: warning: {warning}"));
+                    diagnostics
+                        .report(format_args!("{input_name} line {line}: warning: {warning}"));
                 }
+                report.warnings += usize::from(!tracked.warnings.is_empty());
                 let cell = violations_cell(&ik.violations);
                 if !ik.is_reachable() {
                     report.failed += 1;
-                    diagnostics(format_args!(
+                    limits.add(&ik.violations);
+                    diagnostics.report(format_args!(
                         "{input_name} line {line}: joints outside their limits: {cell}"
                     ));
                 }
@@ -780,7 +1222,7 @@ pub fn fk_batch(
             Err(error) => {
                 previous = None;
                 let message = error.to_string();
-                diagnostics(format_args!("{input_name} line {line}: {message}"));
+                diagnostics.report(format_args!("{input_name} line {line}: {message}"));
                 match &error {
                     Error::InvalidInput { .. } => report.bad += 1,
                     _ => report.failed += 1,
@@ -797,6 +1239,7 @@ pub fn fk_batch(
         }
     }
     sink.finish()?;
+    report.limits = limits.into_codes();
     Ok(report)
 }
 
@@ -919,5 +1362,114 @@ mod tests {
         assert_eq!(r.exit_status(), 1);
         r.bad = 1;
         assert_eq!(r.exit_status(), 2);
+    }
+
+    /// The rows of a batch, cut anywhere: chunks and parts of a few bytes (so lines straddle
+    /// every boundary, and some lines are longer than a chunk) give the same output, the same
+    /// messages with the same line numbers, and the same counts as one big chunk; blank lines,
+    /// comments, CRLF line ends, a bad row and a last line without a line end included.
+    #[test]
+    fn cutting_the_input_anywhere_changes_nothing() {
+        let mut text =
+            String::from("\u{feff}# poses\r\nx_mm, y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,note\r\n");
+        for k in 0..300u32 {
+            let v = f64::from(k);
+            match k % 37 {
+                5 => text.push('\n'),
+                6 => text.push_str("# a comment\n"),
+                7 => text.push_str("1,2,x,4,5,6\n"),
+                8 => text.push_str("\"1\",2,3,4,5,6,\"a, quoted note\"\r\n"),
+                _ => text.push_str(&format!(
+                    "{},{},{},{},{},{}, note {}\n",
+                    (v * 7.3) % 200.0 - 100.0,
+                    (v * 3.1) % 180.0 - 90.0,
+                    (v * 1.7) % 120.0 - 60.0,
+                    (v * 0.9) % 20.0 - 10.0,
+                    (v * 1.3) % 20.0 - 10.0,
+                    (v * 2.9) % 40.0 - 20.0,
+                    "x".repeat(k as usize % 50)
+                )),
+            }
+        }
+        text.push_str("0,0,0,0,0,0");
+        let machine = Platform::paper_optimum();
+        let run = |sizes: Sizes, format: OutputFormat| {
+            let mut out = Vec::new();
+            let mut messages = Vec::new();
+            let report = {
+                let mut diagnostics =
+                    Diagnostics::new(usize::MAX, |m| messages.push(m.to_string()));
+                ik_batch_sized(
+                    sizes,
+                    &machine,
+                    text.as_bytes(),
+                    "t",
+                    &mut out,
+                    format,
+                    &mut diagnostics,
+                )
+                .unwrap()
+            };
+            (out, messages, report)
+        };
+        for format in [OutputFormat::Csv, OutputFormat::JsonLines] {
+            let whole = run(SIZES, format);
+            let skipped = (0..300).filter(|k| matches!(k % 37, 5 | 6)).count();
+            assert_eq!(
+                whole.2.rows,
+                300 - skipped + 1,
+                "blank and comment lines are not rows"
+            );
+            assert!(whole.2.bad >= 8 && whole.2.failed > 0, "{:?}", whole.2);
+            assert!(
+                whole
+                    .1
+                    .iter()
+                    .any(|m| m.starts_with("t line 10: z_mm: 'x' is not a number")),
+                "{:?}",
+                &whole.1[..3]
+            );
+            for (chunk, part) in [(7, 3), (64, 16), (100, 1), (1000, 250)] {
+                let cut = run(Sizes { chunk, part }, format);
+                assert_eq!(cut.0, whole.0, "output, chunk {chunk} part {part}");
+                assert_eq!(cut.1, whole.1, "messages, chunk {chunk} part {part}");
+                assert_eq!(cut.2, whole.2, "counts, chunk {chunk} part {part}");
+            }
+        }
+    }
+
+    /// The first problem rows are shown, the rest counted; none is lost from the counts.
+    #[test]
+    fn problem_rows_beyond_the_limit_are_counted() {
+        let mut text = String::from("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n");
+        for _ in 0..50 {
+            text.push_str("500,0,0,0,0,0\n");
+        }
+        let mut shown = Vec::new();
+        let mut diagnostics = Diagnostics::new(20, |m| shown.push(m.to_string()));
+        let report = ik_batch(
+            &Platform::paper_optimum(),
+            text.as_bytes(),
+            "t",
+            std::io::sink(),
+            OutputFormat::Csv,
+            &mut diagnostics,
+        )
+        .unwrap();
+        assert_eq!((report.rows, report.failed), (50, 50));
+        assert_eq!(diagnostics.hidden(), 30);
+        assert_eq!(report.limits.iter().map(|(_, n)| n).max(), Some(&50));
+        drop(diagnostics);
+        assert_eq!(shown.len(), 20);
+        assert!(
+            shown[0].starts_with("t line 2: unreachable"),
+            "{}",
+            shown[0]
+        );
+        assert!(
+            shown[19].starts_with("t line 21: unreachable"),
+            "{}",
+            shown[19]
+        );
     }
 }

@@ -4,7 +4,7 @@
 //! imports another; each imports from here.
 
 use std::fs::File;
-use std::io::{self, BufRead, BufReader, Write};
+use std::io::{self, BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
@@ -12,6 +12,7 @@ use anyhow::{Context, Result};
 use crate::shared::batch::OutputFormat;
 
 pub mod batch;
+pub mod diagnostics;
 pub mod machine;
 pub mod motion;
 pub mod packets;
@@ -47,14 +48,6 @@ pub fn format_of(json: bool) -> OutputFormat {
         OutputFormat::JsonLines
     } else {
         OutputFormat::Csv
-    }
-}
-
-/// Writes each diagnostic line to stderr, buffered (a batch may report a million rows).
-pub fn stderr_diagnostics() -> impl FnMut(std::fmt::Arguments<'_>) {
-    let mut stderr = io::BufWriter::new(io::stderr());
-    move |line| {
-        let _ = writeln!(stderr, "trislide: {line}");
     }
 }
 

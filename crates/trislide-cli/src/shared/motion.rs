@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::shared::diagnostics::Diagnostics;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use trislide::Pose;
@@ -38,6 +39,11 @@ pub struct MotionArgs {
     /// Sampling rate, Hz (default 1000, or the motion file's `rate_hz`).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
+
+    /// Print every skipped trajectory row on standard error (default: the first 20, then a
+    /// count).
+    #[arg(long, short = 'v')]
+    pub verbose: bool,
 }
 
 fn number(text: &str, what: &str) -> Result<f64> {
@@ -140,7 +146,7 @@ const ACCELERATION_COLUMNS: [&str; 6] = [
 /// three good rows remain.
 pub fn read_trajectory(
     path: &Path,
-    diagnostics: &mut dyn FnMut(String),
+    diagnostics: &mut Diagnostics,
 ) -> Result<(Vec<PoseSample>, usize)> {
     let origin = path.display().to_string();
     let mut reader = crate::shared::batch::csv_reader()
@@ -183,7 +189,7 @@ pub fn read_trajectory(
             Ok(r) => r,
             Err(e) => {
                 bad += 1;
-                diagnostics(format!("{origin}: {e}"));
+                diagnostics.report(format_args!("{origin}: {e}"));
                 continue;
             }
         };
@@ -230,7 +236,7 @@ pub fn read_trajectory(
                     && (s.t.is_nan() || s.t <= last)
                 {
                     bad += 1;
-                    diagnostics(format!(
+                    diagnostics.report(format_args!(
                         "{origin} line {line}: t_s {} does not increase from {last}; row skipped",
                         s.t
                     ));
@@ -240,7 +246,7 @@ pub fn read_trajectory(
             }
             Err(message) => {
                 bad += 1;
-                diagnostics(format!("{origin} line {line}: {message}; row skipped"));
+                diagnostics.report(format_args!("{origin} line {line}: {message}; row skipped"));
             }
         }
     }
@@ -255,7 +261,7 @@ pub fn read_trajectory(
 /// For bad terms or files, or when no motion is given.
 pub fn motion_samples(
     args: &MotionArgs,
-    diagnostics: &mut dyn FnMut(String),
+    diagnostics: &mut Diagnostics,
 ) -> Result<(Vec<PoseSample>, Option<Motion>, usize)> {
     if let Some(path) = &args.trajectory {
         let (samples, bad) = read_trajectory(path, diagnostics)?;

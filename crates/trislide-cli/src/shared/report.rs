@@ -50,17 +50,201 @@ pub fn violation_json(v: &Violation) -> Value {
 /// `d2_max=3.25mm;cone1=1.2deg`, the excess rounded to 1e-6), empty when there are none.
 #[must_use]
 pub fn violations_cell(violations: &[Violation]) -> String {
-    let mut cell = String::new();
+    let mut cell = Vec::new();
+    write_violations_cell(&mut cell, violations);
+    String::from_utf8_lossy(&cell).into_owned()
+}
+
+/// Appends [`violations_cell`] to `out`.
+pub fn write_violations_cell(out: &mut Vec<u8>, violations: &[Violation]) {
+    use std::io::Write as _;
     for (k, v) in violations.iter().enumerate() {
         let (_, _, excess, unit) = v.in_display_units();
         if k > 0 {
-            cell.push(';');
+            out.push(b';');
         }
         // Rounded to 1e-6 and written in shortest form: cheap, and exact enough to read.
         let excess = (excess * 1e6).round() / 1e6;
-        let _ = write!(cell, "{}={excess}{unit}", v.code());
+        let _ = write!(out, "{}={excess}{unit}", v.code());
     }
-    cell
+}
+
+/// Appends a number as `serde_json` writes it (shortest round trip by zmij; `null` when not
+/// finite).
+#[inline(always)]
+fn json_number(out: &mut Vec<u8>, digits: &mut zmij::Buffer, v: f64) {
+    if v.is_finite() {
+        out.extend_from_slice(digits.format_finite(v).as_bytes());
+    } else {
+        out.extend_from_slice(b"null");
+    }
+}
+
+/// Appends an unsigned integer in decimal.
+fn json_integer(out: &mut Vec<u8>, v: u64) {
+    let mut digits = [0u8; 20];
+    let mut n = v;
+    let mut i = digits.len();
+    loop {
+        i -= 1;
+        digits[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&digits[i..]);
+}
+
+/// Appends `[a,b,c]`.
+#[inline(always)]
+fn json_triple(out: &mut Vec<u8>, digits: &mut zmij::Buffer, v: [f64; 3]) {
+    out.push(b'[');
+    json_number(out, digits, v[0]);
+    out.push(b',');
+    json_number(out, digits, v[1]);
+    out.push(b',');
+    json_number(out, digits, v[2]);
+    out.push(b']');
+}
+
+/// Appends `text` as a JSON string, escaped as `serde_json` escapes it.
+fn write_json_string(out: &mut Vec<u8>, text: &str) {
+    out.push(b'"');
+    for &b in text.as_bytes() {
+        match b {
+            b'"' => out.extend_from_slice(b"\\\""),
+            b'\\' => out.extend_from_slice(b"\\\\"),
+            b'\n' => out.extend_from_slice(b"\\n"),
+            b'\r' => out.extend_from_slice(b"\\r"),
+            b'\t' => out.extend_from_slice(b"\\t"),
+            0x08 => out.extend_from_slice(b"\\b"),
+            0x0c => out.extend_from_slice(b"\\f"),
+            0..0x20 => {
+                const HEX: &[u8; 16] = b"0123456789abcdef";
+                out.extend_from_slice(b"\\u00");
+                out.push(HEX[usize::from(b >> 4)]);
+                out.push(HEX[usize::from(b & 15)]);
+            }
+            _ => out.push(b),
+        }
+    }
+    out.push(b'"');
+}
+
+/// Appends the six joint values as `"d1_mm":..,..,"l3_mm":..` (no braces).
+#[inline(always)]
+fn json_joints(out: &mut Vec<u8>, digits: &mut zmij::Buffer, q: &[f64; 6]) {
+    out.extend_from_slice(b"\"d1_mm\":");
+    json_number(out, digits, q[0]);
+    out.extend_from_slice(b",\"d2_mm\":");
+    json_number(out, digits, q[1]);
+    out.extend_from_slice(b",\"d3_mm\":");
+    json_number(out, digits, q[2]);
+    out.extend_from_slice(b",\"l1_mm\":");
+    json_number(out, digits, q[3]);
+    out.extend_from_slice(b",\"l2_mm\":");
+    json_number(out, digits, q[4]);
+    out.extend_from_slice(b",\"l3_mm\":");
+    json_number(out, digits, q[5]);
+}
+
+/// Appends [`ik_json`] (compact, with `"line"` last when given) to `out`: the same text as
+/// `serde_json` writes, built without a `Value` (keys as literals, numbers by zmij as
+/// `serde_json` formats them). `machine_json` is the machine's name as a JSON string (quoted
+/// and escaped).
+pub fn write_ik_json(
+    out: &mut Vec<u8>,
+    machine_json: &str,
+    pose_mm_deg: &[f64; 6],
+    ik: &InverseKinematics,
+    line: Option<u64>,
+    digits: &mut zmij::Buffer,
+) {
+    let q = ik.joints.to_mm();
+    out.push(b'{');
+    json_joints(out, digits, &q);
+    out.extend_from_slice(if ik.is_reachable() {
+        b",\"reachable\":true,\"violations\":["
+    } else {
+        b",\"reachable\":false,\"violations\":["
+    });
+    for (k, v) in ik.violations.iter().enumerate() {
+        let (value, bound, excess, unit) = v.in_display_units();
+        if k > 0 {
+            out.push(b',');
+        }
+        out.extend_from_slice(b"{\"limit\":");
+        write_json_string(out, &v.code());
+        out.extend_from_slice(b",\"leg\":");
+        json_integer(out, v.leg as u64);
+        out.extend_from_slice(b",\"other_leg\":");
+        match v.other_leg {
+            Some(o) => json_integer(out, o as u64),
+            None => out.extend_from_slice(b"null"),
+        }
+        out.extend_from_slice(b",\"value\":");
+        json_number(out, digits, value);
+        out.extend_from_slice(b",\"bound\":");
+        json_number(out, digits, bound);
+        out.extend_from_slice(b",\"excess\":");
+        json_number(out, digits, excess);
+        out.extend_from_slice(b",\"unit\":");
+        write_json_string(out, unit);
+        out.extend_from_slice(b",\"message\":");
+        write_json_string(out, &v.to_string());
+        out.push(b'}');
+    }
+    out.extend_from_slice(b"],\"machine\":");
+    out.extend_from_slice(machine_json.as_bytes());
+    let p = pose_mm_deg;
+    out.extend_from_slice(b",\"pose\":{\"x_mm\":");
+    json_number(out, digits, p[0]);
+    out.extend_from_slice(b",\"y_mm\":");
+    json_number(out, digits, p[1]);
+    out.extend_from_slice(b",\"z_mm\":");
+    json_number(out, digits, p[2]);
+    out.extend_from_slice(b",\"roll_deg\":");
+    json_number(out, digits, p[3]);
+    out.extend_from_slice(b",\"pitch_deg\":");
+    json_number(out, digits, p[4]);
+    out.extend_from_slice(b",\"yaw_deg\":");
+    json_number(out, digits, p[5]);
+    out.extend_from_slice(b"},\"joints\":{");
+    json_joints(out, digits, &q);
+    out.extend_from_slice(b"},\"legs\":[");
+    for (i, leg) in ik.legs.iter().enumerate() {
+        out.extend_from_slice(match i {
+            0 => b"{\"leg\":1,\"d_mm\":",
+            1 => b",{\"leg\":2,\"d_mm\":",
+            _ => b",{\"leg\":3,\"d_mm\":",
+        });
+        json_number(out, digits, leg.slide * 1000.0);
+        out.extend_from_slice(b",\"l_mm\":");
+        json_number(out, digits, leg.length * 1000.0);
+        out.extend_from_slice(b",\"slide_margin_mm\":");
+        json_number(out, digits, ik.slide_margin[i] * 1000.0);
+        out.extend_from_slice(b",\"leg_margin_mm\":");
+        json_number(out, digits, ik.leg_margin[i] * 1000.0);
+        out.extend_from_slice(b",\"tilt_deg\":");
+        json_number(out, digits, leg.tilt().to_degrees());
+        out.extend_from_slice(b",\"cone_deg\":");
+        json_number(out, digits, leg.cone_angle().to_degrees());
+        out.extend_from_slice(b",\"axis\":");
+        json_triple(out, digits, [leg.axis.x, leg.axis.y, leg.axis.z]);
+        out.extend_from_slice(b",\"joint_mm\":");
+        let mm = |v: &trislide::math::Vector3| [v.x * 1000.0, v.y * 1000.0, v.z * 1000.0];
+        json_triple(out, digits, mm(&leg.joint));
+        out.extend_from_slice(b",\"carriage_mm\":");
+        json_triple(out, digits, mm(&leg.carriage));
+        out.push(b'}');
+    }
+    out.push(b']');
+    if let Some(line) = line {
+        out.extend_from_slice(b",\"line\":");
+        json_integer(out, line);
+    }
+    out.push(b'}');
 }
 
 /// The full JSON of an inverse-kinematics answer: first the columns of a batch CSV row
@@ -238,4 +422,55 @@ pub fn reachability_text(violations: &[Violation]) -> String {
         let _ = writeln!(out, "  - {v}");
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trislide::{ExplicitGeometry, Limits, inverse_kinematics};
+
+    /// The batch's hand-written JSON line is byte for byte what `serde_json` writes for
+    /// [`ik_json`] with the line number added: over reachable and unreachable poses, every
+    /// kind of violation (optional limits on), and a machine name that needs escaping.
+    #[test]
+    fn the_written_json_is_serde_jsons() {
+        let e = *trislide::Platform::paper_optimum().explicit_geometry();
+        let limits = Limits {
+            spherical_joint_cone: Some(20f64.to_radians()),
+            leg_tilt_range: Some([-25f64.to_radians(), 20f64.to_radians()]),
+            leg_clearance: Some(0.05),
+        };
+        let name = "rig \"A\\B\"\n\t\u{1}é";
+        let platform =
+            trislide::Platform::from_explicit(name, ExplicitGeometry { ..e }, limits).unwrap();
+        let machine_json = serde_json::Value::from(platform.name()).to_string();
+        let mut digits = zmij::Buffer::new();
+        let mut seen_unreachable = 0;
+        for k in 0..400u32 {
+            let t = f64::from(k);
+            let pose = [
+                (t * 7.3) % 300.0 - 150.0,
+                (t * 3.1) % 260.0 - 130.0,
+                (t * 1.7) % 200.0 - 100.0,
+                (t * 0.9) % 50.0 - 25.0,
+                (t * 1.3) % 50.0 - 25.0,
+                (t * 2.9) % 80.0 - 40.0 + 1e-13 * t,
+            ];
+            let ik = inverse_kinematics(&platform, &Pose::from_mm_deg(pose)).unwrap();
+            seen_unreachable += usize::from(!ik.is_reachable());
+            let mut expected = ik_json(&platform, &pose, &ik);
+            expected["line"] = (u64::from(k) * 1_000_003).into();
+            let mut written = Vec::new();
+            write_ik_json(
+                &mut written,
+                &machine_json,
+                &pose,
+                &ik,
+                Some(u64::from(k) * 1_000_003),
+                &mut digits,
+            );
+            assert_eq!(String::from_utf8(written).unwrap(), expected.to_string());
+        }
+        assert!(seen_unreachable > 100 && seen_unreachable < 400);
+    }
 }

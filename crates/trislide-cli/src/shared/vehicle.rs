@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::shared::diagnostics::Diagnostics;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use trislide::Machine;
@@ -91,7 +92,7 @@ pub fn scenario(name: &str) -> Result<Vec<VehicleSample>> {
 /// When the file cannot be read, a column is missing, or no good row remains.
 pub fn read_vehicle(
     path: &Path,
-    diagnostics: &mut dyn FnMut(String),
+    diagnostics: &mut Diagnostics,
 ) -> Result<(Vec<VehicleSample>, usize)> {
     let origin = path.display().to_string();
     let mut reader = crate::shared::batch::csv_reader()
@@ -108,7 +109,7 @@ pub fn read_vehicle(
     for record in reader.records() {
         let Ok(record) = record else {
             bad += 1;
-            diagnostics(format!("{origin}: an unreadable row"));
+            diagnostics.report(format_args!("{origin}: an unreadable row"));
             continue;
         };
         let line = record.position().map_or(0, |p| p.line());
@@ -133,7 +134,7 @@ pub fn read_vehicle(
         match error {
             Some(e) => {
                 bad += 1;
-                diagnostics(format!("{origin} line {line}: {e}; row skipped"));
+                diagnostics.report(format_args!("{origin} line {line}: {e}; row skipped"));
             }
             None => out.push((v[0], [v[1], v[2], v[3]], [v[4], v[5], v[6]])),
         }
