@@ -182,16 +182,35 @@ impl Violation {
     /// `clearance12`, ...
     #[must_use]
     pub fn code(&self) -> String {
-        let i = self.leg;
+        let (prefix, suffix) = self.code_affixes();
+        match self.code_other_leg() {
+            Some(other) => format!("{prefix}{}{other}{suffix}", self.leg),
+            None => format!("{prefix}{}{suffix}", self.leg),
+        }
+    }
+
+    /// The second leg number in [`Violation::code`]: the other leg of a clearance (0 if
+    /// unknown), `None` for every other limit.
+    #[must_use]
+    pub fn code_other_leg(&self) -> Option<usize> {
+        (self.limit == LimitKind::Clearance).then(|| self.other_leg.unwrap_or(0))
+    }
+
+    /// The pieces of [`Violation::code`] around the leg numbers: a prefix (`d`, `l`, `cone`,
+    /// `tilt`, `clearance`) and a suffix (`_min`, `_max` or nothing). The code is the prefix,
+    /// the leg, [`Violation::code_other_leg`] if any, and the suffix: for writing it without
+    /// allocating.
+    #[must_use]
+    pub fn code_affixes(&self) -> (&'static str, &'static str) {
         match self.limit {
-            LimitKind::SlideMin => format!("d{i}_min"),
-            LimitKind::SlideMax => format!("d{i}_max"),
-            LimitKind::LegMin => format!("l{i}_min"),
-            LimitKind::LegMax => format!("l{i}_max"),
-            LimitKind::SphericalCone => format!("cone{i}"),
-            LimitKind::TiltMin => format!("tilt{i}_min"),
-            LimitKind::TiltMax => format!("tilt{i}_max"),
-            LimitKind::Clearance => format!("clearance{i}{}", self.other_leg.unwrap_or(0)),
+            LimitKind::SlideMin => ("d", "_min"),
+            LimitKind::SlideMax => ("d", "_max"),
+            LimitKind::LegMin => ("l", "_min"),
+            LimitKind::LegMax => ("l", "_max"),
+            LimitKind::SphericalCone => ("cone", ""),
+            LimitKind::TiltMin => ("tilt", "_min"),
+            LimitKind::TiltMax => ("tilt", "_max"),
+            LimitKind::Clearance => ("clearance", ""),
         }
     }
 

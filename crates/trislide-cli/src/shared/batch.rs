@@ -543,9 +543,22 @@ fn run_parallel<R: BufRead>(
     Ok(report)
 }
 
-/// Appends `v` in shortest round-trip form (`135.0`, `570.087712549569`).
-fn push_float(out: &mut Vec<u8>, v: f64, buffer: &mut ryu::Buffer) {
-    out.extend_from_slice(buffer.format(v).as_bytes());
+/// The number formatters of a batch row: ryu's form is the output's; zmij writes the same
+/// text twice as fast below 1e16 (above, it writes `1e+16` where ryu writes `1e16`).
+#[derive(Default)]
+pub(crate) struct Digits {
+    ryu: ryu::Buffer,
+    zmij: zmij::Buffer,
+}
+
+/// Appends `v` in ryu's shortest round-trip form (`135.0`, `570.087712549569`).
+fn push_float(out: &mut Vec<u8>, v: f64, digits: &mut Digits) {
+    let text = if v.abs() < 1e16 {
+        digits.zmij.format(v)
+    } else {
+        digits.ryu.format(v)
+    };
+    out.extend_from_slice(text.as_bytes());
 }
 
 /// Appends a CSV field, quoted when it holds a comma, quote or line break.
@@ -579,7 +592,7 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
         input_name,
     } = job;
     let (platform, format, input_name) = (*platform, *format, *input_name);
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = Digits::default();
     let mut digits = zmij::Buffer::new();
     for_each_row(bytes, first_line, |line, text| {
         part.rows += 1;
@@ -913,7 +926,7 @@ fn fk_all_part(
     input_name: &str,
     block: &mut Part,
 ) {
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = Digits::default();
     for_each_row(bytes, first_line, |line, text| {
         block.rows += 1;
         let parsed = text.and_then(|t| parse_fields(t, columns));
@@ -1076,7 +1089,7 @@ pub fn echo_poses(
         &mut output,
         diagnostics,
         |bytes, first, part| {
-            let mut buffer = ryu::Buffer::new();
+            let mut buffer = Digits::default();
             for_each_row(bytes, first, |line, text| {
                 part.rows += 1;
                 match text.and_then(|t| parse_fields(t, &columns)) {
@@ -1435,6 +1448,47 @@ mod tests {
                 assert_eq!(cut.1, whole.1, "messages, chunk {chunk} part {part}");
                 assert_eq!(cut.2, whole.2, "counts, chunk {chunk} part {part}");
             }
+        }
+    }
+
+    /// The batch's fast number formatting is ryu's, for numbers of every size, sign and
+    /// length (and for what is not finite).
+    #[test]
+    fn numbers_are_written_in_ryus_form() {
+        let mut digits = Digits::default();
+        let mut ryu = ryu::Buffer::new();
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1.0,
+            1e16,
+            -1e16,
+            9.999_999_999_999_998e15,
+            5e-324,
+        ];
+        values.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            270.0,
+            1e-5,
+        ]);
+        for k in 0..300_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            values.push(if k % 2 == 0 {
+                f64::from_bits(state)
+            } else {
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi((k % 30) - 10)
+            });
+        }
+        for v in values {
+            let mut out = Vec::new();
+            push_float(&mut out, v, &mut digits);
+            assert_eq!(String::from_utf8(out).unwrap(), ryu.format(v), "{v:e}");
         }
     }
 

@@ -55,18 +55,60 @@ pub fn violations_cell(violations: &[Violation]) -> String {
     String::from_utf8_lossy(&cell).into_owned()
 }
 
-/// Appends [`violations_cell`] to `out`.
+/// Appends [`violations_cell`] to `out`, without the formatting machinery: the code from its
+/// pieces, the excess as `Display` writes it.
 pub fn write_violations_cell(out: &mut Vec<u8>, violations: &[Violation]) {
-    use std::io::Write as _;
+    let mut digits = ryu::Buffer::new();
     for (k, v) in violations.iter().enumerate() {
         let (_, _, excess, unit) = v.in_display_units();
         if k > 0 {
             out.push(b';');
         }
+        write_code(out, v);
+        out.push(b'=');
         // Rounded to 1e-6 and written in shortest form: cheap, and exact enough to read.
-        let excess = (excess * 1e6).round() / 1e6;
-        let _ = write!(out, "{}={excess}{unit}", v.code());
+        push_display(out, (excess * 1e6).round() / 1e6, &mut digits);
+        out.extend_from_slice(unit.as_bytes());
     }
+}
+
+/// Appends [`Violation::code`].
+fn write_code(out: &mut Vec<u8>, v: &Violation) {
+    let (prefix, suffix) = v.code_affixes();
+    out.extend_from_slice(prefix.as_bytes());
+    json_integer(out, v.leg as u64);
+    if let Some(other) = v.code_other_leg() {
+        json_integer(out, other as u64);
+    }
+    out.extend_from_slice(suffix.as_bytes());
+}
+
+/// Appends `v` as `format!("{v}")` writes it: the shortest round-trip digits in decimal
+/// notation, no `.0` on a whole number. By ryu where its answer is the same: between 1e-5
+/// and 1e16 (where ryu writes decimal notation too) and with at most 15 significant digits
+/// (so the shortest decimal is unique: two 15-digit decimals are farther apart than a
+/// double's rounding interval, and no tie-break can differ); elsewhere by the formatter.
+fn push_display(out: &mut Vec<u8>, v: f64, digits: &mut ryu::Buffer) {
+    if (1e-5..1e16).contains(&v.abs()) {
+        let text = digits.format_finite(v);
+        let text = text.strip_suffix(".0").unwrap_or(text);
+        // The significant digits: from the first non-zero digit to the last.
+        let (mut first, mut last) = (None, 0);
+        for (k, d) in text.bytes().filter(u8::is_ascii_digit).enumerate() {
+            if d != b'0' {
+                first.get_or_insert(k);
+                last = k;
+            }
+        }
+        if let Some(first) = first
+            && last - first < 15
+        {
+            out.extend_from_slice(text.as_bytes());
+            return;
+        }
+    }
+    use std::io::Write as _;
+    let _ = write!(out, "{v}");
 }
 
 /// Appends a number as `serde_json` writes it (shortest round trip by zmij; `null` when not
@@ -132,21 +174,53 @@ fn write_json_string(out: &mut Vec<u8>, text: &str) {
     out.push(b'"');
 }
 
+/// Numbers formatted once and written several times.
+struct Formatted {
+    text: [[u8; 32]; 6],
+    len: [usize; 6],
+}
+
+impl Formatted {
+    fn new(values: &[f64; 6], digits: &mut zmij::Buffer) -> Self {
+        let mut f = Self {
+            text: [[0; 32]; 6],
+            len: [0; 6],
+        };
+        for (k, &v) in values.iter().enumerate() {
+            let mut bytes = Vec::with_capacity(0);
+            let text: &[u8] = if v.is_finite() {
+                digits.format_finite(v).as_bytes()
+            } else {
+                bytes.extend_from_slice(b"null");
+                &bytes
+            };
+            f.text[k][..text.len()].copy_from_slice(text);
+            f.len[k] = text.len();
+        }
+        f
+    }
+
+    #[inline(always)]
+    fn push(&self, out: &mut Vec<u8>, k: usize) {
+        out.extend_from_slice(&self.text[k][..self.len[k]]);
+    }
+}
+
 /// Appends the six joint values as `"d1_mm":..,..,"l3_mm":..` (no braces).
 #[inline(always)]
-fn json_joints(out: &mut Vec<u8>, digits: &mut zmij::Buffer, q: &[f64; 6]) {
+fn json_joints(out: &mut Vec<u8>, q: &Formatted) {
     out.extend_from_slice(b"\"d1_mm\":");
-    json_number(out, digits, q[0]);
+    q.push(out, 0);
     out.extend_from_slice(b",\"d2_mm\":");
-    json_number(out, digits, q[1]);
+    q.push(out, 1);
     out.extend_from_slice(b",\"d3_mm\":");
-    json_number(out, digits, q[2]);
+    q.push(out, 2);
     out.extend_from_slice(b",\"l1_mm\":");
-    json_number(out, digits, q[3]);
+    q.push(out, 3);
     out.extend_from_slice(b",\"l2_mm\":");
-    json_number(out, digits, q[4]);
+    q.push(out, 4);
     out.extend_from_slice(b",\"l3_mm\":");
-    json_number(out, digits, q[5]);
+    q.push(out, 5);
 }
 
 /// Appends [`ik_json`] (compact, with `"line"` last when given) to `out`: the same text as
@@ -161,9 +235,11 @@ pub fn write_ik_json(
     line: Option<u64>,
     digits: &mut zmij::Buffer,
 ) {
-    let q = ik.joints.to_mm();
+    // The joint values appear three times (top level, `joints`, each leg's `d_mm`, `l_mm`):
+    // formatted once.
+    let q = Formatted::new(&ik.joints.to_mm(), digits);
     out.push(b'{');
-    json_joints(out, digits, &q);
+    json_joints(out, &q);
     out.extend_from_slice(if ik.is_reachable() {
         b",\"reachable\":true,\"violations\":["
     } else {
@@ -174,8 +250,9 @@ pub fn write_ik_json(
         if k > 0 {
             out.push(b',');
         }
-        out.extend_from_slice(b"{\"limit\":");
-        write_json_string(out, &v.code());
+        out.extend_from_slice(b"{\"limit\":\"");
+        write_code(out, v);
+        out.push(b'"');
         out.extend_from_slice(b",\"leg\":");
         json_integer(out, v.leg as u64);
         out.extend_from_slice(b",\"other_leg\":");
@@ -211,7 +288,7 @@ pub fn write_ik_json(
     out.extend_from_slice(b",\"yaw_deg\":");
     json_number(out, digits, p[5]);
     out.extend_from_slice(b"},\"joints\":{");
-    json_joints(out, digits, &q);
+    json_joints(out, &q);
     out.extend_from_slice(b"},\"legs\":[");
     for (i, leg) in ik.legs.iter().enumerate() {
         out.extend_from_slice(match i {
@@ -219,9 +296,10 @@ pub fn write_ik_json(
             1 => b",{\"leg\":2,\"d_mm\":",
             _ => b",{\"leg\":3,\"d_mm\":",
         });
-        json_number(out, digits, leg.slide * 1000.0);
+        // `d_mm` and `l_mm` are the joint values (`slide * 1000`, `length * 1000`).
+        q.push(out, i);
         out.extend_from_slice(b",\"l_mm\":");
-        json_number(out, digits, leg.length * 1000.0);
+        q.push(out, 3 + i);
         out.extend_from_slice(b",\"slide_margin_mm\":");
         json_number(out, digits, ik.slide_margin[i] * 1000.0);
         out.extend_from_slice(b",\"leg_margin_mm\":");
@@ -472,5 +550,60 @@ mod tests {
             assert_eq!(String::from_utf8(written).unwrap(), expected.to_string());
         }
         assert!(seen_unreachable > 100 && seen_unreachable < 400);
+    }
+
+    /// The cell written without the formatter is the one `format!` wrote: codes of every
+    /// kind and excesses of every size (whole numbers, tiny ones, huge ones, zero).
+    #[test]
+    fn the_violations_cell_is_the_formatters() {
+        use trislide::LimitKind::*;
+        let kinds = [
+            SlideMin,
+            SlideMax,
+            LegMin,
+            LegMax,
+            SphericalCone,
+            TiltMin,
+            TiltMax,
+            Clearance,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for round in 0..20_000 {
+            let n = 1 + (next() % 3) as usize;
+            let violations: Vec<Violation> = (0..n)
+                .map(|_| {
+                    let limit = kinds[(next() % 8) as usize];
+                    let scale = 10f64.powi((next() % 24) as i32 - 12);
+                    let excess = match round % 4 {
+                        0 => (next() % 1000) as f64 * 1e-3,
+                        1 => (next() % 5000) as f64 / 1e6,
+                        _ => (next() >> 11) as f64 / (1u64 << 53) as f64 * scale,
+                    };
+                    Violation {
+                        limit,
+                        leg: 1 + (next() % 3) as usize,
+                        other_leg: (limit == Clearance).then(|| 1 + (next() % 3) as usize),
+                        value: 0.1 + excess,
+                        bound: 0.1,
+                    }
+                })
+                .collect();
+            let mut expected = String::new();
+            for (k, v) in violations.iter().enumerate() {
+                let (_, _, excess, unit) = v.in_display_units();
+                if k > 0 {
+                    expected.push(';');
+                }
+                let excess = (excess * 1e6).round() / 1e6;
+                expected.push_str(&format!("{}={excess}{unit}", v.code()));
+            }
+            assert_eq!(violations_cell(&violations), expected);
+        }
     }
 }
