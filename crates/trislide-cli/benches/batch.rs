@@ -1,6 +1,6 @@
 //! Batch IK over 300 000 poses (seeded, about half of them unreachable), CSV to CSV and CSV to
 //! JSON lines, against the same I/O without the kinematics (parse and re-format the poses),
-//! in memory so the disk does not enter the figure. The peer outside Rust is
+//! from memory into a byte counter, so the disk does not enter the figure. The peer outside Rust is
 //! `benches/numpy_ik.py` (the same IK vectorised in numpy between `loadtxt` and `savetxt`),
 //! timed on the same file by hand (see BENCHMARKS.md).
 
@@ -16,6 +16,22 @@ use trislide_cli::shared::batch::{OutputFormat, echo_poses, ik_batch};
 use trislide_cli::shared::diagnostics::Diagnostics;
 
 const ROWS: usize = 300_000;
+
+/// Counts the bytes written and keeps none (so neither a disk nor a growing buffer enters the
+/// figure).
+#[derive(Default)]
+struct Counter(usize);
+
+impl std::io::Write for Counter {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.0 += bytes.len();
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
 
 /// 300 000 random poses (seed 7) as CSV text, with full-precision numbers.
 fn poses_csv() -> Vec<u8> {
@@ -63,7 +79,7 @@ fn bench_batch(c: &mut Criterion) {
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {
-                let mut out = Vec::with_capacity(input.len() * 4);
+                let mut out = Counter::default();
                 let report = ik_batch(
                     &machine,
                     input.as_slice(),
@@ -74,7 +90,7 @@ fn bench_batch(c: &mut Criterion) {
                 )
                 .unwrap();
                 assert_eq!(report.rows, ROWS);
-                black_box(out.len())
+                black_box(out.0)
             });
         });
     }

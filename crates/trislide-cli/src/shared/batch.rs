@@ -267,17 +267,20 @@ fn number(field: Option<&str>, name: &str, fields: usize) -> Result<f64, String>
 }
 
 /// How a batch cuts its input: bytes read before they are handed to the workers, and bytes
-/// of a chunk per work unit (each rounded up to a line end).
+/// of a chunk per work unit (each rounded up to a line end); and how many output bytes to
+/// make room for per input byte (so a part's buffer does not grow while it is filled).
 #[derive(Debug, Clone, Copy)]
 struct Sizes {
     chunk: usize,
     part: usize,
+    expansion: usize,
 }
 
 /// The sizes batches use: 8 MiB chunks in parts of 128 KiB.
 const SIZES: Sizes = Sizes {
     chunk: 8 << 20,
     part: 128 << 10,
+    expansion: 2,
 };
 
 /// What a worker made of a part of the input, in order.
@@ -497,7 +500,7 @@ fn run_parallel<R: BufRead>(
                 parts.par_iter().zip(parts_out.par_iter_mut()).for_each(
                     |(&(bytes, first), part)| {
                         part.reset(budget);
-                        part.bytes.reserve(bytes.len() * 2);
+                        part.bytes.reserve(bytes.len() * sizes.expansion);
                         solve(bytes, first, part);
                     },
                 );
@@ -688,8 +691,18 @@ pub fn ik_batch(
     format: OutputFormat,
     diagnostics: &mut Diagnostics,
 ) -> Result<BatchReport> {
+    // A JSON line is some 16 times its CSV input row: smaller chunks keep the output
+    // buffers as small as CSV's.
+    let sizes = match format {
+        OutputFormat::Csv => SIZES,
+        OutputFormat::JsonLines => Sizes {
+            chunk: SIZES.chunk / 8,
+            part: SIZES.part / 4,
+            expansion: 20,
+        },
+    };
     ik_batch_sized(
-        SIZES,
+        sizes,
         platform,
         input,
         input_name,
@@ -1443,7 +1456,14 @@ mod tests {
                 &whole.1[..3]
             );
             for (chunk, part) in [(7, 3), (64, 16), (100, 1), (1000, 250)] {
-                let cut = run(Sizes { chunk, part }, format);
+                let cut = run(
+                    Sizes {
+                        chunk,
+                        part,
+                        expansion: 1,
+                    },
+                    format,
+                );
                 assert_eq!(cut.0, whole.0, "output, chunk {chunk} part {part}");
                 assert_eq!(cut.1, whole.1, "messages, chunk {chunk} part {part}");
                 assert_eq!(cut.2, whole.2, "counts, chunk {chunk} part {part}");
