@@ -783,3 +783,52 @@ fn singularity_map_over_a_slice() {
         assert!(!stderr(&out).is_empty());
     }
 }
+
+/// A long batch keeps standard error to the first 20 problem rows and a summary (the counts,
+/// the rows over each limit, how many were not shown, the exit status); `--verbose` shows
+/// every problem row; the output has every row either way.
+#[test]
+fn a_batch_reports_its_first_problem_rows_then_a_summary() {
+    let mut input = String::from("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n");
+    for k in 0..40 {
+        // 30 rows far above the workspace, 5 bad rows, 5 reachable rows.
+        input.push_str(match k % 8 {
+            3 => "1,2,x,0,0,0\n",
+            7 => "0,0,0,0,0,0\n",
+            _ => "0,0,400,0,0,0\n",
+        });
+    }
+    let file = temp_file("long-batch.csv", &input);
+    let path = file.to_str().unwrap();
+    let quiet = trislide(&["ik", "--input", path], None);
+    assert_eq!(quiet.status.code(), Some(2));
+    assert_eq!(
+        stdout(&quiet).lines().count(),
+        41,
+        "every row is in the output"
+    );
+    let err = stderr(&quiet);
+    let rows: Vec<&str> = err.lines().filter(|l| l.contains(" line ")).collect();
+    assert_eq!(rows.len(), 20, "{err}");
+    assert!(rows[0].contains("line 2: unreachable"), "{err}");
+    assert!(
+        err.contains("40 rows: 5 reachable, 30 unreachable, 5 bad"),
+        "{err}"
+    );
+    assert!(err.contains("rows over each limit: "), "{err}");
+    assert!(err.contains("15 more problem rows not shown"), "{err}");
+    assert!(
+        err.contains("exit status 2: some row is bad input"),
+        "{err}"
+    );
+
+    let verbose = trislide(&["ik", "--input", path, "--verbose", "--json"], None);
+    let err = stderr(&verbose);
+    assert_eq!(
+        err.lines().filter(|l| l.contains(" line ")).count(),
+        35,
+        "{err}"
+    );
+    assert!(!err.contains("not shown"), "{err}");
+    assert_eq!(stdout(&verbose).lines().count(), 40);
+}

@@ -115,7 +115,11 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
                 &mut diagnostics,
             )?
         };
-        report.summarise(&name, "not solved or unreachable", &mut diagnostics);
+        report.summarise(
+            &name,
+            ("solved", "not solved or unreachable"),
+            &mut diagnostics,
+        );
         return Ok(report.exit_status());
     }
     let joints = JointVector::from_mm(parse_six(args.joints.as_slice(), "joints", JOINT_NAMES)?);

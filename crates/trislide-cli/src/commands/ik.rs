@@ -74,7 +74,7 @@ pub fn run(platform: &Platform, args: &IkArgs) -> Result<u8> {
             format_of(args.json),
             &mut diagnostics,
         )?;
-        report.summarise(&name, "unreachable", &mut diagnostics);
+        report.summarise(&name, ("reachable", "unreachable"), &mut diagnostics);
         return Ok(report.exit_status());
     }
     let pose_mm_deg = parse_six(args.pose.as_slice(), "pose", POSE_NAMES)?;

@@ -116,16 +116,17 @@ impl BatchReport {
     }
 
     /// The summary of a batch on standard error: the row counts, the rows over each limit,
-    /// how many problem rows were not shown, and what the exit status means. `failed` names
-    /// what a failed row is (`unreachable`, `not solved`, ...).
-    pub fn summarise(&self, input_name: &str, failed: &str, diagnostics: &mut Diagnostics) {
+    /// how many problem rows were not shown, and what the exit status means. `words` names a
+    /// good row and a failed one (`("reachable", "unreachable")`).
+    pub fn summarise(&self, input_name: &str, words: (&str, &str), diagnostics: &mut Diagnostics) {
+        let (fine, failed) = words;
         let ok = self.rows - self.failed - self.bad;
         if self.failed == 0 && self.bad == 0 && self.warnings == 0 {
             diagnostics.summary(format_args!("{input_name}: {} rows, all fine", self.rows));
             return;
         }
         diagnostics.summary(format_args!(
-            "{input_name}: {} rows: {ok} fine, {} {failed}, {} bad",
+            "{input_name}: {} rows: {ok} {fine}, {} {failed}, {} bad",
             self.rows, self.failed, self.bad
         ));
         if self.warnings > 0 {
