@@ -9,7 +9,7 @@ use trislide::{Error, ExplicitGeometry, Limits, Machine, Platform};
 /// Reads what `machine.to_toml()` writes and checks every field against the original.
 fn assert_round_trip(machine: &Machine) -> Machine {
     let text = machine.to_toml();
-    let again = Machine::from_toml_str(&text, "written", "unnamed")
+    let again = Machine::from_toml_str_named(&text, "written", "unnamed")
         .unwrap_or_else(|e| panic!("the written description does not load: {e}\n{text}"));
     assert_eq!(again.platform, machine.platform, "platform\n{text}");
     assert_eq!(again.description, machine.description);
@@ -25,7 +25,7 @@ fn assert_round_trip(machine: &Machine) -> Machine {
 #[test]
 fn every_shipped_machine_round_trips() {
     for (name, text) in BUILT_IN {
-        let m = Machine::from_toml_str(text, name, name).unwrap();
+        let m = Machine::from_toml_str_named(text, name, name).unwrap();
         assert!(m.dynamics.is_some(), "{name} ships a [mass] table");
         assert_round_trip(&m);
         // The shipped file from disk is the embedded text.
@@ -93,7 +93,7 @@ max_rate_deg_s = 93.7
 
 #[test]
 fn an_explicit_machine_with_every_table_round_trips() {
-    let m = Machine::from_toml_str(EXPLICIT, "odd.toml", "odd").unwrap();
+    let m = Machine::from_toml_str_named(EXPLICIT, "odd.toml", "odd").unwrap();
     assert_eq!(m.name(), "odd-rig");
     assert!(m.platform.symmetric_geometry().is_none());
     assert!(m.platform.limits().has_optional());
@@ -108,7 +108,7 @@ fn an_explicit_machine_with_every_table_round_trips() {
 /// mid-stroke, and the written file says the resolved value, which reads to the same machine.
 #[test]
 fn a_resolved_leg_range_is_written() {
-    let m = Machine::from_toml_str(EXPLICIT, "odd.toml", "odd").unwrap();
+    let m = Machine::from_toml_str_named(EXPLICIT, "odd.toml", "odd").unwrap();
     let text = m.to_toml();
     assert!(text.contains("leg_min_length_mm"), "{text}");
 }
@@ -139,7 +139,7 @@ fn a_machine_made_in_code_reads_back_to_the_same_values() {
     let platform = Platform::from_explicit("made", geometry, Limits::default()).unwrap();
     let machine = Machine::from_platform(platform);
     let text = machine.to_toml();
-    let again = Machine::from_toml_str(&text, "written", "x").unwrap();
+    let again = Machine::from_toml_str_named(&text, "written", "x").unwrap();
     let (a, b) = (
         machine.platform.explicit_geometry(),
         again.platform.explicit_geometry(),
@@ -154,6 +154,25 @@ fn a_machine_made_in_code_reads_back_to_the_same_values() {
     assert_round_trip(&again);
 }
 
+/// The short forms: one argument, or `str::parse`; errors then name the text `description`.
+#[test]
+fn a_description_parses_from_text_alone() {
+    let m = Machine::from_toml_str(EXPLICIT).unwrap();
+    assert_eq!(m.name(), "odd-rig");
+    let parsed: Machine = EXPLICIT.parse().unwrap();
+    assert_eq!(parsed.platform, m.platform);
+    let unnamed = EXPLICIT.replace("name = \"odd-rig\"", "");
+    assert_eq!(Machine::from_toml_str(&unnamed).unwrap().name(), "unnamed");
+    let e = "[geometry]\nplatform_height_mm = 300\n"
+        .parse::<Machine>()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("description: ") && e.contains("base_height_mm"),
+        "{e}"
+    );
+}
+
 fn reason(e: &Error) -> String {
     e.to_string()
 }
@@ -161,33 +180,33 @@ fn reason(e: &Error) -> String {
 #[test]
 fn errors_name_the_origin_and_the_key() {
     let unknown = EXPLICIT.replace("rod_kg = 3.3", "rod_kg = 3.3\nrod_colour = 1.0");
-    let e = reason(&Machine::from_toml_str(&unknown, "odd.toml", "x").unwrap_err());
+    let e = reason(&Machine::from_toml_str_named(&unknown, "odd.toml", "x").unwrap_err());
     assert!(
         e.starts_with("odd.toml: ") && e.contains("rod_colour"),
         "{e}"
     );
 
     let negative = EXPLICIT.replace("rod_kg = 3.3", "rod_kg = -3.3");
-    let e = reason(&Machine::from_toml_str(&negative, "odd.toml", "x").unwrap_err());
+    let e = reason(&Machine::from_toml_str_named(&negative, "odd.toml", "x").unwrap_err());
     assert!(e.contains("odd.toml") && e.contains("rod_kg"), "{e}");
 
     let inertia = EXPLICIT.replace("[0.021, 0.153]", "[0.021]");
-    let e = reason(&Machine::from_toml_str(&inertia, "odd.toml", "x").unwrap_err());
+    let e = reason(&Machine::from_toml_str_named(&inertia, "odd.toml", "x").unwrap_err());
     assert!(e.contains("housing_inertia_kgm2"), "{e}");
 
     let no_mass = EXPLICIT.replace("[mass]", "[unused]");
-    let e = reason(&Machine::from_toml_str(&no_mass, "odd.toml", "x").unwrap_err());
+    let e = reason(&Machine::from_toml_str_named(&no_mass, "odd.toml", "x").unwrap_err());
     assert!(e.contains("odd.toml") && e.contains("unused"), "{e}");
 
     let rating = EXPLICIT.replace("slide_peak_force_N = 2000.5", "slide_peak_force_N = 0.0");
-    let e = reason(&Machine::from_toml_str(&rating, "odd.toml", "x").unwrap_err());
+    let e = reason(&Machine::from_toml_str_named(&rating, "odd.toml", "x").unwrap_err());
     assert!(e.contains("key actuators.slide_peak_force_N"), "{e}");
 
     let geometry = EXPLICIT.replace(
         "leg_stroke_mm = 330.7",
         "leg_stroke_mm = 330.7\nleg_min_length_mm = 5000.0",
     );
-    let e = reason(&Machine::from_toml_str(&geometry, "odd.toml", "x").unwrap_err());
+    let e = reason(&Machine::from_toml_str_named(&geometry, "odd.toml", "x").unwrap_err());
     assert!(e.starts_with("odd.toml: key explicit."), "{e}");
 
     let e = reason(&Machine::from_path("/no/such/machine.toml").unwrap_err());

@@ -71,11 +71,11 @@ mod tests {
              home_height_mm = 1\nleg_stroke_mm = 1\n",
             trislide::description::PAPER_OPTIMUM_TOML
         );
-        let e = Machine::from_toml_str(&both, "f.toml", "x")
+        let e = Machine::from_toml_str_named(&both, "f.toml", "x")
             .unwrap_err()
             .to_string();
         assert!(e.contains("f.toml") && e.contains("exactly one"), "{e}");
-        let e = Machine::from_toml_str("name = \"n\"", "g.toml", "x")
+        let e = Machine::from_toml_str_named("name = \"n\"", "g.toml", "x")
             .unwrap_err()
             .to_string();
         assert!(e.contains("g.toml") && e.contains("[geometry]"), "{e}");
@@ -86,7 +86,9 @@ mod tests {
         let text =
             trislide::description::PAPER_OPTIMUM_TOML.replace("name = \"paper-optimum\"", "");
         assert_eq!(
-            Machine::from_toml_str(&text, "o", "stem").unwrap().name(),
+            Machine::from_toml_str_named(&text, "o", "stem")
+                .unwrap()
+                .name(),
             "stem"
         );
     }

@@ -69,6 +69,15 @@ pub(crate) fn read_file(path: &Path, what: &str) -> Result<String> {
 }
 
 impl Machine {
+    /// Reads a machine from the text of a description (errors name it `description`; a text
+    /// without `name` names the machine `unnamed`). The same as `text.parse::<Machine>()`.
+    ///
+    /// # Errors
+    /// As [`Machine::from_toml_str_named`].
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        Self::from_toml_str_named(text, "description", "unnamed")
+    }
+
     /// Reads a machine from the text of a description. `origin` names where it came from in
     /// errors (a file's path, or `built-in paper-optimum`); `default_name` is the machine's
     /// name when the text sets no `name`.
@@ -77,7 +86,7 @@ impl Machine {
     /// [`Error::InvalidDescription`] naming `origin`, the key and the reason, for TOML syntax
     /// errors, unknown or missing keys, wrong types, and every validation failure of
     /// [`Platform`], [`MassProperties`] and [`CueingParams`].
-    pub fn from_toml_str(text: &str, origin: &str, default_name: &str) -> Result<Self> {
+    pub fn from_toml_str_named(text: &str, origin: &str, default_name: &str) -> Result<Self> {
         let d: Description = toml::from_str(text).map_err(|e| invalid(origin, toml_reason(&e)))?;
         from_description(d, origin, default_name)
     }
@@ -92,7 +101,7 @@ impl Machine {
         let stem = path
             .file_stem()
             .map_or_else(|| "platform".into(), |s| s.to_string_lossy().into_owned());
-        Self::from_toml_str(&text, &path.display().to_string(), &stem)
+        Self::from_toml_str_named(&text, &path.display().to_string(), &stem)
     }
 
     /// A built-in machine by name (see [`BUILT_IN`]).
@@ -111,7 +120,7 @@ impl Machine {
                         BUILT_IN.map(|(n, _)| n).join(", ")
                     ),
                 })?;
-        Self::from_toml_str(text, &format!("built-in {name}"), name)
+        Self::from_toml_str_named(text, &format!("built-in {name}"), name)
     }
 
     /// The built-in default machine, the paper's optimum with the shipped dynamics tables.
@@ -131,6 +140,15 @@ impl Machine {
     #[must_use]
     pub fn to_toml(&self) -> String {
         write::to_toml(self)
+    }
+}
+
+impl std::str::FromStr for Machine {
+    type Err = Error;
+
+    /// [`Machine::from_toml_str`].
+    fn from_str(text: &str) -> Result<Self> {
+        Self::from_toml_str(text)
     }
 }
 
