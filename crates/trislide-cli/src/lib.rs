@@ -31,7 +31,7 @@ where
     let machine = shared::machine::load_machine(cli.platform.as_deref())?;
     let platform = &machine.platform;
     match &cli.command {
-        cli::Command::Describe(a) => describe::run(platform, a),
+        cli::Command::Describe(a) => describe::run(&machine, a),
         cli::Command::Ik(a) => ik::run(platform, a),
         cli::Command::Fk(a) => fk::run(platform, a),
         cli::Command::Workspace(a) => workspace::run(platform, a),

@@ -832,3 +832,33 @@ fn a_batch_reports_its_first_problem_rows_then_a_summary() {
     assert!(!err.contains("not shown"), "{err}");
     assert_eq!(stdout(&verbose).lines().count(), 40);
 }
+
+/// `describe --toml` writes a description that describes the same machine: for the built-in
+/// machine and for an explicit one with limits, the written file gives the same
+/// `describe --json` and the same IK as the original, and writing it again changes nothing.
+#[test]
+fn describe_toml_writes_the_same_machine() {
+    let explicit = "name = \"tilted\"\n[explicit]\n\
+        slideway_starts_mm = [[351.5, -135.25, 2.0], [-291.9, -235.6, 0.0], [-58.1, 370.6, -1.0]]\n\
+        slideway_ends_mm = [[349.5, 134.75, 2.0], [-58.1, -370.6, 0.0], [-291.9, 235.6, -1.0]]\n\
+        platform_joints_mm = [[200.3, 0.0, 0.0], [-100.0, -173.2, 0.5], [-100.0, 173.2, 0.0]]\n\
+        home_height_mm = 550.5\nleg_stroke_mm = 330.0\n\
+        [limits]\nspherical_joint_cone_deg = 40.0\nleg_clearance_mm = 30.0\n";
+    let original = temp_file("tilted.toml", explicit);
+    for platform in ["paper-round3", original.to_str().unwrap()] {
+        let written = trislide(&["--platform", platform, "describe", "--toml"], None);
+        assert_eq!(written.status.code(), Some(0), "{}", stderr(&written));
+        let file = temp_file("written.toml", &stdout(&written));
+        let again = file.to_str().unwrap();
+        for command in [
+            &["describe", "--json"][..],
+            &["ik", "10,-5,20,2,3,-4", "--json"][..],
+        ] {
+            let a = trislide(&[&["--platform", platform][..], command].concat(), None);
+            let b = trislide(&[&["--platform", again][..], command].concat(), None);
+            assert_eq!(json(&a), json(&b), "{platform} {command:?}");
+        }
+        let twice = trislide(&["--platform", again, "describe", "--toml"], None);
+        assert_eq!(stdout(&twice), stdout(&written));
+    }
+}

@@ -5,7 +5,7 @@ use std::io::{self, Write};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
-use trislide::{Platform, Pose, inverse_kinematics};
+use trislide::{Machine, Pose, inverse_kinematics};
 
 use crate::shared::report;
 
@@ -13,15 +13,27 @@ use crate::shared::report;
 #[derive(Debug, Args)]
 pub struct DescribeArgs {
     /// Print one JSON object instead of a table.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "toml")]
     pub json: bool,
+
+    /// Print the machine as a description file (TOML, mm and degrees) that reads back to the
+    /// same machine: every table it has, numbers in their shortest exact form.
+    #[arg(long)]
+    pub toml: bool,
 }
 
 /// `trislide describe`.
 ///
 /// # Errors
 /// When writing to standard output fails.
-pub fn run(platform: &Platform, args: &DescribeArgs) -> Result<u8> {
+pub fn run(machine: &Machine, args: &DescribeArgs) -> Result<u8> {
+    let platform = &machine.platform;
+    if args.toml {
+        io::stdout()
+            .lock()
+            .write_all(machine.to_toml().as_bytes())?;
+        return Ok(0);
+    }
     let home = inverse_kinematics(platform, &Pose::HOME)?;
     let [l_min, l_max] = platform.leg_length_range();
     let mut out = io::stdout().lock();
