@@ -235,29 +235,177 @@ impl Violation {
     }
 }
 
-impl fmt::Display for Violation {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl Violation {
+    /// Appends the sentence that [`Display`](fmt::Display) writes (`leg 1 length l1 = 764.853
+    /// mm is above its maximum 735.088 mm by 29.765 mm`) to `out`, without the formatting
+    /// machinery: the batch writes it for every violated limit of a million rows.
+    pub fn write_message(&self, out: &mut String) {
         let (value, bound, excess, unit) = self.in_display_units();
         let i = self.leg;
-        let (what, side) = match self.limit {
-            LimitKind::SlideMin => (format!("carriage {i} d{i}"), "below its minimum"),
-            LimitKind::SlideMax => (format!("carriage {i} d{i}"), "above its maximum"),
-            LimitKind::LegMin => (format!("leg {i} length l{i}"), "below its minimum"),
-            LimitKind::LegMax => (format!("leg {i} length l{i}"), "above its maximum"),
-            LimitKind::SphericalCone => (format!("spherical joint {i} angle"), "beyond its cone"),
-            LimitKind::TiltMin => (format!("leg {i} tilt"), "below its minimum"),
-            LimitKind::TiltMax => (format!("leg {i} tilt"), "above its maximum"),
+        let (before, middle, after, side) = match self.limit {
+            LimitKind::SlideMin => ("carriage ", " d", "", "below its minimum"),
+            LimitKind::SlideMax => ("carriage ", " d", "", "above its maximum"),
+            LimitKind::LegMin => ("leg ", " length l", "", "below its minimum"),
+            LimitKind::LegMax => ("leg ", " length l", "", "above its maximum"),
+            LimitKind::SphericalCone => ("spherical joint ", "", " angle", "beyond its cone"),
+            LimitKind::TiltMin => ("leg ", "", " tilt", "below its minimum"),
+            LimitKind::TiltMax => ("leg ", "", " tilt", "above its maximum"),
             LimitKind::Clearance => (
-                format!(
-                    "distance between legs {i} and {}",
-                    self.other_leg.unwrap_or(0)
-                ),
+                "distance between legs ",
+                " and ",
+                "",
                 "below the minimum clearance",
             ),
         };
-        write!(
-            f,
-            "{what} = {value:.3} {unit} is {side} {bound:.3} {unit} by {excess:.3} {unit}"
-        )
+        out.push_str(before);
+        push_integer(out, i);
+        match self.limit {
+            LimitKind::SphericalCone | LimitKind::TiltMin | LimitKind::TiltMax => {}
+            LimitKind::Clearance => {
+                out.push_str(middle);
+                push_integer(out, self.other_leg.unwrap_or(0));
+            }
+            _ => {
+                out.push_str(middle);
+                push_integer(out, i);
+            }
+        }
+        out.push_str(after);
+        out.push_str(" = ");
+        push_fixed3(out, value);
+        out.push(' ');
+        out.push_str(unit);
+        out.push_str(" is ");
+        out.push_str(side);
+        out.push(' ');
+        push_fixed3(out, bound);
+        out.push(' ');
+        out.push_str(unit);
+        out.push_str(" by ");
+        push_fixed3(out, excess);
+        out.push(' ');
+        out.push_str(unit);
+    }
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut message = String::with_capacity(96);
+        self.write_message(&mut message);
+        f.write_str(&message)
+    }
+}
+
+fn push_integer(out: &mut String, n: usize) {
+    let mut digits = [0u8; 20];
+    let mut k = digits.len();
+    let mut n = n;
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    out.extend(digits[k..].iter().map(|&d| char::from(d)));
+}
+
+/// Appends `v` as `format!("{v:.3}")` writes it: the exact binary value rounded to three
+/// decimals, ties to even, the sign kept (`-0.000`). Exactly, in integers, for magnitudes
+/// below 1e15; by the formatter beyond, and for what is not finite.
+fn push_fixed3(out: &mut String, v: f64) {
+    let magnitude = v.abs();
+    if !(magnitude < 1e15) {
+        use fmt::Write as _;
+        let _ = write!(out, "{v:.3}");
+        return;
+    }
+    // |v| = m · 2^e exactly, so 1000 |v| = (1000 m) · 2^e.
+    let bits = magnitude.to_bits();
+    let exponent = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = u128::from(bits & ((1u64 << 52) - 1));
+    let (m, e) = if exponent == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u128 << 52), exponent - 1075)
+    };
+    let scaled = m * 1000;
+    let thousandths: u128 = if e >= 0 {
+        scaled << e
+    } else {
+        let shift = e.unsigned_abs();
+        if shift >= 127 {
+            0
+        } else {
+            let q = scaled >> shift;
+            let r = scaled & ((1u128 << shift) - 1);
+            let half = 1u128 << (shift - 1);
+            if r > half || (r == half && q % 2 == 1) {
+                q + 1
+            } else {
+                q
+            }
+        }
+    };
+    if v.is_sign_negative() {
+        out.push('-');
+    }
+    let whole = thousandths / 1000;
+    let frac = (thousandths % 1000) as u32;
+    let mut digits = [0u8; 40];
+    let mut k = digits.len();
+    let mut n = whole;
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    out.extend(digits[k..].iter().map(|&d| char::from(d)));
+    out.push('.');
+    out.push(char::from(b'0' + (frac / 100) as u8));
+    out.push(char::from(b'0' + (frac / 10 % 10) as u8));
+    out.push(char::from(b'0' + (frac % 10) as u8));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three decimals written in integers are the formatter's `{:.3}`: ties (values that end
+    /// in a 5 exactly), negative zero, tiny and huge values, subnormals.
+    #[test]
+    fn three_decimals_are_the_formatters() {
+        let mut values = vec![0.0, -0.0, 0.0005, 0.0015, 0.0025, -0.0625, 1.0625, 2.5e-4];
+        values.extend([
+            5e-324,
+            1e-300,
+            999.9995,
+            1e14 + 0.5,
+            9.99e14,
+            1e15,
+            1e300,
+            -7.25,
+        ]);
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        for k in 0..400_000u32 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            values.push(match k % 4 {
+                0 => f64::from_bits(state),
+                1 => (state % 2_000_000) as f64 / 16.0 - 62_500.0,
+                2 => (state >> 11) as f64 / (1u64 << 53) as f64 * 1000.0 - 500.0,
+                _ => (state % 100_000) as f64 / 1000.0 + 0.0005,
+            });
+        }
+        for v in values.into_iter().filter(|v| v.is_finite()) {
+            let mut out = String::new();
+            push_fixed3(&mut out, v);
+            assert_eq!(out, format!("{v:.3}"), "{v:e}");
+        }
     }
 }

@@ -269,7 +269,9 @@ pub fn write_ik_json(
         out.extend_from_slice(b",\"unit\":");
         write_json_string(out, unit);
         out.extend_from_slice(b",\"message\":");
-        write_json_string(out, &v.to_string());
+        let mut message = String::with_capacity(96);
+        v.write_message(&mut message);
+        write_json_string(out, &message);
         out.push(b'}');
     }
     out.extend_from_slice(b"],\"machine\":");
