@@ -316,7 +316,7 @@ fn push_integer(out: &mut String, n: usize) {
 /// below 1e15; by the formatter beyond, and for what is not finite.
 fn push_fixed3(out: &mut String, v: f64) {
     let magnitude = v.abs();
-    if !(magnitude < 1e15) {
+    if !v.is_finite() || magnitude >= 1e15 {
         use fmt::Write as _;
         let _ = write!(out, "{v:.3}");
         return;
