@@ -210,6 +210,59 @@ impl LimitCounts {
 /// without quotes; `Err` with the row's message when a field is missing or not a finite
 /// number (the first such column named, as [`parse_row`] does).
 fn parse_fields(text: &str, columns: &Columns) -> Result<[f64; 6], String> {
+    if let Some(values) = parse_plain_fields(text.as_bytes(), columns) {
+        return Ok(values);
+    }
+    parse_split_fields(text, columns)
+}
+
+/// The fast path of [`parse_fields`], for the usual row: each needed field a finite number
+/// with nothing but spaces or tabs around it, read where it stands (the number's end finds
+/// the comma: no search). `None` for anything else (quotes, text, a missing or empty or
+/// non-finite field, other white space), which the general path then reads, or names.
+fn parse_plain_fields(line: &[u8], columns: &Columns) -> Option<[f64; 6]> {
+    let blank = |b: u8| b == b' ' || b == b'\t';
+    let mut values = [0.0; 6];
+    let mut found = 0u8;
+    let (mut i, mut field) = (0, 0);
+    loop {
+        while i < line.len() && blank(line[i]) {
+            i += 1;
+        }
+        match columns.slots.get(field).copied().flatten() {
+            Some(k) => {
+                let (v, used) = fast_float2::parse_partial::<f64, _>(&line[i..]).ok()?;
+                if !v.is_finite() {
+                    return None;
+                }
+                values[k] = v;
+                found |= 1 << k;
+                i += used;
+                while i < line.len() && blank(line[i]) {
+                    i += 1;
+                }
+                if i < line.len() && line[i] != b',' {
+                    return None;
+                }
+            }
+            None => match memchr::memchr2(b',', b'"', &line[i..]) {
+                Some(p) if line[i + p] == b'"' => return None,
+                Some(p) => i += p,
+                None => i = line.len(),
+            },
+        }
+        if i >= line.len() {
+            break;
+        }
+        i += 1;
+        field += 1;
+    }
+    (found == 0b11_1111).then_some(values)
+}
+
+/// The general path of [`parse_fields`]: fields split at commas and trimmed, a quoted row by
+/// [`parse_row`].
+fn parse_split_fields(text: &str, columns: &Columns) -> Result<[f64; 6], String> {
     let bytes = text.as_bytes();
     if memchr::memchr(b'"', bytes).is_some() {
         return parse_row(Ok(text), columns);
@@ -750,6 +803,8 @@ fn ik_batch_sized(
 struct Columns {
     indices: [usize; 6],
     names: [&'static str; 6],
+    /// For each field up to the last needed one, which needed column it is.
+    slots: Vec<Option<usize>>,
 }
 
 /// A line-oriented CSV reader that knows each record's true line number.
@@ -882,7 +937,15 @@ fn find_columns(
             )
         })?;
     }
-    Ok(Columns { indices, names })
+    let mut slots = vec![None; indices.iter().max().map_or(0, |m| m + 1)];
+    for (k, &index) in indices.iter().enumerate() {
+        slots[index] = Some(k);
+    }
+    Ok(Columns {
+        indices,
+        names,
+        slots,
+    })
 }
 
 fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], String> {
