@@ -330,10 +330,11 @@ struct Sizes {
     expansion: usize,
 }
 
-/// The sizes batches use: 8 MiB chunks in parts of 128 KiB.
+/// The sizes batches use: 2 MiB chunks in parts of 64 KiB (measured no slower than larger
+/// ones, and the first read and the last write, which nothing overlaps, are short).
 const SIZES: Sizes = Sizes {
-    chunk: 8 << 20,
-    part: 128 << 10,
+    chunk: 2 << 20,
+    part: 64 << 10,
     expansion: 2,
 };
 
