@@ -115,7 +115,13 @@ fn push_display(out: &mut Vec<u8>, v: f64, digits: &mut ryu::Buffer) {
 /// finite).
 #[inline(always)]
 fn json_number(out: &mut Vec<u8>, digits: &mut zmij::Buffer, v: f64) {
-    if v.is_finite() {
+    if v == 0.0 {
+        out.extend_from_slice(if v.is_sign_negative() {
+            b"-0.0"
+        } else {
+            b"0.0"
+        });
+    } else if v.is_finite() {
         out.extend_from_slice(digits.format_finite(v).as_bytes());
     } else {
         out.extend_from_slice(b"null");
@@ -153,6 +159,11 @@ fn json_triple(out: &mut Vec<u8>, digits: &mut zmij::Buffer, v: [f64; 3]) {
 /// Appends `text` as a JSON string, escaped as `serde_json` escapes it.
 fn write_json_string(out: &mut Vec<u8>, text: &str) {
     out.push(b'"');
+    if !text.bytes().any(|b| b == b'"' || b == b'\\' || b < 0x20) {
+        out.extend_from_slice(text.as_bytes());
+        out.push(b'"');
+        return;
+    }
     for &b in text.as_bytes() {
         match b {
             b'"' => out.extend_from_slice(b"\\\""),
