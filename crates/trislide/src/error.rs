@@ -297,9 +297,13 @@ impl fmt::Display for Violation {
 }
 
 fn push_integer(out: &mut String, n: usize) {
-    let mut digits = [0u8; 20];
+    push_decimal(out, n as u128);
+}
+
+/// Appends `n` in decimal.
+fn push_decimal(out: &mut String, mut n: u128) {
+    let mut digits = [0u8; 40];
     let mut k = digits.len();
-    let mut n = n;
     loop {
         k -= 1;
         digits[k] = b'0' + (n % 10) as u8;
@@ -351,20 +355,8 @@ fn push_fixed3(out: &mut String, v: f64) {
     if v.is_sign_negative() {
         out.push('-');
     }
-    let whole = thousandths / 1000;
+    push_decimal(out, thousandths / 1000);
     let frac = (thousandths % 1000) as u32;
-    let mut digits = [0u8; 40];
-    let mut k = digits.len();
-    let mut n = whole;
-    loop {
-        k -= 1;
-        digits[k] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
-            break;
-        }
-    }
-    out.extend(digits[k..].iter().map(|&d| char::from(d)));
     out.push('.');
     out.push(char::from(b'0' + (frac / 100) as u8));
     out.push(char::from(b'0' + (frac / 10 % 10) as u8));

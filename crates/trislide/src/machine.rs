@@ -23,10 +23,7 @@ pub struct Turntable {
 impl Turntable {
     /// The limits a `[turntable]` table without `max_rate_deg_s` or
     /// `max_acceleration_deg_s2` gets: 120 °/s and 60 °/s², in rad/s and rad/s².
-    pub const DEFAULT_LIMITS: [Real; 2] = [
-        120.0 * std::f64::consts::PI / 180.0,
-        60.0 * std::f64::consts::PI / 180.0,
-    ];
+    pub const DEFAULT_LIMITS: [Real; 2] = [120f64.to_radians(), 60f64.to_radians()];
 }
 
 /// A machine with everything its description says: the kinematic machine, and for the

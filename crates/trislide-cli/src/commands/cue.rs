@@ -10,7 +10,7 @@ use serde_json::json;
 use trislide::Machine;
 use trislide::drive::{Driver, Input, SetPoint, status};
 
-use crate::shared::diagnostics::Diagnostics;
+use crate::shared::diagnostics::Verbosity;
 use crate::shared::vehicle::{
     CUE_HEADER, DriveSettings, VehicleSample, read_vehicle, scenario, set_point_row, vehicle_at,
 };
@@ -47,10 +47,9 @@ pub struct CueArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Print every skipped input row on standard error (default: the first 20, then a
-    /// count).
-    #[arg(long, short = 'v')]
-    pub verbose: bool,
+    /// `--verbose`: every skipped input row on standard error.
+    #[command(flatten)]
+    pub verbosity: Verbosity,
     /// Tick rate, ramps, watchdog, turntable.
     #[command(flatten)]
     pub settings: DriveSettings,
@@ -108,15 +107,13 @@ fn turntable_torque(machine: &Machine, points: &[SetPoint], period: f64) -> Opti
 /// On bad input or when writing fails.
 pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
     let options = args.settings.options(machine)?;
-    let mut diagnostics = Diagnostics::stderr(args.verbose);
+    let mut diagnostics = args.verbosity.diagnostics();
     let (samples, bad) = match (&args.input, &args.scenario) {
         (Some(path), _) => read_vehicle(path, &mut diagnostics)?,
         (None, Some(name)) => (scenario(name)?, 0),
         (None, None) => (scenario("drive")?, 0),
     };
-    if let Some(note) = diagnostics.hidden_note() {
-        eprintln!("trislide: {note}");
-    }
+    diagnostics.note_hidden();
     let mut driver = Driver::new(&machine.platform, options).map_err(|e| anyhow!("{e}"))?;
     let start = samples[0].0;
     let end = samples[samples.len() - 1].0;

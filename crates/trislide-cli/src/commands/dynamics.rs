@@ -12,7 +12,6 @@ use trislide::dynamics::{ActuatorRatings, DynamicModel, Rating, inverse_dynamics
 use trislide::motion::PoseSample;
 use trislide::{Machine, Platform};
 
-use crate::shared::diagnostics::Diagnostics;
 use crate::shared::motion::{MotionArgs, motion_samples};
 use crate::shared::rows_destination;
 
@@ -183,11 +182,9 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
     if args.no_friction {
         model.friction = Default::default();
     }
-    let mut diagnostics = Diagnostics::stderr(args.motion.verbose);
+    let mut diagnostics = args.motion.verbosity.diagnostics();
     let (samples, _, bad_rows) = motion_samples(&args.motion, &mut diagnostics)?;
-    if let Some(note) = diagnostics.hidden_note() {
-        eprintln!("trislide: {note}");
-    }
+    diagnostics.note_hidden();
     let rows = solve_rows(&machine.platform, &model, &machine.ratings, &samples);
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {

@@ -13,7 +13,7 @@ use trislide::{
 };
 
 use crate::shared::batch::{self};
-use crate::shared::diagnostics::Diagnostics;
+use crate::shared::diagnostics::Verbosity;
 use crate::shared::report;
 use crate::shared::{JOINT_NAMES, POSE_NAMES, format_of, open_input, parse_six};
 
@@ -70,10 +70,9 @@ pub struct FkArgs {
     #[arg(long)]
     pub json: bool,
 
-    /// Print every problem row on standard error (default: the first 20, then a count; the
-    /// output has every row's detail either way).
-    #[arg(long, short = 'v')]
-    pub verbose: bool,
+    /// `--verbose`: every problem row on standard error.
+    #[command(flatten)]
+    pub verbosity: Verbosity,
 }
 
 /// `trislide fk`.
@@ -93,7 +92,7 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
         let (reader, name) = open_input(input)?;
         let writer = report::open_output(args.output.as_deref())?;
         let settings = batch::FkSettings { guess, options };
-        let mut diagnostics = Diagnostics::stderr(args.verbose);
+        let mut diagnostics = args.verbosity.diagnostics();
         let report = if args.all {
             batch::fk_all_batch(
                 platform,

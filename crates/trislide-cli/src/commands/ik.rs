@@ -8,7 +8,7 @@ use clap::Args;
 use trislide::{Platform, Pose, inverse_kinematics};
 
 use crate::shared::batch::{self};
-use crate::shared::diagnostics::Diagnostics;
+use crate::shared::diagnostics::Verbosity;
 use crate::shared::report;
 use crate::shared::{POSE_NAMES, format_of, open_input, parse_six};
 
@@ -51,10 +51,9 @@ pub struct IkArgs {
     #[arg(long)]
     pub json: bool,
 
-    /// Print every problem row on standard error (default: the first 20, then a count; the
-    /// output has every row's detail either way).
-    #[arg(long, short = 'v')]
-    pub verbose: bool,
+    /// `--verbose`: every problem row on standard error.
+    #[command(flatten)]
+    pub verbosity: Verbosity,
 }
 
 /// `trislide ik`.
@@ -65,7 +64,7 @@ pub fn run(platform: &Platform, args: &IkArgs) -> Result<u8> {
     if let Some(input) = &args.input {
         let (reader, name) = open_input(input)?;
         let writer = report::open_output(args.output.as_deref())?;
-        let mut diagnostics = Diagnostics::stderr(args.verbose);
+        let mut diagnostics = args.verbosity.diagnostics();
         let report = batch::ik_batch(
             platform,
             reader,

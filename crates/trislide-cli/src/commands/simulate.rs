@@ -10,7 +10,6 @@ use serde_json::json;
 use trislide::dynamics::{MotionState, inverse_dynamics};
 use trislide::{Machine, Pose};
 
-use crate::shared::diagnostics::Diagnostics;
 use crate::shared::motion::{MotionArgs, motion_samples};
 use crate::shared::rows_destination;
 
@@ -133,7 +132,7 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate};
     let model = *machine.dynamics()?;
     let platform = &machine.platform;
-    let mut diagnostics = Diagnostics::stderr(args.motion.verbose);
+    let mut diagnostics = args.motion.verbosity.diagnostics();
     let given = !args.motion.motion.is_empty()
         || args.motion.motion_file.is_some()
         || args.motion.trajectory.is_some();
@@ -144,9 +143,7 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     } else {
         bail!("no motion to follow: give --motion, --motion-file or --trajectory");
     };
-    if let Some(note) = diagnostics.hidden_note() {
-        eprintln!("trislide: {note}");
-    }
+    diagnostics.note_hidden();
     // The reference at any time: the analytic motion, or the trajectory interpolated linearly
     // (held at its ends).
     let reference = |t: f64| -> MotionState {

@@ -144,9 +144,7 @@ impl BatchReport {
                 .collect();
             diagnostics.summary(format_args!("rows over each limit: {}", list.join(", ")));
         }
-        if let Some(note) = diagnostics.hidden_note() {
-            diagnostics.summary(format_args!("{note}"));
-        }
+        diagnostics.note_hidden();
         let meaning = match self.exit_status() {
             0 => "every row solved",
             1 => "some row failed",
@@ -210,10 +208,10 @@ impl LimitCounts {
 /// without quotes; `Err` with the row's message when a field is missing or not a finite
 /// number (the first such column named, as [`parse_row`] does).
 fn parse_fields(text: &str, columns: &Columns) -> Result<[f64; 6], String> {
-    if let Some(values) = parse_plain_fields(text.as_bytes(), columns) {
-        return Ok(values);
+    match parse_plain_fields(text.as_bytes(), columns) {
+        Some(values) => Ok(values),
+        None => parse_row(Ok(text), columns),
     }
-    parse_split_fields(text, columns)
 }
 
 /// The fast path of [`parse_fields`], for the usual row: each needed field a finite number
@@ -260,45 +258,6 @@ fn parse_plain_fields(line: &[u8], columns: &Columns) -> Option<[f64; 6]> {
     (found == 0b11_1111).then_some(values)
 }
 
-/// The general path of [`parse_fields`]: fields split at commas and trimmed, a quoted row by
-/// [`parse_row`].
-fn parse_split_fields(text: &str, columns: &Columns) -> Result<[f64; 6], String> {
-    let bytes = text.as_bytes();
-    if memchr::memchr(b'"', bytes).is_some() {
-        return parse_row(Ok(text), columns);
-    }
-    let mut fields: [Option<&str>; 6] = [None; 6];
-    let mut count = 0;
-    let mut start = 0;
-    let ends = memchr::memchr_iter(b',', bytes).chain(std::iter::once(bytes.len()));
-    for (j, end) in ends.enumerate() {
-        for (k, &index) in columns.indices.iter().enumerate() {
-            if index == j {
-                // Commas are ASCII, so both ends are character boundaries.
-                fields[k] = text.get(start..end).map(trim);
-            }
-        }
-        start = end + 1;
-        count = j + 1;
-    }
-    let mut values = [0.0; 6];
-    for k in 0..6 {
-        values[k] = number(fields[k], columns.names[k], count)?;
-    }
-    Ok(values)
-}
-
-/// `field.trim()`, without the Unicode tables for the usual field that needs none.
-fn trim(field: &str) -> &str {
-    let plain = |b: Option<&u8>| b.is_some_and(|&b| b.is_ascii() && !b.is_ascii_whitespace());
-    let b = field.as_bytes();
-    if plain(b.first()) && plain(b.last()) {
-        field
-    } else {
-        field.trim()
-    }
-}
-
 /// One field as a finite number, or the message naming its column.
 fn number(field: Option<&str>, name: &str, fields: usize) -> Result<f64, String> {
     let field =
@@ -306,14 +265,9 @@ fn number(field: Option<&str>, name: &str, fields: usize) -> Result<f64, String>
     if field.is_empty() {
         return Err(format!("{name}: empty value"));
     }
-    // fast-float2 first (it reads what the standard library reads, faster); the standard
-    // library's parser has the last word on anything it rejects.
-    let value: f64 = match fast_float2::parse(field) {
-        Ok(v) => v,
-        Err(_) => field
-            .parse()
-            .map_err(|_| format!("{name}: '{field}' is not a number"))?,
-    };
+    let value: f64 = field
+        .parse()
+        .map_err(|_| format!("{name}: '{field}' is not a number"))?;
     if !value.is_finite() {
         return Err(format!("{name}: '{field}' is not a finite number"));
     }
@@ -339,6 +293,7 @@ const SIZES: Sizes = Sizes {
 };
 
 /// What a worker made of a part of the input, in order.
+#[derive(Default)]
 struct Part {
     bytes: Vec<u8>,
     /// The problem messages to show (at most `budget`).
@@ -353,29 +308,23 @@ struct Part {
 }
 
 impl Part {
-    fn new() -> Self {
-        Self {
-            bytes: Vec::new(),
-            messages: Vec::new(),
-            budget: 0,
-            unshown: 0,
-            rows: 0,
-            failed: 0,
-            bad: 0,
-            limits: LimitCounts::default(),
-        }
-    }
-
-    /// Empties the part for the next chunk, keeping its buffer (no fresh pages per chunk).
+    /// Empties the part for the next chunk, keeping its buffers (no fresh pages per chunk).
     fn reset(&mut self, budget: usize) {
-        self.bytes.clear();
-        self.messages.clear();
-        self.budget = budget;
-        self.unshown = 0;
-        self.rows = 0;
-        self.failed = 0;
-        self.bad = 0;
-        self.limits.0.clear();
+        let (mut bytes, mut messages) = (
+            std::mem::take(&mut self.bytes),
+            std::mem::take(&mut self.messages),
+        );
+        let mut limits = std::mem::take(&mut self.limits);
+        bytes.clear();
+        messages.clear();
+        limits.0.clear();
+        *self = Self {
+            bytes,
+            messages,
+            budget,
+            limits,
+            ..Self::default()
+        };
     }
 
     /// A problem message, formatted only while the budget lasts.
@@ -547,7 +496,7 @@ fn run_parallel<R: BufRead>(
             first + memchr::memchr_iter(b'\n', bytes).count() as u64
         });
         if parts_out.len() < parts.len() {
-            parts_out.resize_with(parts.len(), Part::new);
+            parts_out.resize_with(parts.len(), Part::default);
         }
         let budget = diagnostics.remaining();
         let next = std::thread::scope(|scope| -> Result<Option<(usize, bool)>> {
@@ -651,7 +600,6 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
     } = job;
     let (platform, format, input_name) = (*platform, *format, *input_name);
     let mut buffer = Digits::default();
-    let mut digits = zmij::Buffer::new();
     for_each_row(bytes, first_line, |line, text| {
         part.rows += 1;
         let result = text.and_then(|t| parse_fields(t, columns)).and_then(|v| {
@@ -686,7 +634,7 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
                         }
                     }
                     OutputFormat::JsonLines => {
-                        write_ik_json(out, machine_json, &pose, &ik, Some(line), &mut digits);
+                        write_ik_json(out, machine_json, &pose, &ik, Some(line), &mut buffer.zmij);
                         out.push(b'\n');
                         if !ik.is_reachable() {
                             let violations = &ik.violations;
@@ -953,23 +901,8 @@ fn parse_row(text: Result<&str, String>, columns: &Columns) -> Result<[f64; 6], 
     let fields = split_fields(text?)?;
     let mut values = [0.0; 6];
     for (k, slot) in values.iter_mut().enumerate() {
-        let name = columns.names[k];
-        let field = fields.get(columns.indices[k]).ok_or_else(|| {
-            format!(
-                "{name}: missing value (the row has {} fields)",
-                fields.len()
-            )
-        })?;
-        if field.is_empty() {
-            return Err(format!("{name}: empty value"));
-        }
-        let value: f64 = field
-            .parse()
-            .map_err(|_| format!("{name}: '{field}' is not a number"))?;
-        if !value.is_finite() {
-            return Err(format!("{name}: '{field}' is not a finite number"));
-        }
-        *slot = value;
+        let field = fields.get(columns.indices[k]).map(AsRef::as_ref);
+        *slot = number(field, columns.names[k], fields.len())?;
     }
     Ok(values)
 }
@@ -1116,14 +1049,13 @@ pub fn fk_all_batch(
     platform: &Platform,
     input: impl BufRead,
     input_name: &str,
-    output: impl Write,
+    mut output: impl Write,
     format: OutputFormat,
     reference: &Pose,
     diagnostics: &mut Diagnostics,
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, JointVector::COLUMNS, input_name)?;
-    let mut output = std::io::BufWriter::with_capacity(1 << 16, output);
     if format == OutputFormat::Csv {
         writeln!(output, "{}", FK_ALL_OUTPUT_HEADER.join(","))?;
     }
@@ -1249,7 +1181,7 @@ pub fn fk_batch(
     {
         report.rows += 1;
         let line = record.number;
-        let joints = match parse_row(record.text, &columns) {
+        let joints = match record.text.and_then(|t| parse_fields(t, &columns)) {
             Ok(v) => JointVector::from_mm(v),
             Err(message) => {
                 report.bad += 1;

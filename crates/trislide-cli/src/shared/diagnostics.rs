@@ -5,8 +5,27 @@
 use std::fmt::Arguments;
 use std::io::{self, Write};
 
+use clap::Args;
+
 /// How many problem rows a run reports one by one before it only counts them.
 pub const SHOWN: usize = 20;
+
+/// `--verbose`, for every command with problem rows.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct Verbosity {
+    /// Print every problem row on standard error (default: the first 20, then a count; the
+    /// output has every row's detail either way).
+    #[arg(long, short = 'v')]
+    pub verbose: bool,
+}
+
+impl Verbosity {
+    /// The diagnostics on standard error that this asks for.
+    #[must_use]
+    pub fn diagnostics(self) -> Diagnostics<'static> {
+        Diagnostics::stderr(self.verbose)
+    }
+}
 
 /// The problem-row messages of a run: shown up to a limit, counted beyond it.
 pub struct Diagnostics<'a> {
@@ -65,29 +84,21 @@ impl<'a> Diagnostics<'a> {
         self.limit - self.shown.min(self.limit)
     }
 
-    /// Messages shown so far.
-    #[must_use]
-    pub fn shown(&self) -> usize {
-        self.shown
-    }
-
     /// Messages counted but not shown.
     #[must_use]
     pub fn hidden(&self) -> usize {
         self.hidden
     }
 
-    /// A line for the end of a summary: how many messages were not shown and how to see
-    /// them, or `None` when every one was.
-    #[must_use]
-    pub fn hidden_note(&self) -> Option<String> {
-        (self.hidden > 0).then(|| {
-            format!(
-                "{} more problem rows not shown (--verbose prints every one; the output has every \
-                 row's detail)",
-                self.hidden
-            )
-        })
+    /// Writes how many messages were not shown and how to see them, when some were not.
+    pub fn note_hidden(&mut self) {
+        if self.hidden > 0 {
+            let hidden = self.hidden;
+            self.summary(format_args!(
+                "{hidden} more problem rows not shown (--verbose prints every one; the output \
+                 has every row's detail)"
+            ));
+        }
     }
 
     /// Writes a summary line through the sink, always (not counted against the limit).

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::shared::diagnostics::Diagnostics;
+use crate::shared::diagnostics::{Diagnostics, Verbosity};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use trislide::Pose;
@@ -40,10 +40,9 @@ pub struct MotionArgs {
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
 
-    /// Print every skipped trajectory row on standard error (default: the first 20, then a
-    /// count).
-    #[arg(long, short = 'v')]
-    pub verbose: bool,
+    /// `--verbose`: every skipped trajectory row on standard error.
+    #[command(flatten)]
+    pub verbosity: Verbosity,
 }
 
 fn number(text: &str, what: &str) -> Result<f64> {

@@ -130,18 +130,7 @@ fn json_number(out: &mut Vec<u8>, digits: &mut zmij::Buffer, v: f64) {
 
 /// Appends an unsigned integer in decimal.
 fn json_integer(out: &mut Vec<u8>, v: u64) {
-    let mut digits = [0u8; 20];
-    let mut n = v;
-    let mut i = digits.len();
-    loop {
-        i -= 1;
-        digits[i] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
-            break;
-        }
-    }
-    out.extend_from_slice(&digits[i..]);
+    out.extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
 }
 
 /// Appends `[a,b,c]`.
@@ -198,12 +187,10 @@ impl Formatted {
             len: [0; 6],
         };
         for (k, &v) in values.iter().enumerate() {
-            let mut bytes = Vec::with_capacity(0);
             let text: &[u8] = if v.is_finite() {
                 digits.format_finite(v).as_bytes()
             } else {
-                bytes.extend_from_slice(b"null");
-                &bytes
+                b"null"
             };
             f.text[k][..text.len()].copy_from_slice(text);
             f.len[k] = text.len();

@@ -139,6 +139,7 @@ pub fn read_plan(
             ),
         )
     })?;
+    // The base machine, and the name a report gives it (its own, or `inline`).
     let (base, base_name) = match file.base {
         Some(table @ toml::Value::Table(_)) => {
             let g: GeometryTable = from_value(table, origin, "base")?;
@@ -146,19 +147,14 @@ pub fn read_plan(
                 .map_err(|e| invalid(origin, format!("key base: {e}")))?;
             (platform, "inline".to_owned())
         }
-        Some(toml::Value::String(name)) => (base_machine(&name, origin, dir)?, name),
-        None => (base_machine("paper-optimum", origin, dir)?, String::new()),
+        Some(toml::Value::String(name)) => named_base(&name, origin, dir)?,
+        None => named_base("paper-optimum", origin, dir)?,
         Some(_) => {
             return Err(invalid(
                 origin,
                 "key base: expected a machine's name or file, or a table of [geometry] keys",
             ));
         }
-    };
-    let base_name = if base_name == "inline" {
-        base_name
-    } else {
-        base.name().to_owned()
     };
     let geometry = *base.symmetric_geometry().ok_or_else(|| {
         invalid(
@@ -223,7 +219,7 @@ pub fn read_plan(
 
 /// The base machine a plan names: a built-in name, else a file beside the plan, else a file
 /// relative to the working directory.
-fn base_machine(name: &str, origin: &str, dir: Option<&Path>) -> Result<Platform> {
+fn named_base(name: &str, origin: &str, dir: Option<&Path>) -> Result<(Platform, String)> {
     let beside_plan = dir.map(|d| d.join(name));
     let machine = if BUILT_IN.iter().any(|(n, _)| *n == name) {
         Machine::builtin(name)
@@ -234,7 +230,10 @@ fn base_machine(name: &str, origin: &str, dir: Option<&Path>) -> Result<Platform
         }
     };
     machine
-        .map(|m| m.platform)
+        .map(|m| {
+            let name = m.name().to_owned();
+            (m.platform, name)
+        })
         .map_err(|e| invalid(origin, format!("key base: the base machine '{name}': {e}")))
 }
 
