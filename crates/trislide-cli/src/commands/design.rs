@@ -317,15 +317,7 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
             other => anyhow!("--response: {other}"),
         })?;
     }
-    let mut plan = loaded.plan.clone();
-    let mut rounds = Vec::new();
-    for round in 1..=args.rounds {
-        let experiment = run_experiment(&plan)
-            .map_err(|e| anyhow!("{}: round {round}: {e}", args.plan.display()))?;
-        let next = recentre(&plan, &experiment);
-        rounds.push((plan, experiment));
-        plan = next;
-    }
+    let rounds = run_rounds(&loaded, args.rounds, &args.plan.display().to_string())?;
     let mut out = io::stdout().lock();
     let Some((last_plan, last)) = rounds.last() else {
         return Ok(0);
@@ -367,16 +359,11 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
         None
     };
     if args.json {
-        let mut value = experiment_json(&loaded, last_plan, last);
-        if let Some(c) = &continuous {
-            value["continuous"] = continuous_json(last_plan, c);
-        }
-        value["rounds"] = rounds
-            .iter()
-            .map(|(p, e)| experiment_json(&loaded, p, e))
-            .collect::<Vec<_>>()
-            .into();
-        writeln!(out, "{value:#}")?;
+        writeln!(
+            out,
+            "{:#}",
+            result_json(&loaded, &rounds, continuous.as_ref())
+        )?;
         return Ok(0);
     }
     for (i, (p, e)) in rounds.iter().enumerate() {
@@ -398,6 +385,51 @@ pub fn run(args: &DesignArgs) -> Result<u8> {
         print_continuous(&mut out, last_plan, c)?;
     }
     Ok(0)
+}
+
+/// Runs `count` rounds of the plan's experiment, each centred on the previous round's best
+/// levels; `origin` names the plan in errors.
+///
+/// # Errors
+/// When no run of a round is a valid machine.
+pub fn run_rounds(
+    loaded: &PlanFile,
+    count: usize,
+    origin: &str,
+) -> Result<Vec<(Plan, Experiment)>> {
+    let mut plan = loaded.plan.clone();
+    let mut rounds = Vec::with_capacity(count);
+    for round in 1..=count {
+        let experiment =
+            run_experiment(&plan).map_err(|e| anyhow!("{origin}: round {round}: {e}"))?;
+        let next = recentre(&plan, &experiment);
+        rounds.push((plan, experiment));
+        plan = next;
+    }
+    Ok(rounds)
+}
+
+/// The result as `trislide design --json` prints it: the last round's experiment, its
+/// continuous optimum when there is one, and every round.
+#[must_use]
+pub fn result_json(
+    loaded: &PlanFile,
+    rounds: &[(Plan, Experiment)],
+    continuous: Option<&ContinuousOptimum>,
+) -> Value {
+    let Some((last_plan, last)) = rounds.last() else {
+        return Value::Null;
+    };
+    let mut value = experiment_json(loaded, last_plan, last);
+    if let Some(c) = continuous {
+        value["continuous"] = continuous_json(last_plan, c);
+    }
+    value["rounds"] = rounds
+        .iter()
+        .map(|(p, e)| experiment_json(loaded, p, e))
+        .collect::<Vec<_>>()
+        .into();
+    value
 }
 
 fn continuous_json(plan: &Plan, c: &ContinuousOptimum) -> Value {

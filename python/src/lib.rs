@@ -1,0 +1,833 @@
+//! `trislide._trislide`: the Rust core of the Python package.
+//!
+//! The Python layer (`python/trislide/__init__.py`) checks and converts the user's arrays
+//! (any sequence becomes a C-contiguous `float64` array of the right shape, or
+//! `trislide.InvalidInput`), and wraps the answers in small result objects; everything here
+//! takes those arrays without copying them, releases the GIL and runs the batch on every core
+//! (rayon). Units are the files' and the command line's: millimetres and degrees, home-relative
+//! poses; only [`PyMachine::jacobian`] is SI, as the Rust library's.
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyString, PyTuple};
+use rayon::prelude::*;
+use trislide::dynamics::inverse_dynamics;
+use trislide::kinematics::tracking::{TrackOptions, Tracker};
+use trislide::motion::{PoseSample, estimate_derivatives};
+use trislide::{
+    FkOptions, JointVector, Machine, Platform, Pose, SymmetricGeometry, inverse_kinematics,
+};
+use trislide_cli::shared::batch::WARM_START_MM;
+use trislide_cli::shared::report::violations_cell;
+
+create_exception!(
+    trislide,
+    InvalidInput,
+    PyValueError,
+    "An argument the functions cannot use: a wrong shape, NaN, a non-numeric array, a bad \
+     option. The message names what is wrong and where (the row of a batch)."
+);
+create_exception!(
+    trislide,
+    InvalidMachine,
+    PyValueError,
+    "A machine description that cannot be read or is not a valid machine: the message names \
+     the file, the key and what is wrong with it."
+);
+
+/// Rows of a batch handed to one rayon task at a time.
+const ROWS_PER_TASK: usize = 2048;
+
+fn invalid_input(message: impl Into<String>) -> PyErr {
+    InvalidInput::new_err(message.into())
+}
+
+/// The library's error as the Python exception a user catches: descriptions and unreadable
+/// files are `InvalidMachine`, everything else `InvalidInput`.
+fn library_error(e: &trislide::Error) -> PyErr {
+    match e {
+        trislide::Error::InvalidDescription { .. } | trislide::Error::Unreadable { .. } => {
+            InvalidMachine::new_err(e.to_string())
+        }
+        _ => InvalidInput::new_err(e.to_string()),
+    }
+}
+
+fn anyhow_error(e: &anyhow::Error) -> PyErr {
+    InvalidInput::new_err(format!("{e:#}"))
+}
+
+/// The rows of an (N, width) C-contiguous array, or an error naming `what`.
+fn rows<'a>(array: &'a PyReadonlyArray2<'_, f64>, width: usize, what: &str) -> PyResult<&'a [f64]> {
+    let shape = array.shape();
+    if shape[1] != width {
+        return Err(invalid_input(format!(
+            "{what}: expected {width} columns, got an array of shape ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    array
+        .as_slice()
+        .map_err(|_| invalid_input(format!("{what}: the array is not C-contiguous")))
+}
+
+fn six(row: &[f64]) -> [f64; 6] {
+    std::array::from_fn(|k| row[k])
+}
+
+/// The first row of `values` (rows of `width`) holding a non-finite number, with its column.
+fn first_non_finite(values: &[f64], width: usize) -> Option<(usize, usize)> {
+    values
+        .iter()
+        .position(|v| !v.is_finite())
+        .map(|k| (k / width, k % width))
+}
+
+fn check_finite(values: &[f64], width: usize, what: &str, columns: &[&str]) -> PyResult<()> {
+    match first_non_finite(values, width) {
+        Some((row, column)) => Err(invalid_input(format!(
+            "{what} row {row}: {} is {} (every value must be a finite number)",
+            columns.get(column).copied().unwrap_or("a value"),
+            values[row * width + column]
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Pose column names, for messages.
+pub const POSE_NAMES: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
+/// Joint column names, for messages.
+pub const JOINT_NAMES: [&str; 6] = ["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"];
+
+fn array2(py: Python<'_>, values: Vec<f64>, width: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let n = values.len() / width;
+    let array = Array2::from_shape_vec((n, width), values)
+        .map_err(|e| invalid_input(format!("internal shape error: {e}")))?;
+    Ok(array.into_pyarray(py))
+}
+
+fn array1<T: numpy::Element>(py: Python<'_>, values: Vec<T>) -> Bound<'_, PyArray1<T>> {
+    Array1::from_vec(values).into_pyarray(py)
+}
+
+/// A machine: the kinematic platform and everything its description says (the Rust
+/// `trislide::Machine`). Immutable; cheap to share between threads.
+#[pyclass(name = "_Machine", module = "trislide._trislide", frozen)]
+pub struct PyMachine {
+    machine: Machine,
+}
+
+impl PyMachine {
+    fn platform(&self) -> &Platform {
+        &self.machine.platform
+    }
+}
+
+/// One row of `ik`'s answer.
+#[derive(Default, Clone, Copy)]
+struct IkRow {
+    joints: [f64; 6],
+    tilt: [f64; 3],
+    cone: [f64; 3],
+    margin: [f64; 6],
+    reachable: bool,
+}
+
+#[pymethods]
+impl PyMachine {
+    /// The built-in machine `name` (`paper-optimum`, `paper-round3`).
+    #[staticmethod]
+    fn builtin(name: &str) -> PyResult<Self> {
+        Machine::builtin(name)
+            .map(|machine| Self { machine })
+            .map_err(|e| library_error(&e))
+    }
+
+    /// A machine from description text; `origin` names it in messages.
+    #[staticmethod]
+    fn from_toml_str(text: &str, origin: &str) -> PyResult<Self> {
+        Machine::from_toml_str_named(text, origin, "machine")
+            .map(|machine| Self { machine })
+            .map_err(|e| library_error(&e))
+    }
+
+    /// A machine from a description file.
+    #[staticmethod]
+    fn from_path(path: &str) -> PyResult<Self> {
+        Machine::from_path(path)
+            .map(|machine| Self { machine })
+            .map_err(|e| library_error(&e))
+    }
+
+    /// The symmetric machine of the paper's five parameters (mm).
+    #[staticmethod]
+    #[pyo3(signature = (platform_height_mm, base_height_mm, home_height_mm, leg_stroke_mm, slide_range_mm, leg_min_length_mm, name))]
+    fn from_geometry(
+        platform_height_mm: f64,
+        base_height_mm: f64,
+        home_height_mm: f64,
+        leg_stroke_mm: f64,
+        slide_range_mm: f64,
+        leg_min_length_mm: Option<f64>,
+        name: &str,
+    ) -> PyResult<Self> {
+        let named = [
+            ("platform_height_mm", platform_height_mm),
+            ("base_height_mm", base_height_mm),
+            ("home_height_mm", home_height_mm),
+            ("leg_stroke_mm", leg_stroke_mm),
+            ("slide_range_mm", slide_range_mm),
+            ("leg_min_length_mm", leg_min_length_mm.unwrap_or(0.0)),
+        ];
+        for (key, value) in named {
+            if !value.is_finite() {
+                return Err(InvalidMachine::new_err(format!(
+                    "{key}: must be a finite number of millimetres, got {value}"
+                )));
+            }
+        }
+        let geometry = SymmetricGeometry {
+            platform_height: platform_height_mm / 1e3,
+            base_height: base_height_mm / 1e3,
+            home_height: home_height_mm / 1e3,
+            leg_stroke: leg_stroke_mm / 1e3,
+            slide_range: slide_range_mm / 1e3,
+            leg_min_length: leg_min_length_mm.map(|l| l / 1e3),
+        };
+        let platform = Platform::from_geometry(name, geometry, trislide::Limits::default())
+        .map_err(|e| InvalidMachine::new_err(e.to_string()))?;
+        Ok(Self {
+            machine: Machine::from_platform(platform),
+        })
+    }
+
+    /// The description file text that reads back to this machine.
+    fn to_toml(&self) -> String {
+        self.machine.to_toml()
+    }
+
+    /// The machine's name.
+    #[getter]
+    fn name(&self) -> &str {
+        self.machine.name()
+    }
+
+    /// Where the machine came from (a path, `built-in NAME`, ...).
+    #[getter]
+    fn origin(&self) -> &str {
+        &self.machine.origin
+    }
+
+    /// Whether the description has a `[mass]` table (the dynamics need one).
+    #[getter]
+    fn has_dynamics(&self) -> bool {
+        self.machine.dynamics.is_some()
+    }
+
+    /// The joint vector at home (mm).
+    fn home_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let ik = inverse_kinematics(self.platform(), &Pose::HOME).map_err(|e| library_error(&e))?;
+        Ok(array1(py, ik.joints.to_mm().to_vec()))
+    }
+
+    /// `trislide describe --json`, as JSON text.
+    fn describe_json(&self) -> PyResult<String> {
+        trislide_cli::commands::describe::json(&self.machine)
+            .map(|v| v.to_string())
+            .map_err(|e| library_error(&e))
+    }
+
+    /// Inverse kinematics of (N, 6) poses (mm, degrees): joints (N, 6) mm, reachable (N,),
+    /// violations (N strings), tilt and cone angles (N, 3) degrees, margins (N, 6) mm.
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        poses: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let values = rows(&poses, 6, "poses")?;
+        check_finite(values, 6, "poses", &POSE_NAMES)?;
+        let platform = self.platform();
+        let n = values.len() / 6;
+        let (out, cells) = py.detach(|| {
+            let mut out = vec![IkRow::default(); n];
+            let mut cells: Vec<Option<String>> = vec![None; n];
+            out.par_chunks_mut(ROWS_PER_TASK)
+                .zip(cells.par_chunks_mut(ROWS_PER_TASK))
+                .zip(values.par_chunks(6 * ROWS_PER_TASK))
+                .for_each(|((out, cells), input)| {
+                    for ((row, cell), pose) in out.iter_mut().zip(cells).zip(input.chunks_exact(6))
+                    {
+                        let ik = match inverse_kinematics(platform, &Pose::from_mm_deg(six(pose))) {
+                            Ok(ik) => ik,
+                            Err(e) => {
+                                row.joints = [f64::NAN; 6];
+                                *cell = Some(format!("error: {e}"));
+                                continue;
+                            }
+                        };
+                        row.joints = ik.joints.to_mm();
+                        row.tilt = ik.legs.map(|l| l.tilt().to_degrees());
+                        row.cone = ik.legs.map(|l| l.cone_angle().to_degrees());
+                        for k in 0..3 {
+                            row.margin[k] = ik.slide_margin[k] * 1e3;
+                            row.margin[k + 3] = ik.leg_margin[k] * 1e3;
+                        }
+                        row.reachable = ik.is_reachable();
+                        if !row.reachable {
+                            *cell = Some(violations_cell(&ik.violations));
+                        }
+                    }
+                });
+            (out, cells)
+        });
+        let mut joints = Vec::with_capacity(n * 6);
+        let mut tilt = Vec::with_capacity(n * 3);
+        let mut cone = Vec::with_capacity(n * 3);
+        let mut margin = Vec::with_capacity(n * 6);
+        let mut reachable = Vec::with_capacity(n);
+        for r in &out {
+            joints.extend_from_slice(&r.joints);
+            tilt.extend_from_slice(&r.tilt);
+            cone.extend_from_slice(&r.cone);
+            margin.extend_from_slice(&r.margin);
+            reachable.push(r.reachable);
+        }
+        let empty = PyString::intern(py, "");
+        let violations = PyList::new(
+            py,
+            cells.iter().map(|c| match c {
+                Some(text) => PyString::new(py, text),
+                None => empty.clone(),
+            }),
+        )?;
+        PyTuple::new(
+            py,
+            [
+                array2(py, joints, 6)?.into_any(),
+                array1(py, reachable).into_any(),
+                violations.into_any(),
+                array2(py, tilt, 3)?.into_any(),
+                array2(py, cone, 3)?.into_any(),
+                array2(py, margin, 6)?.into_any(),
+            ],
+        )
+    }
+
+    /// Forward kinematics of (N, 6) joint vectors (mm), tracked along a trajectory as
+    /// `trislide fk --input` does: poses (N, 6), converged (N,), residual (N,) mm,
+    /// iterations (N,), reachable (N,), violations (N strings, the error for a row that did
+    /// not converge) and the sign of det J (N,).
+    #[pyo3(signature = (joints, guess, max_iterations))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        joints: PyReadonlyArray2<'py, f64>,
+        guess: [f64; 6],
+        max_iterations: usize,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let values = rows(&joints, 6, "joints")?;
+        check_finite(values, 6, "joints", &JOINT_NAMES)?;
+        check_finite(&guess, 6, "guess", &POSE_NAMES)?;
+        let platform = self.platform();
+        let guess = Pose::from_mm_deg(guess);
+        let options = TrackOptions {
+            fk: FkOptions {
+                max_iterations,
+                ..FkOptions::default()
+            },
+            ..TrackOptions::default()
+        };
+        let n = values.len() / 6;
+        let solved = py.detach(|| {
+            // A row continues the previous one when every joint is within WARM_START_MM of
+            // it; runs of continuing rows are solved in order, runs are independent.
+            let mut starts = vec![0];
+            for k in 1..n {
+                let (a, b) = (&values[6 * (k - 1)..6 * k], &values[6 * k..6 * k + 6]);
+                if !a.iter().zip(b).all(|(a, b)| (a - b).abs() <= WARM_START_MM) {
+                    starts.push(k);
+                }
+            }
+            starts.push(n);
+            let segments: Vec<(usize, usize)> = starts
+                .windows(2)
+                .map(|w| (w[0], w[1]))
+                .filter(|(a, b)| b > a)
+                .collect();
+            let solved: Vec<Vec<FkRow>> = segments
+                .par_iter()
+                .map(|&(a, b)| {
+                    let mut tracker = Tracker::new(platform, guess, options);
+                    let mut previous_solved = false;
+                    (a..b)
+                        .map(|k| {
+                            let q = JointVector::from_mm(six(&values[6 * k..6 * k + 6]));
+                            if !previous_solved {
+                                tracker.restart();
+                            }
+                            let row = fk_row(platform, &mut tracker, &q);
+                            previous_solved = row.converged;
+                            row
+                        })
+                        .collect()
+                })
+                .collect();
+            solved.into_iter().flatten().collect::<Vec<FkRow>>()
+        });
+        let mut poses = Vec::with_capacity(n * 6);
+        for r in &solved {
+            poses.extend_from_slice(&r.pose);
+        }
+        let empty = PyString::intern(py, "");
+        let messages = PyList::new(
+            py,
+            solved.iter().map(|r| {
+                if r.message.is_empty() {
+                    empty.clone()
+                } else {
+                    PyString::new(py, &r.message)
+                }
+            }),
+        )?;
+        PyTuple::new(
+            py,
+            [
+                array2(py, poses, 6)?.into_any(),
+                array1(py, solved.iter().map(|r| r.converged).collect()).into_any(),
+                array1(py, solved.iter().map(|r| r.residual_mm).collect()).into_any(),
+                array1(py, solved.iter().map(|r| r.iterations).collect()).into_any(),
+                array1(py, solved.iter().map(|r| r.reachable).collect()).into_any(),
+                messages.into_any(),
+                array1(py, solved.iter().map(|r| r.det_sign).collect()).into_any(),
+            ],
+        )
+    }
+
+    /// Every assembly mode of one joint vector (mm), nearest `guess` first: poses (k, 6),
+    /// residual (k,) mm, reachable (k,), det_sign (k,), violations (k strings), and why the
+    /// count is odd (or None).
+    fn fk_all<'py>(
+        &self,
+        py: Python<'py>,
+        joints: [f64; 6],
+        guess: [f64; 6],
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        check_finite(&joints, 6, "joints", &JOINT_NAMES)?;
+        check_finite(&guess, 6, "guess", &POSE_NAMES)?;
+        let platform = self.platform();
+        let q = JointVector::from_mm(joints);
+        let reference = Pose::from_mm_deg(guess);
+        let answer = py.detach(|| -> trislide::Result<_> {
+            let modes = trislide::assembly_modes::assembly_modes(platform, &q, &reference)?;
+            let mut rows = Vec::with_capacity(modes.len());
+            for m in &modes {
+                let ik = inverse_kinematics(platform, &m.pose)?;
+                rows.push((
+                    m.pose.to_mm_deg(),
+                    m.residual * 1e3,
+                    ik.is_reachable(),
+                    m.det_sign,
+                    violations_cell(&ik.violations),
+                ));
+            }
+            let reason = trislide::assembly_modes::odd_count_reason(platform, &modes)?;
+            Ok((rows, reason.map(|r| r.to_string())))
+        });
+        let (rows, reason) = match answer {
+            Ok(a) => a,
+            Err(e @ trislide::Error::InvalidInput { .. }) => return Err(library_error(&e)),
+            // No real assembly: an empty answer, with the reason.
+            Err(e) => (Vec::new(), Some(e.to_string())),
+        };
+        let poses: Vec<f64> = rows.iter().flat_map(|r| r.0).collect();
+        PyTuple::new(
+            py,
+            [
+                array2(py, poses, 6)?.into_any(),
+                array1(py, rows.iter().map(|r| r.1).collect()).into_any(),
+                array1(py, rows.iter().map(|r| r.2).collect()).into_any(),
+                array1(py, rows.iter().map(|r| r.3).collect()).into_any(),
+                PyList::new(py, rows.iter().map(|r| r.4.as_str()))?.into_any(),
+                reason.into_pyobject(py)?.into_any(),
+            ],
+        )
+    }
+
+    /// The 6×6 Jacobian at a pose (mm, degrees): q̇ = J (v, ω), SI.
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        pose: [f64; 6],
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        check_finite(&pose, 6, "pose", &POSE_NAMES)?;
+        let j = trislide::jacobian(self.platform(), &Pose::from_mm_deg(pose))
+            .map_err(|e| library_error(&e))?;
+        let values: Vec<f64> = (0..6)
+            .flat_map(|r| (0..6).map(move |c| j[(r, c)]))
+            .collect();
+        array2(py, values, 6)
+    }
+
+    /// `trislide singularity POSE --json`, as JSON text.
+    fn singularity_json(&self, pose: [f64; 6]) -> PyResult<String> {
+        check_finite(&pose, 6, "pose", &POSE_NAMES)?;
+        trislide_cli::commands::singularity::pose_json(self.platform(), &Pose::from_mm_deg(pose))
+            .map(|v| v.to_string())
+            .map_err(|e| anyhow_error(&e))
+    }
+
+    /// `trislide workspace --json` (the single-axis ranges), as JSON text.
+    fn workspace_json(&self, py: Python<'_>) -> String {
+        let platform = self.platform();
+        py.detach(|| {
+            let ranges = trislide::workspace::single_axis_ranges(platform);
+            trislide_cli::commands::workspace::ranges_json(platform, &ranges).to_string()
+        })
+    }
+
+    /// The constant-orientation workspace's volume, litres, as `trislide workspace volume`.
+    fn workspace_volume(
+        &self,
+        py: Python<'_>,
+        resolution_mm: f64,
+        orientation_deg: [f64; 3],
+    ) -> PyResult<f64> {
+        if !resolution_mm.is_finite() || resolution_mm < 0.5 {
+            return Err(invalid_input(format!(
+                "resolution_mm: must be a finite number of at least 0.5 mm, got {resolution_mm}"
+            )));
+        }
+        check_finite(
+            &orientation_deg,
+            3,
+            "orientation",
+            &["roll_deg", "pitch_deg", "yaw_deg"],
+        )?;
+        let platform = self.platform();
+        Ok(py.detach(|| {
+            let w = trislide::workspace::constant_orientation_workspace(
+                platform,
+                orientation_deg.map(f64::to_radians),
+                resolution_mm / 1e3,
+                &|_| {},
+            );
+            w.volume() * 1e3
+        }))
+    }
+
+    /// Inverse dynamics of a sampled motion: t (N,) s, poses (N, 6) mm and degrees, optional
+    /// pose rates (mm/s, deg/s) and accelerations (mm/s², deg/s²), estimated as the CLI does
+    /// when absent. Returns efforts (N, 6) N, joints (N, 6) mm, joint rates (N, 6) mm/s,
+    /// joint accelerations (N, 6) mm/s², power (N,) W and each sample's flags.
+    #[pyo3(signature = (t, poses, rates, accelerations, friction))]
+    fn dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        t: PyReadonlyArray1<'py, f64>,
+        poses: PyReadonlyArray2<'py, f64>,
+        rates: Option<PyReadonlyArray2<'py, f64>>,
+        accelerations: Option<PyReadonlyArray2<'py, f64>>,
+        friction: bool,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let mut model = *self.machine.dynamics().map_err(|e| library_error(&e))?;
+        if !friction {
+            model.friction = Default::default();
+        }
+        let times = t
+            .as_slice()
+            .map_err(|_| invalid_input("t_s: the array is not contiguous"))?;
+        let values = rows(&poses, 6, "poses")?;
+        let n = values.len() / 6;
+        if times.len() != n {
+            return Err(invalid_input(format!(
+                "t_s: {} times for {n} poses (one time per pose)",
+                times.len()
+            )));
+        }
+        check_finite(times, 1, "t_s", &["t_s"])?;
+        check_finite(values, 6, "poses", &POSE_NAMES)?;
+        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(invalid_input(format!(
+                "t_s row {}: {} does not increase from {}",
+                k + 1,
+                times[k + 1],
+                times[k]
+            )));
+        }
+        let rate_names = [
+            "x_mm_s",
+            "y_mm_s",
+            "z_mm_s",
+            "roll_deg_s",
+            "pitch_deg_s",
+            "yaw_deg_s",
+        ];
+        let acceleration_names = [
+            "x_mm_s2",
+            "y_mm_s2",
+            "z_mm_s2",
+            "roll_deg_s2",
+            "pitch_deg_s2",
+            "yaw_deg_s2",
+        ];
+        let given = |array: &Option<PyReadonlyArray2<'py, f64>>,
+                     what: &str,
+                     names: &[&str]|
+         -> PyResult<Option<Vec<f64>>> {
+            match array {
+                None => Ok(None),
+                Some(a) => {
+                    let v = rows(a, 6, what)?;
+                    if v.len() != values.len() {
+                        return Err(invalid_input(format!(
+                            "{what}: {} rows for {n} poses",
+                            v.len() / 6
+                        )));
+                    }
+                    check_finite(v, 6, what, names)?;
+                    Ok(Some(v.to_vec()))
+                }
+            }
+        };
+        let rates = given(&rates, "rates", &rate_names)?;
+        let accelerations = given(&accelerations, "accelerations", &acceleration_names)?;
+        let scale = |k: usize| if k < 3 { 1e-3 } else { 1f64.to_radians() };
+        let mut samples: Vec<PoseSample> = (0..n)
+            .map(|i| PoseSample {
+                t: times[i],
+                pose: Pose::from_mm_deg(six(&values[6 * i..6 * i + 6])),
+                rates: rates.as_ref().map_or([0.0; 6], |r| {
+                    std::array::from_fn(|k| r[6 * i + k] * scale(k))
+                }),
+                accelerations: accelerations.as_ref().map_or([0.0; 6], |a| {
+                    std::array::from_fn(|k| a[6 * i + k] * scale(k))
+                }),
+            })
+            .collect();
+        estimate_derivatives(&mut samples, rates.is_some(), accelerations.is_some())
+            .map_err(|e| library_error(&e))?;
+        let platform = self.platform();
+        let solved: Vec<(Option<trislide::dynamics::InverseDynamics>, String)> = py.detach(|| {
+            samples
+                .par_iter()
+                .with_min_len(256)
+                .map(|s| {
+                    let mut flags = Vec::new();
+                    if let Ok(ik) = inverse_kinematics(platform, &s.pose) {
+                        for v in &ik.violations {
+                            flags.push(format!("unreachable:{}", v.code()));
+                        }
+                    }
+                    match inverse_dynamics(platform, &model, &s.state()) {
+                        Ok(id) => (Some(id), flags.join(";")),
+                        Err(e) => {
+                            flags.push(format!("error: {e}"));
+                            (None, flags.join(";"))
+                        }
+                    }
+                })
+                .collect()
+        });
+        let mut efforts = Vec::with_capacity(6 * n);
+        let mut joints = Vec::with_capacity(6 * n);
+        let mut joint_rates = Vec::with_capacity(6 * n);
+        let mut joint_accelerations = Vec::with_capacity(6 * n);
+        let mut power = Vec::with_capacity(n);
+        for (id, _) in &solved {
+            match id {
+                Some(id) => {
+                    let f = id.efforts();
+                    let v = id.rates.to_array();
+                    efforts.extend_from_slice(&f);
+                    joints.extend_from_slice(&id.joints.to_mm());
+                    joint_rates.extend(v.iter().map(|x| x * 1e3));
+                    joint_accelerations.extend(id.accelerations.to_array().iter().map(|x| x * 1e3));
+                    power.push(f.iter().zip(&v).map(|(f, v)| f * v).sum());
+                }
+                None => {
+                    for column in [
+                        &mut efforts,
+                        &mut joints,
+                        &mut joint_rates,
+                        &mut joint_accelerations,
+                    ] {
+                        column.extend_from_slice(&[f64::NAN; 6]);
+                    }
+                    power.push(f64::NAN);
+                }
+            }
+        }
+        let samples_out: Vec<f64> = samples
+            .iter()
+            .flat_map(|s| {
+                let p = s.pose.to_mm_deg();
+                let r: [f64; 6] = std::array::from_fn(|k| s.rates[k] / scale(k));
+                let a: [f64; 6] = std::array::from_fn(|k| s.accelerations[k] / scale(k));
+                p.into_iter().chain(r).chain(a)
+            })
+            .collect();
+        let motion = Array3::from_shape_vec((n, 3, 6), samples_out)
+            .map_err(|e| invalid_input(format!("internal shape error: {e}")))?;
+        let motion: Bound<'py, PyArray3<f64>> = motion.into_pyarray(py);
+        PyTuple::new(
+            py,
+            [
+                array2(py, efforts, 6)?.into_any(),
+                array2(py, joints, 6)?.into_any(),
+                array2(py, joint_rates, 6)?.into_any(),
+                array2(py, joint_accelerations, 6)?.into_any(),
+                array1(py, power).into_any(),
+                PyList::new(py, solved.iter().map(|(_, f)| f.as_str()))?.into_any(),
+                motion.into_any(),
+            ],
+        )
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<trislide core machine {:?}>", self.machine.name())
+    }
+}
+
+/// One row of `fk`'s answer.
+struct FkRow {
+    pose: [f64; 6],
+    converged: bool,
+    residual_mm: f64,
+    iterations: u64,
+    reachable: bool,
+    det_sign: i8,
+    message: String,
+}
+
+fn fk_row(platform: &Platform, tracker: &mut Tracker<'_>, q: &JointVector) -> FkRow {
+    let solved = tracker.step(q).and_then(|tracked| {
+        trislide::kinematics::inverse::inverse_kinematics_at(platform, &tracked.fk.placement)
+            .map(|ik| (tracked, ik))
+    });
+    match solved {
+        Ok((tracked, ik)) => FkRow {
+            pose: tracked.fk.pose.to_mm_deg(),
+            converged: true,
+            residual_mm: tracked.fk.residual * 1e3,
+            iterations: tracked.fk.iterations as u64,
+            reachable: ik.is_reachable(),
+            det_sign: tracked.det_sign,
+            message: violations_cell(&ik.violations),
+        },
+        Err(e) => {
+            let (iterations, residual_mm) = match e {
+                trislide::Error::NotConverged {
+                    iterations,
+                    residual,
+                } => (iterations as u64, residual * 1e3),
+                _ => (0, f64::NAN),
+            };
+            FkRow {
+                pose: [f64::NAN; 6],
+                converged: false,
+                residual_mm,
+                iterations,
+                reachable: false,
+                det_sign: 0,
+                message: format!("error: {e}"),
+            }
+        }
+    }
+}
+
+/// `trislide design --json` of a plan file, as JSON text.
+#[pyfunction]
+#[pyo3(signature = (path, rounds, optimise))]
+fn design_path(py: Python<'_>, path: &str, rounds: usize, optimise: bool) -> PyResult<String> {
+    let loaded =
+        trislide::description::plan_file::load_plan(path).map_err(|e| library_error(&e))?;
+    py.detach(|| design_json(&loaded, rounds, optimise, path))
+}
+
+/// `trislide design --json` of a plan given as TOML text; `dir` is where its base machine's
+/// file is looked up.
+#[pyfunction]
+#[pyo3(signature = (text, dir, rounds, optimise))]
+fn design_text(
+    py: Python<'_>,
+    text: &str,
+    dir: Option<&str>,
+    rounds: usize,
+    optimise: bool,
+) -> PyResult<String> {
+    let loaded = trislide::description::plan_file::read_plan(
+        text,
+        "plan",
+        dir.map(std::path::Path::new),
+        "plan",
+    )
+    .map_err(|e| library_error(&e))?;
+    py.detach(|| design_json(&loaded, rounds, optimise, "plan"))
+}
+
+/// `trislide design --json` of a plan given as a JSON object (a Python dict, the keys of the
+/// plan file), turned into TOML; `dir` is where its base machine's file is looked up.
+#[pyfunction]
+#[pyo3(signature = (json, dir, rounds, optimise))]
+fn design_dict(
+    py: Python<'_>,
+    json: &str,
+    dir: Option<&str>,
+    rounds: usize,
+    optimise: bool,
+) -> PyResult<String> {
+    let value: serde_json::Value =
+        serde_json::from_str(json).map_err(|e| invalid_input(format!("plan: {e}")))?;
+    let text = toml::to_string(&value)
+        .map_err(|e| invalid_input(format!("plan: not a table of TOML values: {e}")))?;
+    design_text(py, &text, dir, rounds, optimise)
+}
+
+fn design_json(
+    loaded: &trislide::description::plan_file::PlanFile,
+    rounds: usize,
+    optimise: bool,
+    origin: &str,
+) -> PyResult<String> {
+    if rounds == 0 || rounds > 100 {
+        return Err(invalid_input(format!(
+            "rounds: must be between 1 and 100, got {rounds}"
+        )));
+    }
+    let done = trislide_cli::commands::design::run_rounds(loaded, rounds, origin)
+        .map_err(|e| anyhow_error(&e))?;
+    let continuous = match (optimise, done.last()) {
+        (true, Some((plan, experiment))) => Some(
+            trislide::design::optimise(plan, experiment)
+                .map_err(|e| invalid_input(format!("{origin}: {e}")))?,
+        ),
+        _ => None,
+    };
+    Ok(trislide_cli::commands::design::result_json(loaded, &done, continuous.as_ref()).to_string())
+}
+
+/// The extension module.
+#[pymodule]
+fn _trislide(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<PyMachine>()?;
+    m.add_function(wrap_pyfunction!(design_path, m)?)?;
+    m.add_function(wrap_pyfunction!(design_text, m)?)?;
+    m.add_function(wrap_pyfunction!(design_dict, m)?)?;
+    m.add("InvalidInput", py.get_type::<InvalidInput>())?;
+    m.add("InvalidMachine", py.get_type::<InvalidMachine>())?;
+    m.add(
+        "BUILT_IN",
+        trislide::description::BUILT_IN
+            .iter()
+            .map(|(name, _)| *name)
+            .collect::<Vec<_>>(),
+    )?;
+    Ok(())
+}

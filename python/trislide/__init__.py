@@ -1,0 +1,507 @@
+"""trislide: the 3-PRPS linear-motor parallel platform from Python.
+
+Kinematics, Jacobians, singularities, workspace, design and inverse dynamics of the 3-leg
+6-DOF platform whose carriages ride on linear-motor slideways and whose legs are electric
+cylinders, computed by the Rust core of the ``trislide`` command.
+
+Units are those of the description files and the command line: millimetres and degrees,
+poses home-relative (x, y, z mm, roll, pitch, yaw deg), joint vectors
+(d1, d2, d3, l1, l2, l3) mm, forces in N. Only :meth:`Machine.jacobian` is SI.
+
+>>> import trislide
+>>> m = trislide.Machine.default()
+>>> r = m.ik([10, 0, 20, 0, 5, 0])
+>>> r.reachable
+True
+
+Batch calls take (N, 6) arrays (any sequence of numbers; float64 C-contiguous arrays are
+used without a copy), release the GIL and run on every core. Bad input raises
+:class:`InvalidInput` or :class:`InvalidMachine` (both ``ValueError``); an unreachable pose
+is not an error, it comes back with ``reachable`` false and its violated limits.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, List, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _trislide
+from ._trislide import InvalidInput, InvalidMachine
+
+__all__ = [
+    "BUILT_IN",
+    "DynamicsResult",
+    "FkAllResult",
+    "FkResult",
+    "IkResult",
+    "InvalidInput",
+    "InvalidMachine",
+    "Machine",
+    "design",
+]
+
+__version__ = "0.1.0"
+
+#: The names of the built-in machines (``Machine.builtin(name)``).
+BUILT_IN = tuple(_trislide.BUILT_IN)
+
+#: The machine ``Machine.default()`` gives: the paper's optimum.
+DEFAULT_MACHINE = "paper-optimum"
+
+_POSE_NAMES = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
+_JOINT_NAMES = ("d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm")
+
+
+def _float_array(value: Any, what: str) -> np.ndarray:
+    """``value`` as a float64 array, or InvalidInput naming ``what``."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidInput(f"{what}: expected numbers, got a string {value!r}")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as e:
+        raise InvalidInput(f"{what}: not an array of numbers ({e})") from None
+    if raw.dtype.kind not in "biuf":
+        raise InvalidInput(
+            f"{what}: expected an array of real numbers, got dtype {raw.dtype} "
+            f"(shape {raw.shape})"
+        )
+    return np.ascontiguousarray(raw, dtype=np.float64)
+
+
+def _rows(value: Any, what: str, width: int = 6) -> "tuple[np.ndarray, bool]":
+    """(N, width) rows from (width,) or (N, width) input, and whether it was one row."""
+    array = _float_array(value, what)
+    if array.ndim == 1 and array.shape[0] == width:
+        return array.reshape(1, width), True
+    if array.ndim == 2 and array.shape[1] == width:
+        return array, False
+    raise InvalidInput(
+        f"{what}: expected shape ({width},) or (N, {width}), got {array.shape}"
+    )
+
+
+def _vector(value: Any, what: str, width: int = 6) -> List[float]:
+    """Exactly ``width`` numbers, as a list."""
+    array = _float_array(value, what)
+    if array.shape != (width,):
+        raise InvalidInput(f"{what}: expected shape ({width},), got {array.shape}")
+    return [float(v) for v in array]
+
+
+def _single(array: np.ndarray, single: bool) -> Any:
+    return array[0] if single else array
+
+
+class IkResult:
+    """Inverse kinematics of one pose or of N poses.
+
+    Attributes (N the number of poses; without the N axis for a single pose):
+    ``joints`` (N, 6) mm (d1, d2, d3, l1, l2, l3), ``reachable`` (N,) bool,
+    ``violations`` N strings (the CSV cell of ``trislide ik``: ``code=excess`` joined by
+    ``;``, empty when reachable), ``tilt_deg`` (N, 3) the leg tilts about the slideways,
+    ``cone_deg`` (N, 3) each leg's angle to its spherical joint's cone axis, ``margin_mm``
+    (N, 6) the distances of d1..d3, l1..l3 to the nearer end of their ranges (negative
+    outside).
+    """
+
+    __slots__ = ("joints", "reachable", "violations", "tilt_deg", "cone_deg", "margin_mm")
+
+    def __init__(self, joints, reachable, violations, tilt_deg, cone_deg, margin_mm):
+        self.joints = joints
+        self.reachable = reachable
+        self.violations = violations
+        self.tilt_deg = tilt_deg
+        self.cone_deg = cone_deg
+        self.margin_mm = margin_mm
+
+    def __repr__(self) -> str:
+        if isinstance(self.violations, str):
+            state = "reachable" if self.reachable else f"unreachable: {self.violations}"
+            return f"IkResult(joints={np.array2string(self.joints, precision=3)}, {state})"
+        n = len(self.violations)
+        return f"IkResult({n} poses, {int(np.count_nonzero(self.reachable))} reachable)"
+
+
+class FkResult:
+    """Forward kinematics of one joint vector or of N, tracked along a trajectory.
+
+    ``poses`` (N, 6) mm and degrees (NaN where not converged), ``converged`` (N,) bool,
+    ``residual_mm`` (N,) the largest joint error left, ``iterations`` (N,) Newton steps,
+    ``reachable`` (N,) bool, ``violations`` N strings (the limits violated, or the error of a
+    row that did not converge), ``det_sign`` (N,) the sign of det J (the branch; 0 where not
+    converged).
+    """
+
+    __slots__ = (
+        "poses",
+        "converged",
+        "residual_mm",
+        "iterations",
+        "reachable",
+        "violations",
+        "det_sign",
+    )
+
+    def __init__(self, poses, converged, residual_mm, iterations, reachable, violations, det_sign):
+        self.poses = poses
+        self.converged = converged
+        self.residual_mm = residual_mm
+        self.iterations = iterations
+        self.reachable = reachable
+        self.violations = violations
+        self.det_sign = det_sign
+
+    def __repr__(self) -> str:
+        if isinstance(self.violations, str):
+            return (
+                f"FkResult(pose={np.array2string(self.poses, precision=3)}, "
+                f"converged={self.converged}, residual_mm={self.residual_mm:.3g})"
+            )
+        n = len(self.violations)
+        return f"FkResult({n} joint vectors, {int(np.count_nonzero(self.converged))} converged)"
+
+
+class FkAllResult:
+    """Every assembly mode of one joint vector, nearest the guess first.
+
+    ``poses`` (k, 6) mm and degrees, ``residual_mm`` (k,), ``reachable`` (k,) bool,
+    ``det_sign`` (k,) the sign of det J, ``violations`` k strings, and
+    ``odd_count_reason`` (why the count is odd, or why there is no assembly; else None).
+    """
+
+    __slots__ = ("poses", "residual_mm", "reachable", "det_sign", "violations", "odd_count_reason")
+
+    def __init__(self, poses, residual_mm, reachable, det_sign, violations, odd_count_reason):
+        self.poses = poses
+        self.residual_mm = residual_mm
+        self.reachable = reachable
+        self.det_sign = det_sign
+        self.violations = violations
+        self.odd_count_reason = odd_count_reason
+
+    def __len__(self) -> int:
+        return len(self.violations)
+
+    def __repr__(self) -> str:
+        return f"FkAllResult({len(self)} assembly modes)"
+
+
+class DynamicsResult:
+    """Inverse dynamics of a sampled motion (``trislide dynamics``' columns).
+
+    ``t_s`` (N,), ``efforts`` (N, 6) N (slide1..slide3, leg1..leg3, the force each motor
+    exerts along its joint), ``joints`` (N, 6) mm, ``joint_speeds`` (N, 6) mm/s,
+    ``joint_accelerations`` (N, 6) mm/s², ``power_w`` (N,) the sum of effort × speed,
+    ``flags`` N strings (``unreachable:CODE`` and ``error: ...`` joined by ``;``),
+    ``pose_rates`` (N, 6) mm/s and deg/s and ``pose_accelerations`` (N, 6) mm/s² and
+    deg/s², as given or as estimated. NaN rows where a sample could not be solved.
+    """
+
+    __slots__ = (
+        "t_s",
+        "efforts",
+        "joints",
+        "joint_speeds",
+        "joint_accelerations",
+        "power_w",
+        "flags",
+        "pose_rates",
+        "pose_accelerations",
+    )
+
+    def __init__(self, **fields):
+        for k, v in fields.items():
+            setattr(self, k, v)
+
+    def __len__(self) -> int:
+        return len(self.flags)
+
+    def __repr__(self) -> str:
+        peak = np.nanmax(np.abs(self.efforts), axis=0) if len(self) else np.zeros(6)
+        return f"DynamicsResult({len(self)} samples, peak efforts {np.array2string(peak, precision=1)} N)"
+
+
+def _machine_of(core: "_trislide._Machine") -> "Machine":
+    machine = Machine.__new__(Machine)
+    machine._core = core
+    return machine
+
+
+def _restore(toml_text: str, origin: str) -> "Machine":
+    """Unpickling: the machine from its description text."""
+    return _machine_of(_trislide._Machine.from_toml_str(toml_text, origin))
+
+
+class Machine:
+    """A machine: its geometry and limits, and what its description says beyond them (mass
+    properties and friction, actuator ratings, cueing, turntable).
+
+    Make one with :meth:`default`, :meth:`builtin`, :meth:`from_toml`,
+    :meth:`from_toml_str` or :meth:`from_geometry`. Machines are immutable, compare equal
+    when their descriptions are equal, and pickle (by their description text).
+    """
+
+    __slots__ = ("_core",)
+
+    def __init__(self) -> None:
+        raise TypeError(
+            "make a Machine with Machine.default(), Machine.builtin(name), "
+            "Machine.from_toml(path), Machine.from_toml_str(text) or Machine.from_geometry(...)"
+        )
+
+    # -- making one ---------------------------------------------------------------------
+
+    @staticmethod
+    def default() -> "Machine":
+        """The built-in default machine: the paper's optimum (``paper-optimum``)."""
+        return Machine.builtin(DEFAULT_MACHINE)
+
+    @staticmethod
+    def builtin(name: str) -> "Machine":
+        """A built-in machine by name (see :data:`BUILT_IN`)."""
+        if not isinstance(name, str):
+            raise InvalidInput(f"machine name: expected a string, got {type(name).__name__}")
+        try:
+            return _machine_of(_trislide._Machine.builtin(name))
+        except InvalidInput as e:
+            raise InvalidMachine(str(e)) from None
+
+    @staticmethod
+    def from_toml(path: Union[str, "os.PathLike[str]"]) -> "Machine":
+        """A machine from a description file (TOML; see ``platforms/`` in the repository)."""
+        return _machine_of(_trislide._Machine.from_path(os.fspath(path)))
+
+    @staticmethod
+    def from_toml_str(text: str, origin: str = "description") -> "Machine":
+        """A machine from description text; ``origin`` names it in error messages."""
+        if not isinstance(text, str):
+            raise InvalidInput(f"description: expected a string, got {type(text).__name__}")
+        return _machine_of(_trislide._Machine.from_toml_str(text, origin))
+
+    @staticmethod
+    def from_geometry(
+        platform_height_mm: float,
+        base_height_mm: float,
+        home_height_mm: float,
+        leg_stroke_mm: float,
+        slide_range_mm: float,
+        leg_min_length_mm: Optional[float] = None,
+        name: str = "custom",
+    ) -> "Machine":
+        """The symmetric machine of the paper's parameters (mm): ρ (platform triangle
+        height), B (base triangle height), Z_h (home height), L (leg stroke), S (carriage
+        travel), and the shortest leg (default: home at mid-stroke). Default limits, no
+        dynamics."""
+        values = {
+            "platform_height_mm": platform_height_mm,
+            "base_height_mm": base_height_mm,
+            "home_height_mm": home_height_mm,
+            "leg_stroke_mm": leg_stroke_mm,
+            "slide_range_mm": slide_range_mm,
+        }
+        if leg_min_length_mm is not None:
+            values["leg_min_length_mm"] = leg_min_length_mm
+        numbers = {}
+        for key, value in values.items():
+            try:
+                numbers[key] = float(value)
+            except (TypeError, ValueError):
+                raise InvalidMachine(f"{key}: expected a number of millimetres, got {value!r}") from None
+        return _machine_of(
+            _trislide._Machine.from_geometry(
+                numbers["platform_height_mm"],
+                numbers["base_height_mm"],
+                numbers["home_height_mm"],
+                numbers["leg_stroke_mm"],
+                numbers["slide_range_mm"],
+                numbers.get("leg_min_length_mm"),
+                str(name),
+            )
+        )
+
+    # -- what it is ---------------------------------------------------------------------
+
+    def to_toml(self) -> str:
+        """The description file text that reads back to this machine."""
+        return self._core.to_toml()
+
+    @property
+    def name(self) -> str:
+        """The machine's name."""
+        return self._core.name
+
+    @property
+    def origin(self) -> str:
+        """Where the machine came from: a file's path, ``built-in NAME``, ..."""
+        return self._core.origin
+
+    @property
+    def has_dynamics(self) -> bool:
+        """Whether the description has a ``[mass]`` table (needed by :meth:`dynamics`)."""
+        return self._core.has_dynamics
+
+    @property
+    def home_joints(self) -> np.ndarray:
+        """The joint vector at home, (6,) mm."""
+        return self._core.home_joints()
+
+    def describe(self) -> Dict[str, Any]:
+        """The resolved machine, as ``trislide describe --json``."""
+        return json.loads(self._core.describe_json())
+
+    def __repr__(self) -> str:
+        return f"Machine({self.name!r}, from {self.origin})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Machine):
+            return NotImplemented
+        return self.to_toml() == other.to_toml()
+
+    def __hash__(self) -> int:
+        return hash(self.to_toml())
+
+    def __reduce__(self):
+        return (_restore, (self.to_toml(), self.origin))
+
+    # -- kinematics ---------------------------------------------------------------------
+
+    def ik(self, poses: Any) -> IkResult:
+        """Inverse kinematics of a pose (6,) or of poses (N, 6): x, y, z mm, roll, pitch,
+        yaw degrees, home-relative. See :class:`IkResult`."""
+        rows, single = _rows(poses, "poses")
+        joints, reachable, violations, tilt, cone, margin = self._core.ik(rows)
+        if single:
+            return IkResult(joints[0], bool(reachable[0]), violations[0], tilt[0], cone[0], margin[0])
+        return IkResult(joints, reachable, violations, tilt, cone, margin)
+
+    def fk(self, joints: Any, guess: Any = None, max_iterations: int = 50) -> FkResult:
+        """Forward kinematics of a joint vector (6,) or of joint vectors (N, 6), mm.
+
+        Solved as ``trislide fk --input`` does: a row within 10 mm (every joint) of the
+        previous solved row starts from that row's pose, so a trajectory stays on its
+        assembly branch; any other row starts from ``guess`` (a pose, default home).
+        See :class:`FkResult`."""
+        rows, single = _rows(joints, "joints")
+        start = [0.0] * 6 if guess is None else _vector(guess, "guess")
+        if not isinstance(max_iterations, int) or max_iterations < 1:
+            raise InvalidInput(f"max_iterations: expected a positive integer, got {max_iterations!r}")
+        poses, converged, residual, iterations, reachable, violations, det = self._core.fk(
+            rows, start, max_iterations
+        )
+        if single:
+            return FkResult(
+                poses[0],
+                bool(converged[0]),
+                float(residual[0]),
+                int(iterations[0]),
+                bool(reachable[0]),
+                violations[0],
+                int(det[0]),
+            )
+        return FkResult(poses, converged, residual, iterations, reachable, violations, det)
+
+    def fk_all(self, joints: Any, guess: Any = None) -> FkAllResult:
+        """Every assembly mode (every real solution of the forward kinematics) of one joint
+        vector (6,) mm, nearest ``guess`` (default home) first. See :class:`FkAllResult`."""
+        q = _vector(joints, "joints")
+        start = [0.0] * 6 if guess is None else _vector(guess, "guess")
+        return FkAllResult(*self._core.fk_all(q, start))
+
+    def jacobian(self, pose: Any) -> np.ndarray:
+        """The 6×6 Jacobian J at a pose (mm, degrees), SI: q̇ = J (v, ω) with the joint
+        rates in m/s, v the platform origin's velocity (m/s) and ω its angular velocity
+        (rad/s), both in the base frame {B}."""
+        return self._core.jacobian(_vector(pose, "pose"))
+
+    def singularity(self, pose: Any) -> Dict[str, Any]:
+        """How near a pose (mm, degrees) is to a singularity, as
+        ``trislide singularity POSE --json``."""
+        return json.loads(self._core.singularity_json(_vector(pose, "pose")))
+
+    # -- workspace ----------------------------------------------------------------------
+
+    def workspace(self) -> Dict[str, Any]:
+        """The single-axis ranges from home, as ``trislide workspace --json``."""
+        return json.loads(self._core.workspace_json())
+
+    def workspace_volume(
+        self, resolution_mm: float = 5.0, orientation: Sequence[float] = (0.0, 0.0, 0.0)
+    ) -> float:
+        """The constant-orientation workspace's volume in litres (the cells connected to
+        home on a grid of ``resolution_mm``, at ``orientation`` = roll, pitch, yaw degrees),
+        as ``trislide workspace volume``."""
+        try:
+            resolution = float(resolution_mm)
+        except (TypeError, ValueError):
+            raise InvalidInput(f"resolution_mm: expected a number, got {resolution_mm!r}") from None
+        return self._core.workspace_volume(resolution, _vector(orientation, "orientation", 3))
+
+    # -- dynamics -----------------------------------------------------------------------
+
+    def dynamics(
+        self,
+        t_s: Any,
+        poses: Any,
+        rates: Any = None,
+        accelerations: Any = None,
+        friction: bool = True,
+    ) -> DynamicsResult:
+        """Inverse dynamics of a sampled motion, as ``trislide dynamics --trajectory``.
+
+        ``t_s`` (N,) increasing times, ``poses`` (N, 6) mm and degrees; ``rates`` (N, 6)
+        mm/s and deg/s and ``accelerations`` (N, 6) mm/s² and deg/s² of the pose
+        coordinates, estimated from the samples when absent (as the command does).
+        ``friction=False`` leaves the description's friction out. Needs a description with
+        ``[mass]``. See :class:`DynamicsResult`."""
+        t = _float_array(t_s, "t_s")
+        if t.ndim != 1:
+            raise InvalidInput(f"t_s: expected shape (N,), got {t.shape}")
+        rows, _ = _rows(poses, "poses")
+        if rows.shape[0] < 3 and (rates is None or accelerations is None):
+            raise InvalidInput(
+                f"poses: {rows.shape[0]} samples; estimating rates and accelerations needs "
+                "at least three (or give both)"
+            )
+        r = None if rates is None else _rows(rates, "rates")[0]
+        a = None if accelerations is None else _rows(accelerations, "accelerations")[0]
+        efforts, joints, speeds, accel, power, flags, motion = self._core.dynamics(
+            t, rows, r, a, bool(friction)
+        )
+        return DynamicsResult(
+            t_s=t,
+            efforts=efforts,
+            joints=joints,
+            joint_speeds=speeds,
+            joint_accelerations=accel,
+            power_w=power,
+            flags=flags,
+            pose_rates=motion[:, 1, :],
+            pose_accelerations=motion[:, 2, :],
+        )
+
+
+def design(
+    plan: Union[str, "os.PathLike[str]", Dict[str, Any]],
+    rounds: int = 1,
+    optimise: bool = False,
+) -> Dict[str, Any]:
+    """Run a Taguchi design plan, as ``trislide design PLAN --json``.
+
+    ``plan`` is a plan file's path, or a dict with a plan file's keys (``array``,
+    ``factors``, ``base``, ...; a base machine given by file name is looked up in the
+    working directory). ``rounds`` re-centres the levels on the best after each round;
+    ``optimise`` adds the continuous optimum."""
+    if not isinstance(rounds, int) or isinstance(rounds, bool):
+        raise InvalidInput(f"rounds: expected an integer, got {rounds!r}")
+    if isinstance(plan, dict):
+        try:
+            text = json.dumps(plan, allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise InvalidInput(f"plan: not a table of numbers and strings ({e})") from None
+        return json.loads(_trislide.design_dict(text, os.getcwd(), rounds, bool(optimise)))
+    if isinstance(plan, (str, os.PathLike)):
+        return json.loads(_trislide.design_path(os.fspath(plan), rounds, bool(optimise)))
+    raise InvalidInput(f"plan: expected a path or a dict, got {type(plan).__name__}")
