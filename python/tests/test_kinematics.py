@@ -1,0 +1,238 @@
+"""Kinematics from Python against an independent numpy IK, FK of IK, the closed-form
+Jacobian, and the `trislide` command's own output on the same machines."""
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+
+import trislide
+from conftest import EXPLICIT_TOML
+
+
+def rotation(poses):
+    """R = Rz(yaw) Ry(pitch) Rx(roll) (SPEC.md), shape (N, 3, 3)."""
+    r, p, w = (np.radians(poses[:, k]) for k in (3, 4, 5))
+    cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
+    R = np.empty((len(poses), 3, 3))
+    R[:, 0] = np.stack([cw * cp, cw * sp * sr - sw * cr, cw * sp * cr + sw * sr], axis=1)
+    R[:, 1] = np.stack([sw * cp, sw * sp * sr + cw * cr, sw * sp * cr - cw * sr], axis=1)
+    R[:, 2] = np.stack([-sp, cp * sr, cp * cr], axis=1)
+    return R
+
+
+class NumpyIk:
+    """The 3-PRPS inverse kinematics written from the geometry alone: carriage i slides along
+    u_i from a_i; its leg turns about u_i, so the leg lies in the plane through b_i normal to
+    u_i: d_i = (P_i - a_i) . u_i and l_i = |P_i - a_i - d_i u_i|."""
+
+    def __init__(self, machine):
+        d = machine.describe()
+        self.starts = np.array([s["start_mm"] for s in d["slideways"]])
+        self.u = np.array([s["direction"] for s in d["slideways"]])
+        self.travel = np.array([s["travel_mm"] for s in d["slideways"]])
+        self.joints = np.array(d["platform_joints_mm"])
+        self.home = d["home_height_mm"]
+        self.l_range = (d["leg_length_mm"]["min"], d["leg_length_mm"]["max"])
+
+    def legs(self, poses):
+        T = poses[:, :3] + np.array([0.0, 0.0, self.home])
+        R = rotation(poses)
+        arms = np.einsum("nij,kj->nki", R, self.joints)
+        P = T[:, None, :] + arms
+        rel = P - self.starts[None]
+        d = np.einsum("nki,ki->nk", rel, self.u)
+        leg = rel - d[:, :, None] * self.u[None]
+        return d, leg, arms
+
+    def ik(self, poses):
+        d, leg, _ = self.legs(poses)
+        l = np.linalg.norm(leg, axis=2)
+        lo, hi = self.l_range
+        margin = np.hstack([np.minimum(d, self.travel - d), np.minimum(l - lo, hi - l)])
+        return np.hstack([d, l]), margin
+
+    def jacobian(self, pose):
+        """q̇ = J (v, ω): a carriage moves with the joint's velocity along u_i, a leg with
+        its component along the leg (the carriage moves normal to the leg)."""
+        d, leg, arms = self.legs(pose[None])
+        w = leg[0] / np.linalg.norm(leg[0], axis=1)[:, None]
+        m = arms[0] / 1000.0
+        rows = [np.hstack([self.u[i], np.cross(m[i], self.u[i])]) for i in range(3)]
+        rows += [np.hstack([w[i], np.cross(m[i], w[i])]) for i in range(3)]
+        return np.array(rows)
+
+
+def random_poses(n, seed, scale=1.0):
+    rng = np.random.default_rng(seed)
+    lo = np.array([-150.0, -130.0, -100.0, -20.0, -20.0, -30.0]) * scale
+    return rng.uniform(lo, -lo, (n, 6))
+
+
+@pytest.fixture(params=["default", "explicit"])
+def machine(request):
+    if request.param == "default":
+        return trislide.Machine.default()
+    return trislide.Machine.from_toml_str(EXPLICIT_TOML, "uneven.toml")
+
+
+def test_ik_agrees_with_an_independent_numpy_ik(machine):
+    poses = random_poses(2000, 1)
+    r = machine.ik(poses)
+    q, margin = NumpyIk(machine).ik(poses)
+    assert r.joints.shape == (2000, 6) and r.joints.dtype == np.float64
+    np.testing.assert_allclose(r.joints, q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r.margin_mm, margin, rtol=0, atol=1e-9)
+    assert r.reachable.shape == (2000,) and r.reachable.dtype == np.bool_
+    # Outside a joint range: never reachable, and the violation is named.
+    outside = (margin < 0).any(axis=1)
+    assert outside.any() and (~outside).any()
+    assert not r.reachable[outside].any()
+    for k in np.flatnonzero(outside)[:50]:
+        assert r.violations[k] != ""
+        names = ["d1", "d2", "d3", "l1", "l2", "l3"]
+        for j in np.flatnonzero(margin[k] < -1e-6):
+            assert names[j] in r.violations[k], (r.violations[k], margin[k])
+    assert all(v == "" for v, ok in zip(r.violations, r.reachable) if ok)
+    assert r.tilt_deg.shape == (2000, 3) and r.cone_deg.shape == (2000, 3)
+
+
+def test_tilt_is_the_angle_about_the_slideway():
+    m = trislide.Machine.default()
+    poses = random_poses(300, 2, 0.5)
+    d, leg, _ = NumpyIk(m).legs(poses)
+    u = NumpyIk(m).u
+    v = np.array([0.0, 0.0, 1.0])
+    n = np.cross(u, v)
+    w = leg / np.linalg.norm(leg, axis=2)[:, :, None]
+    tilt = np.degrees(np.arctan2(np.einsum("nki,ki->nk", w, n), w[:, :, 2]))
+    np.testing.assert_allclose(m.ik(poses).tilt_deg, tilt, atol=1e-9)
+    # At home the legs lean towards the base centre: a negative tilt.
+    assert (m.ik(np.zeros(6)).tilt_deg < 0).all()
+
+
+def test_one_pose_gives_the_shapes_without_the_batch_axis():
+    m = trislide.Machine.default()
+    r = m.ik([10, 0, 20, 0, 5, 0])
+    assert r.joints.shape == (6,) and r.tilt_deg.shape == (3,) and r.margin_mm.shape == (6,)
+    assert r.reachable is True and r.violations == ""
+    np.testing.assert_array_equal(r.joints, m.ik([[10, 0, 20, 0, 5, 0]]).joints[0])
+    np.testing.assert_allclose(m.home_joints, m.ik(np.zeros(6)).joints, atol=0)
+    assert m.ik(np.zeros((0, 6))).joints.shape == (0, 6)
+
+
+def test_unreachable_poses_come_back_flagged():
+    r = trislide.Machine.default().ik([[400, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]])
+    assert list(r.reachable) == [False, True]
+    assert "d" in r.violations[0] and "=" in r.violations[0]
+
+
+def test_inputs_of_any_layout_give_the_same_answer():
+    m = trislide.Machine.default()
+    poses = random_poses(64, 3, 0.5)
+    expected = m.ik(poses).joints
+    np.testing.assert_array_equal(m.ik(np.asfortranarray(poses)).joints, expected)
+    np.testing.assert_array_equal(m.ik(poses.astype(np.float32)).joints, m.ik(poses.astype(np.float32).astype(float)).joints)
+    np.testing.assert_array_equal(m.ik(poses.tolist()).joints, expected)
+    np.testing.assert_array_equal(m.ik(np.repeat(poses, 2, axis=0)[::2]).joints, expected)
+
+
+def test_fk_of_ik_returns_the_pose(machine):
+    poses = random_poses(500, 4, 0.4)
+    ik = machine.ik(poses)
+    fk = machine.fk(ik.joints)
+    assert fk.converged.all()
+    np.testing.assert_allclose(fk.poses, poses, atol=1e-7)
+    assert (fk.residual_mm < 1e-6).all()
+    assert fk.iterations.dtype.kind in "iu" and (fk.iterations >= 1).all()
+    np.testing.assert_array_equal(fk.reachable, ik.reachable)
+    one = machine.fk(ik.joints[0])
+    assert one.converged is True and one.poses.shape == (6,)
+
+
+def test_fk_follows_a_trajectory_on_its_branch():
+    m = trislide.Machine.default()
+    t = np.linspace(0, 2, 400)
+    poses = np.stack(
+        [80 * np.sin(t), 60 * np.sin(1.3 * t), 50 * np.sin(0.7 * t), 10 * np.sin(t), 8 * np.sin(2 * t), 12 * np.sin(t)],
+        axis=1,
+    )
+    fk = m.fk(m.ik(poses).joints)
+    assert fk.converged.all()
+    np.testing.assert_allclose(fk.poses, poses, atol=1e-7)
+    assert (fk.det_sign == fk.det_sign[0]).all()
+
+
+def test_fk_matches_the_commands_batch(cli, tmp_path):
+    m = trislide.Machine.default()
+    poses = random_poses(300, 5, 0.6)
+    joints = m.ik(poses).joints
+    joints[100] = [0, 0, 0, 400, 400, 400]  # no assembly near home: not converged
+    path = tmp_path / "joints.csv"
+    np.savetxt(path, joints, delimiter=",", fmt="%.17g", header="d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm", comments="")
+    out = list(csv.DictReader(io.StringIO(cli("fk", "--input", path))))
+    fk = m.fk(joints)
+    assert len(out) == len(joints)
+    for k, row in enumerate(out):
+        if row["x_mm"] == "":
+            assert not fk.converged[k]
+            continue
+        assert fk.converged[k]
+        got = [float(row[c]) for c in ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")]
+        np.testing.assert_array_equal(fk.poses[k], got)
+        assert fk.iterations[k] == int(row["iterations"])
+        assert (row["reachable"] == "true") == bool(fk.reachable[k])
+        assert row["violations"] == fk.violations[k]
+
+
+def test_fk_all_matches_the_command(cli, machine, explicit_file):
+    platform = [] if machine.name == "paper-optimum" else ["--platform", explicit_file]
+    for pose in random_poses(5, 6, 0.5):
+        q = machine.ik(pose).joints
+        mine = machine.fk_all(q)
+        theirs = json.loads(cli(*platform, "fk", ",".join(map(repr, q.tolist())), "--all", "--json"))
+        assert len(mine) == theirs["count"] >= 2
+        for k, s in enumerate(theirs["solutions"]):
+            p = s["pose"]
+            expected = [p["x_mm"], p["y_mm"], p["z_mm"], p["roll_deg"], p["pitch_deg"], p["yaw_deg"]]
+            np.testing.assert_array_equal(mine.poses[k], expected)
+            assert mine.det_sign[k] == s["det_sign"] and bool(mine.reachable[k]) == s["reachable"]
+            assert mine.residual_mm[k] == s["residual_mm"]
+        assert mine.odd_count_reason == theirs["odd_count_reason"]
+        # The nearest mode is the pose itself; every mode reproduces the joints.
+        np.testing.assert_allclose(mine.poses[0], pose, atol=1e-7)
+        np.testing.assert_allclose(machine.ik(mine.poses).joints, np.tile(q, (len(mine), 1)), atol=1e-6)
+
+
+def test_jacobian_is_the_closed_form_rate_map(machine):
+    for pose in random_poses(20, 7, 0.5):
+        J = machine.jacobian(pose)
+        assert J.shape == (6, 6)
+        np.testing.assert_allclose(J, NumpyIk(machine).jacobian(pose), atol=1e-12)
+
+
+def test_ik_matches_the_command_on_an_explicit_machine(cli, explicit_file, tmp_path):
+    m = trislide.Machine.from_toml(explicit_file)
+    poses = random_poses(1000, 8)
+    path = tmp_path / "poses.csv"
+    np.savetxt(path, poses, delimiter=",", fmt="%.17g", header="x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg", comments="")
+    rows = list(csv.DictReader(io.StringIO(cli("--platform", explicit_file, "ik", "--input", path))))
+    r = m.ik(poses)
+    assert len(rows) == 1000
+    for k, row in enumerate(rows):
+        np.testing.assert_array_equal(r.joints[k], [float(row[c]) for c in ("d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm")])
+        assert (row["reachable"] == "true") == bool(r.reachable[k])
+        assert row["violations"] == r.violations[k]
+    assert 0 < r.reachable.sum() < 1000
+
+
+def test_describe_singularity_and_workspace_are_the_commands(cli, explicit_file):
+    for m, platform in [(trislide.Machine.default(), []), (trislide.Machine.from_toml(explicit_file), ["--platform", explicit_file])]:
+        assert m.describe() == json.loads(cli(*platform, "describe", "--json"))
+        assert m.workspace() == json.loads(cli(*platform, "workspace", "--json"))
+        pose = [5, -3, 10, 2, -1, 4]
+        assert m.singularity(pose) == json.loads(cli(*platform, "singularity", "5,-3,10,2,-1,4", "--json"))
+    volume = json.loads(cli("workspace", "volume", "--resolution", "10", "--json"))
+    assert trislide.Machine.default().workspace_volume(10) == volume["volume_l"]
