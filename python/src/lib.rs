@@ -561,20 +561,20 @@ impl PyMachine {
             )));
         }
         let rate_names = [
-            "x_mm_s",
-            "y_mm_s",
-            "z_mm_s",
-            "roll_deg_s",
-            "pitch_deg_s",
-            "yaw_deg_s",
+            "vx_mm_s",
+            "vy_mm_s",
+            "vz_mm_s",
+            "vroll_deg_s",
+            "vpitch_deg_s",
+            "vyaw_deg_s",
         ];
         let acceleration_names = [
-            "x_mm_s2",
-            "y_mm_s2",
-            "z_mm_s2",
-            "roll_deg_s2",
-            "pitch_deg_s2",
-            "yaw_deg_s2",
+            "ax_mm_s2",
+            "ay_mm_s2",
+            "az_mm_s2",
+            "aroll_deg_s2",
+            "apitch_deg_s2",
+            "ayaw_deg_s2",
         ];
         let given = |array: &Option<PyReadonlyArray2<'py, f64>>,
                      what: &str,
