@@ -102,6 +102,10 @@ fn check_finite(values: &[f64], width: usize, what: &str, columns: &[&str]) -> P
 
 /// Pose column names, for messages.
 pub const POSE_NAMES: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
+/// Vehicle column names (the `cue` CSV's), for messages.
+pub const VEHICLE_NAMES: [&str; 7] = [
+    "t_s", "fx_mps2", "fy_mps2", "fz_mps2", "wx_deg_s", "wy_deg_s", "wz_deg_s",
+];
 /// Joint column names, for messages.
 pub const JOINT_NAMES: [&str; 6] = ["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"];
 
@@ -201,7 +205,7 @@ impl PyMachine {
             leg_min_length: leg_min_length_mm.map(|l| l / 1e3),
         };
         let platform = Platform::from_geometry(name, geometry, trislide::Limits::default())
-        .map_err(|e| InvalidMachine::new_err(e.to_string()))?;
+            .map_err(|e| InvalidMachine::new_err(e.to_string()))?;
         Ok(Self {
             machine: Machine::from_platform(platform),
         })
@@ -539,79 +543,9 @@ impl PyMachine {
         if !friction {
             model.friction = Default::default();
         }
-        let times = t
-            .as_slice()
-            .map_err(|_| invalid_input("t_s: the array is not contiguous"))?;
-        let values = rows(&poses, 6, "poses")?;
-        let n = values.len() / 6;
-        if times.len() != n {
-            return Err(invalid_input(format!(
-                "t_s: {} times for {n} poses (one time per pose)",
-                times.len()
-            )));
-        }
-        check_finite(times, 1, "t_s", &["t_s"])?;
-        check_finite(values, 6, "poses", &POSE_NAMES)?;
-        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(invalid_input(format!(
-                "t_s row {}: {} does not increase from {}",
-                k + 1,
-                times[k + 1],
-                times[k]
-            )));
-        }
-        let rate_names = [
-            "vx_mm_s",
-            "vy_mm_s",
-            "vz_mm_s",
-            "vroll_deg_s",
-            "vpitch_deg_s",
-            "vyaw_deg_s",
-        ];
-        let acceleration_names = [
-            "ax_mm_s2",
-            "ay_mm_s2",
-            "az_mm_s2",
-            "aroll_deg_s2",
-            "apitch_deg_s2",
-            "ayaw_deg_s2",
-        ];
-        let given = |array: &Option<PyReadonlyArray2<'py, f64>>,
-                     what: &str,
-                     names: &[&str]|
-         -> PyResult<Option<Vec<f64>>> {
-            match array {
-                None => Ok(None),
-                Some(a) => {
-                    let v = rows(a, 6, what)?;
-                    if v.len() != values.len() {
-                        return Err(invalid_input(format!(
-                            "{what}: {} rows for {n} poses",
-                            v.len() / 6
-                        )));
-                    }
-                    check_finite(v, 6, what, names)?;
-                    Ok(Some(v.to_vec()))
-                }
-            }
-        };
-        let rates = given(&rates, "rates", &rate_names)?;
-        let accelerations = given(&accelerations, "accelerations", &acceleration_names)?;
+        let samples = pose_samples(&t, &poses, rates.as_ref(), accelerations.as_ref())?;
+        let n = samples.len();
         let scale = |k: usize| if k < 3 { 1e-3 } else { 1f64.to_radians() };
-        let mut samples: Vec<PoseSample> = (0..n)
-            .map(|i| PoseSample {
-                t: times[i],
-                pose: Pose::from_mm_deg(six(&values[6 * i..6 * i + 6])),
-                rates: rates.as_ref().map_or([0.0; 6], |r| {
-                    std::array::from_fn(|k| r[6 * i + k] * scale(k))
-                }),
-                accelerations: accelerations.as_ref().map_or([0.0; 6], |a| {
-                    std::array::from_fn(|k| a[6 * i + k] * scale(k))
-                }),
-            })
-            .collect();
-        estimate_derivatives(&mut samples, rates.is_some(), accelerations.is_some())
-            .map_err(|e| library_error(&e))?;
         let platform = self.platform();
         let solved: Vec<(Option<trislide::dynamics::InverseDynamics>, String)> = py.detach(|| {
             samples
@@ -689,9 +623,319 @@ impl PyMachine {
         )
     }
 
+    /// Forward dynamics (RK4) as `trislide simulate`: the machine under `controller`
+    /// following the motion given as arrays (as [`PyMachine::dynamics`]; none for
+    /// `efforts` alone), or under an efforts table (M, 7): t_s and slide1..leg3 N. Returns
+    /// t (N,) s, poses (N, 6) mm and degrees, joints (N, 6) mm, efforts (N, 6) N, the
+    /// tracking error (N,) mm (NaN without a reference) and the duration simulated, s.
+    #[pyo3(signature = (t, poses, rates, accelerations, controller, efforts, kp, kd, bandwidth_hz, start_offset, step_s, duration_s))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        t: Option<PyReadonlyArray1<'py, f64>>,
+        poses: Option<PyReadonlyArray2<'py, f64>>,
+        rates: Option<PyReadonlyArray2<'py, f64>>,
+        accelerations: Option<PyReadonlyArray2<'py, f64>>,
+        controller: &str,
+        efforts: Option<PyReadonlyArray2<'py, f64>>,
+        kp: f64,
+        kd: f64,
+        bandwidth_hz: f64,
+        start_offset: Option<[f64; 6]>,
+        step_s: f64,
+        duration_s: Option<f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        use trislide_cli::commands::simulate::{Reference, Settings, Simulated, simulate_machine};
+        const CONTROLLERS: [&str; 4] = ["feedforward", "pd", "computed-torque", "efforts"];
+        if !CONTROLLERS.contains(&controller) {
+            return Err(invalid_input(format!(
+                "controller: '{controller}' is not one of {}",
+                CONTROLLERS.join(", ")
+            )));
+        }
+        self.machine.dynamics().map_err(|e| library_error(&e))?;
+        for (name, value, low) in [
+            ("kp", kp, 0.0),
+            ("kd", kd, 0.0),
+            ("bandwidth_hz", bandwidth_hz, 0.0),
+        ] {
+            if !(value.is_finite() && value >= low) {
+                return Err(invalid_input(format!(
+                    "{name}: must be a finite number of at least {low}, got {value}"
+                )));
+            }
+        }
+        if !(step_s.is_finite() && step_s > 0.0 && step_s <= 0.1) {
+            return Err(invalid_input(format!(
+                "step_s: must be a positive number of seconds up to 0.1, got {step_s}"
+            )));
+        }
+        if let Some(d) = duration_s
+            && !(d.is_finite() && d >= 0.0)
+        {
+            return Err(invalid_input(format!(
+                "duration_s: must be zero or more seconds, got {d}"
+            )));
+        }
+        if let Some(offset) = &start_offset {
+            check_finite(offset, 6, "start_offset", &POSE_NAMES)?;
+        }
+        let samples = match (&t, &poses) {
+            (Some(t), Some(p)) => pose_samples(t, p, rates.as_ref(), accelerations.as_ref())?,
+            (None, None) => Vec::new(),
+            _ => return Err(invalid_input("t_s and poses: give both or neither")),
+        };
+        let table: Option<Vec<(f64, [f64; 6])>> = match &efforts {
+            None => None,
+            Some(e) => {
+                let values = rows(e, 7, "efforts")?;
+                check_finite(
+                    values,
+                    7,
+                    "efforts",
+                    &[
+                        "t_s", "slide1_N", "slide2_N", "slide3_N", "leg1_N", "leg2_N", "leg3_N",
+                    ],
+                )?;
+                let table: Vec<(f64, [f64; 6])> = values
+                    .chunks_exact(7)
+                    .map(|r| (r[0], std::array::from_fn(|k| r[k + 1])))
+                    .collect();
+                if let Some(k) = table.windows(2).position(|w| w[1].0 <= w[0].0) {
+                    return Err(invalid_input(format!(
+                        "efforts row {}: t_s {} does not increase",
+                        k + 1,
+                        table[k + 1].0
+                    )));
+                }
+                Some(table)
+            }
+        };
+        if controller == "efforts" && table.as_ref().is_none_or(Vec::is_empty) {
+            return Err(invalid_input(
+                "controller 'efforts' needs an efforts table (M, 7)",
+            ));
+        }
+        let settings = Settings {
+            controller: controller.to_owned(),
+            kp,
+            kd,
+            bandwidth: bandwidth_hz,
+            start_offset,
+            step: step_s,
+            duration: duration_s,
+        };
+        let machine = &self.machine;
+        let Simulated {
+            samples: simulated,
+            duration,
+            tracking,
+        } = py
+            .detach(|| {
+                let reference = Reference {
+                    motion: None,
+                    samples: &samples,
+                };
+                simulate_machine(machine, &reference, table.as_deref(), &settings)
+            })
+            .map_err(|e| anyhow_error(&e))?;
+        let times: Vec<f64> = simulated.iter().map(|s| s.t).collect();
+        let poses_out: Vec<f64> = simulated.iter().flat_map(|s| s.pose.to_mm_deg()).collect();
+        let joints: Vec<f64> = simulated.iter().flat_map(|s| s.joints.to_mm()).collect();
+        let forces: Vec<f64> = simulated.iter().flat_map(|s| s.efforts).collect();
+        let errors: Vec<f64> = tracking
+            .iter()
+            .map(|e| e.map_or(f64::NAN, |e| e * 1e3))
+            .collect();
+        PyTuple::new(
+            py,
+            [
+                array1(py, times).into_any(),
+                array2(py, poses_out, 6)?.into_any(),
+                array2(py, joints, 6)?.into_any(),
+                array2(py, forces, 6)?.into_any(),
+                array1(py, errors).into_any(),
+                duration.into_pyobject(py)?.into_any(),
+            ],
+        )
+    }
+
+    /// Motion cueing offline, as `trislide cue`: vehicle samples (N, 7) as the cue CSV
+    /// (t_s, specific force fx, fy, fz m/s² in the vehicle frame, angular velocity wx, wy,
+    /// wz deg/s) through the washout, the limiter and the actuator limits, one set-point per
+    /// tick. Returns t (M,) s, poses (M, 6), joints (M, 6) mm, joint speeds (M, 6) mm/s,
+    /// status bits (M,), their names (M strings), the turntable's angle and rate (M, 2) deg
+    /// and deg/s, and its torque (M,) N·m or None.
+    #[pyo3(signature = (vehicle, rate_hz, ramp_s, watchdog_s, turntable))]
+    fn cue<'py>(
+        &self,
+        py: Python<'py>,
+        vehicle: PyReadonlyArray2<'py, f64>,
+        rate_hz: f64,
+        ramp_s: f64,
+        watchdog_s: f64,
+        turntable: bool,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let values = rows(&vehicle, 7, "vehicle")?;
+        check_finite(values, 7, "vehicle", &VEHICLE_NAMES)?;
+        if values.is_empty() {
+            return Err(invalid_input("vehicle: no samples"));
+        }
+        let samples: Vec<trislide_cli::shared::vehicle::VehicleSample> = values
+            .chunks_exact(7)
+            .map(|r| (r[0], [r[1], r[2], r[3]], [r[4], r[5], r[6]]))
+            .collect();
+        if let Some(k) = samples.windows(2).position(|w| w[1].0 <= w[0].0) {
+            return Err(invalid_input(format!(
+                "vehicle row {}: t_s {} does not increase from {}",
+                k + 1,
+                samples[k + 1].0,
+                samples[k].0
+            )));
+        }
+        for (name, value) in [("ramp_s", ramp_s), ("watchdog_s", watchdog_s)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(invalid_input(format!(
+                    "{name}: must be a positive number of seconds, got {value}"
+                )));
+            }
+        }
+        let settings = trislide_cli::shared::vehicle::DriveSettings {
+            rate: rate_hz,
+            ramp: ramp_s,
+            watchdog: watchdog_s,
+            turntable,
+        };
+        let options = settings
+            .options(&self.machine)
+            .map_err(|e| invalid_input(format!("{e:#}").replace("--rate", "rate_hz")))?;
+        let machine = &self.machine;
+        let (points, torque) = py
+            .detach(|| trislide_cli::commands::cue::cue_samples(machine, &samples, &options))
+            .map_err(|e| anyhow_error(&e))?;
+        let times: Vec<f64> = points.iter().map(|p| p.t).collect();
+        let poses: Vec<f64> = points.iter().flat_map(|p| p.pose.to_mm_deg()).collect();
+        let joints: Vec<f64> = points.iter().flat_map(|p| p.joints.to_mm()).collect();
+        let speeds: Vec<f64> = points.iter().flat_map(|p| p.rates.to_mm()).collect();
+        let table: Vec<f64> = points
+            .iter()
+            .flat_map(|p| p.turntable.map(f64::to_degrees))
+            .collect();
+        let status: Vec<u16> = points.iter().map(|p| p.status).collect();
+        let names = PyList::new(
+            py,
+            points
+                .iter()
+                .map(|p| trislide::drive::status::describe(p.status)),
+        )?;
+        let torque = match torque {
+            Some(t) => array1(py, t).into_any(),
+            None => py.None().into_bound(py),
+        };
+        PyTuple::new(
+            py,
+            [
+                array1(py, times).into_any(),
+                array2(py, poses, 6)?.into_any(),
+                array2(py, joints, 6)?.into_any(),
+                array2(py, speeds, 6)?.into_any(),
+                array1(py, status).into_any(),
+                names.into_any(),
+                array2(py, table, 2)?.into_any(),
+                torque,
+            ],
+        )
+    }
+
     fn __repr__(&self) -> String {
         format!("<trislide core machine {:?}>", self.machine.name())
     }
+}
+
+/// The samples of a motion given as arrays: times (N,) s, poses (N, 6) mm and degrees,
+/// optional pose rates (mm/s, deg/s) and accelerations (mm/s², deg/s²), estimated as the
+/// CLI estimates a trajectory's when absent (SI in the samples).
+fn pose_samples(
+    t: &PyReadonlyArray1<'_, f64>,
+    poses: &PyReadonlyArray2<'_, f64>,
+    rates: Option<&PyReadonlyArray2<'_, f64>>,
+    accelerations: Option<&PyReadonlyArray2<'_, f64>>,
+) -> PyResult<Vec<PoseSample>> {
+    let times = t
+        .as_slice()
+        .map_err(|_| invalid_input("t_s: the array is not contiguous"))?;
+    let values = rows(&poses, 6, "poses")?;
+    let n = values.len() / 6;
+    if times.len() != n {
+        return Err(invalid_input(format!(
+            "t_s: {} times for {n} poses (one time per pose)",
+            times.len()
+        )));
+    }
+    check_finite(times, 1, "t_s", &["t_s"])?;
+    check_finite(values, 6, "poses", &POSE_NAMES)?;
+    if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(invalid_input(format!(
+            "t_s row {}: {} does not increase from {}",
+            k + 1,
+            times[k + 1],
+            times[k]
+        )));
+    }
+    let rate_names = [
+        "vx_mm_s",
+        "vy_mm_s",
+        "vz_mm_s",
+        "vroll_deg_s",
+        "vpitch_deg_s",
+        "vyaw_deg_s",
+    ];
+    let acceleration_names = [
+        "ax_mm_s2",
+        "ay_mm_s2",
+        "az_mm_s2",
+        "aroll_deg_s2",
+        "apitch_deg_s2",
+        "ayaw_deg_s2",
+    ];
+    let given = |array: Option<&PyReadonlyArray2<'_, f64>>,
+                 what: &str,
+                 names: &[&str]|
+     -> PyResult<Option<Vec<f64>>> {
+        match array {
+            None => Ok(None),
+            Some(a) => {
+                let v = rows(a, 6, what)?;
+                if v.len() != values.len() {
+                    return Err(invalid_input(format!(
+                        "{what}: {} rows for {n} poses",
+                        v.len() / 6
+                    )));
+                }
+                check_finite(v, 6, what, names)?;
+                Ok(Some(v.to_vec()))
+            }
+        }
+    };
+    let rates = given(rates, "rates", &rate_names)?;
+    let accelerations = given(accelerations, "accelerations", &acceleration_names)?;
+    let scale = |k: usize| if k < 3 { 1e-3 } else { 1f64.to_radians() };
+    let mut samples: Vec<PoseSample> = (0..n)
+        .map(|i| PoseSample {
+            t: times[i],
+            pose: Pose::from_mm_deg(six(&values[6 * i..6 * i + 6])),
+            rates: rates.as_ref().map_or([0.0; 6], |r| {
+                std::array::from_fn(|k| r[6 * i + k] * scale(k))
+            }),
+            accelerations: accelerations.as_ref().map_or([0.0; 6], |a| {
+                std::array::from_fn(|k| a[6 * i + k] * scale(k))
+            }),
+        })
+        .collect();
+    estimate_derivatives(&mut samples, rates.is_some(), accelerations.is_some())
+        .map_err(|e| library_error(&e))?;
+    Ok(samples)
 }
 
 /// One row of `fk`'s answer.
@@ -812,6 +1056,18 @@ fn design_json(
     Ok(trislide_cli::commands::design::result_json(loaded, &done, continuous.as_ref()).to_string())
 }
 
+/// A built-in vehicle scenario of `trislide cue --scenario NAME` as rows (N, 7): t_s,
+/// fx, fy, fz m/s², wx, wy, wz deg/s.
+#[pyfunction]
+fn vehicle_scenario<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let samples = trislide_cli::shared::vehicle::scenario(name).map_err(|e| anyhow_error(&e))?;
+    let values: Vec<f64> = samples
+        .iter()
+        .flat_map(|(t, f, w)| std::iter::once(*t).chain(*f).chain(*w))
+        .collect();
+    array2(py, values, 7)
+}
+
 /// The extension module.
 #[pymodule]
 fn _trislide(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -820,6 +1076,7 @@ fn _trislide(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design_path, m)?)?;
     m.add_function(wrap_pyfunction!(design_text, m)?)?;
     m.add_function(wrap_pyfunction!(design_dict, m)?)?;
+    m.add_function(wrap_pyfunction!(vehicle_scenario, m)?)?;
     m.add("InvalidInput", py.get_type::<InvalidInput>())?;
     m.add("InvalidMachine", py.get_type::<InvalidMachine>())?;
     m.add(

@@ -129,3 +129,65 @@ def test_design_from_a_dict():
         trislide.design(plan, rounds=0)
     with pytest.raises(trislide.InvalidInput, match="plan"):
         trislide.design(42)
+
+
+@pytest.mark.parametrize("controller", ["computed-torque", "pd", "feedforward"])
+def test_simulate_is_the_commands(cli, tmp_path, controller):
+    t, poses, rates, accelerations = motion(120, 0.005)
+    path = tmp_path / "trajectory.csv"
+    write_trajectory(path, t, poses, rates, accelerations)
+    out = cli("simulate", "--trajectory", path, "--controller", controller, "--start-offset", "2,0,1,0,0.5,0", "-o", "-")
+    rows = list(csv.DictReader(io.StringIO(out)))
+    m = trislide.Machine.default()
+    s = m.simulate(t, poses, rates, accelerations, controller=controller, start_offset=[2, 0, 1, 0, 0.5, 0])
+    assert len(s) == len(rows) > 500
+    np.testing.assert_allclose(s.t_s, [float(r["t_s"]) for r in rows], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s.poses, [[float(r[c]) for c in POSE] for r in rows], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(s.efforts, [[float(r[c]) for c in EFFORTS] for r in rows], rtol=1e-10, atol=1e-7)
+    np.testing.assert_allclose(s.tracking_error_mm, [float(r["tracking_error_mm"]) for r in rows], rtol=1e-9, atol=1e-9)
+    # The joints are the IK of the simulated poses.
+    np.testing.assert_allclose(s.joints, m.ik(s.poses).joints, atol=1e-9)
+
+
+def test_simulate_under_the_inverse_dynamics_efforts_follows_the_motion():
+    """Open loop, the inverse dynamics' efforts drive the forward dynamics along the motion:
+    two formulations (Newton-Euler inverse, the forward model integrated by RK4) agree."""
+    m = trislide.Machine.default()
+    t, poses, rates, accelerations = motion(400, 0.0025)
+    forces = m.dynamics(t, poses, rates, accelerations).efforts
+    s = m.simulate(controller="efforts", efforts=np.hstack([t[:, None], forces]), duration_s=0.5, step_s=5e-4,
+                   t_s=t, poses=poses, rates=rates, accelerations=accelerations)
+    assert np.nanmax(s.tracking_error_mm) < 0.05
+
+
+def test_cue_is_the_commands(cli, tmp_path):
+    vehicle = trislide.vehicle_scenario("cornering")
+    path = tmp_path / "vehicle.csv"
+    np.savetxt(path, vehicle, delimiter=",", fmt="%.17g", header="t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s", comments="")
+    rows = list(csv.DictReader(io.StringIO(cli("cue", "--input", path, "--rate", "500", "-o", "-"))))
+    c = trislide.Machine.default().cue(vehicle, rate_hz=500)
+    assert len(c) == len(rows) > 100
+    np.testing.assert_array_equal(c.t_s, [float(r["t_s"]) for r in rows])
+    np.testing.assert_array_equal(c.poses, [[float(r[k]) for k in POSE] for r in rows])
+    np.testing.assert_array_equal(c.joint_speeds, [[float(r[k + "_mm_s"]) for k in ("d1", "d2", "d3", "l1", "l2", "l3")] for r in rows])
+    assert c.status_text == [r["status"] for r in rows]
+    assert c.turntable_nm is None
+    with pytest.raises(trislide.InvalidInput, match="vehicle row 1"):
+        trislide.Machine.default().cue([[0, 0, 0, 9.81, 0, 0, 0], [0, 0, 0, 9.81, 0, 0, 0]])
+    with pytest.raises(trislide.InvalidInput, match="rate_hz"):
+        trislide.Machine.default().cue(vehicle, rate_hz=-1)
+    with pytest.raises(trislide.InvalidInput, match="scenario"):
+        trislide.vehicle_scenario("flying")
+
+
+def test_bad_simulation_settings_raise():
+    m = trislide.Machine.default()
+    t, poses, _, _ = motion(10)
+    with pytest.raises(trislide.InvalidInput, match="controller"):
+        m.simulate(t, poses, controller="magic")
+    with pytest.raises(trislide.InvalidInput, match="step_s"):
+        m.simulate(t, poses, step_s=0)
+    with pytest.raises(trislide.InvalidInput, match="efforts"):
+        m.simulate(controller="efforts")
+    with pytest.raises(trislide.InvalidInput, match="both or neither"):
+        m.simulate(t_s=t)

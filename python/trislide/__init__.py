@@ -40,7 +40,10 @@ __all__ = [
     "InvalidInput",
     "InvalidMachine",
     "Machine",
+    "CueResult",
+    "SimulationResult",
     "design",
+    "vehicle_scenario",
 ]
 
 __version__ = "0.1.0"
@@ -481,6 +484,145 @@ class Machine:
             pose_rates=motion[:, 1, :],
             pose_accelerations=motion[:, 2, :],
         )
+
+
+    def simulate(
+        self,
+        t_s: Any = None,
+        poses: Any = None,
+        rates: Any = None,
+        accelerations: Any = None,
+        controller: str = "computed-torque",
+        efforts: Any = None,
+        kp: float = 2e5,
+        kd: float = 5e3,
+        bandwidth_hz: float = 5.0,
+        start_offset: Any = None,
+        step_s: float = 1e-3,
+        duration_s: Optional[float] = None,
+    ) -> SimulationResult:
+        """Forward dynamics (RK4), as ``trislide simulate --trajectory``.
+
+        The machine follows the motion ``t_s``, ``poses`` (and optional ``rates`` and
+        ``accelerations``, as :meth:`dynamics`) under ``controller``: ``computed-torque``
+        (critically damped joint errors at ``bandwidth_hz``), ``pd`` (joint PD ``kp`` N/m,
+        ``kd`` N·s/m with gravity compensation), ``feedforward`` (the motion's inverse
+        dynamics, open loop) or ``efforts`` (the table ``efforts`` (M, 7): t_s and
+        slide1..leg3 N, linear between rows; the motion is then optional).
+        ``start_offset`` (mm, degrees) starts at rest that far from the first pose. Needs a
+        description with ``[mass]``. See :class:`SimulationResult`."""
+        t = r = p = a = e = None
+        if (t_s is None) != (poses is None):
+            raise InvalidInput("t_s and poses: give both or neither")
+        if t_s is not None:
+            t = _float_array(t_s, "t_s")
+            if t.ndim != 1:
+                raise InvalidInput(f"t_s: expected shape (N,), got {t.shape}")
+            p = _rows(poses, "poses")[0]
+            if p.shape[0] < 3 and (rates is None or accelerations is None):
+                raise InvalidInput(
+                    f"poses: {p.shape[0]} samples; estimating rates and accelerations needs "
+                    "at least three (or give both)"
+                )
+            r = None if rates is None else _rows(rates, "rates")[0]
+            a = None if accelerations is None else _rows(accelerations, "accelerations")[0]
+        if efforts is not None:
+            e = _rows(efforts, "efforts", 7)[0]
+        offset = None if start_offset is None else _vector(start_offset, "start_offset")
+        numbers = {}
+        for name, value in (("kp", kp), ("kd", kd), ("bandwidth_hz", bandwidth_hz), ("step_s", step_s)):
+            try:
+                numbers[name] = float(value)
+            except (TypeError, ValueError):
+                raise InvalidInput(f"{name}: expected a number, got {value!r}") from None
+        duration = None if duration_s is None else float(duration_s)
+        out = self._core.simulate(
+            t, p, r, a, str(controller), e, numbers["kp"], numbers["kd"], numbers["bandwidth_hz"],
+            offset, numbers["step_s"], duration,
+        )
+        return SimulationResult(*out)
+
+    def cue(
+        self,
+        vehicle: Any,
+        rate_hz: float = 1000.0,
+        ramp_s: float = 2.0,
+        watchdog_s: float = 0.1,
+        turntable: bool = False,
+    ) -> CueResult:
+        """Motion cueing offline, as ``trislide cue --input``: vehicle motion (N, 7) as the
+        cue CSV (t_s; specific force fx, fy, fz m/s² at the driver's head, vehicle frame x
+        forward, y left, z up, fz = +9.81 at rest; angular velocity wx, wy, wz deg/s)
+        through the washout, the limiter and the actuator limits, one set-point per tick at
+        ``rate_hz``. ``turntable`` sends yaw to a turntable (implied by a ``[turntable]``
+        table). See :class:`CueResult` and :func:`vehicle_scenario`."""
+        rows = _rows(vehicle, "vehicle", 7)[0]
+        values = {}
+        for name, value in (("rate_hz", rate_hz), ("ramp_s", ramp_s), ("watchdog_s", watchdog_s)):
+            try:
+                values[name] = float(value)
+            except (TypeError, ValueError):
+                raise InvalidInput(f"{name}: expected a number, got {value!r}") from None
+        return CueResult(
+            *self._core.cue(rows, values["rate_hz"], values["ramp_s"], values["watchdog_s"], bool(turntable))
+        )
+
+class SimulationResult:
+    """A simulated motion (``trislide simulate``' columns): ``t_s`` (N,), ``poses`` (N, 6) mm
+    and degrees, ``joints`` (N, 6) mm, ``efforts`` (N, 6) N (slide1..leg3, what the
+    controller applied), ``tracking_error_mm`` (N,) the largest joint error from the
+    reference (NaN without one) and ``duration_s``."""
+
+    __slots__ = ("t_s", "poses", "joints", "efforts", "tracking_error_mm", "duration_s")
+
+    def __init__(self, t_s, poses, joints, efforts, tracking_error_mm, duration_s):
+        self.t_s = t_s
+        self.poses = poses
+        self.joints = joints
+        self.efforts = efforts
+        self.tracking_error_mm = tracking_error_mm
+        self.duration_s = duration_s
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    def __repr__(self) -> str:
+        worst = np.nanmax(self.tracking_error_mm) if len(self) and not np.isnan(self.tracking_error_mm).all() else float("nan")
+        return f"SimulationResult({len(self)} samples over {self.duration_s} s, worst tracking error {worst:.3g} mm)"
+
+
+class CueResult:
+    """Set-points from vehicle motion (``trislide cue``' columns): ``t_s`` (M,), ``poses``
+    (M, 6) mm and degrees, ``joints`` (M, 6) mm, ``joint_speeds`` (M, 6) mm/s, ``status``
+    (M,) the status bits and ``status_text`` their names, ``turntable`` (M, 2) the
+    turntable's angle (deg) and rate (deg/s), and ``turntable_nm`` (M,) its torque when the
+    description has ``[turntable]`` and ``[mass]`` (else None)."""
+
+    __slots__ = ("t_s", "poses", "joints", "joint_speeds", "status", "status_text", "turntable", "turntable_nm")
+
+    def __init__(self, t_s, poses, joints, joint_speeds, status, status_text, turntable, turntable_nm):
+        self.t_s = t_s
+        self.poses = poses
+        self.joints = joints
+        self.joint_speeds = joint_speeds
+        self.status = status
+        self.status_text = status_text
+        self.turntable = turntable
+        self.turntable_nm = turntable_nm
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    def __repr__(self) -> str:
+        return f"CueResult({len(self)} set-points)"
+
+
+def vehicle_scenario(name: str) -> np.ndarray:
+    """A built-in vehicle scenario (``braking``, ``accelerating``, ``cornering``,
+    ``sustained-turn``, ``drive``) as the rows :meth:`Machine.cue` takes, (N, 7)."""
+    if not isinstance(name, str):
+        raise InvalidInput(f"scenario: expected a name, got {type(name).__name__}")
+    return _trislide.vehicle_scenario(name)
 
 
 def design(

@@ -101,6 +101,40 @@ fn turntable_torque(machine: &Machine, points: &[SetPoint], period: f64) -> Opti
     )
 }
 
+/// The set-points of a vehicle's motion (`t_s`, specific force m/s², angular velocity
+/// deg/s per sample, linear between samples), one per tick from the first sample's time to
+/// the last (set-point times from 0), and the turntable's torque per tick (N·m) when the
+/// description has `[turntable]` and `[mass]`.
+///
+/// # Errors
+/// For no samples, or options the set-point generator rejects.
+pub fn cue_samples(
+    machine: &Machine,
+    samples: &[VehicleSample],
+    options: &trislide::drive::DriveOptions,
+) -> Result<(Vec<SetPoint>, Option<Vec<f64>>)> {
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        anyhow::bail!("no vehicle samples");
+    };
+    let mut driver = Driver::new(&machine.platform, *options).map_err(|e| anyhow!("{e}"))?;
+    let (start, end) = (first.0, last.0);
+    let ticks = ((end - start) / options.period).floor() as usize + 1;
+    let mut points = Vec::with_capacity(ticks);
+    for k in 0..ticks {
+        let t = start + k as f64 * options.period;
+        let (f, w) = vehicle_at(samples, t);
+        points.push(driver.tick(
+            t - start,
+            Some(Input::Vehicle {
+                specific_force: f,
+                angular_velocity: w.map(f64::to_radians),
+            }),
+        ));
+    }
+    let torque = turntable_torque(machine, &points, options.period);
+    Ok((points, torque))
+}
+
 /// `trislide cue`.
 ///
 /// # Errors
@@ -114,23 +148,8 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
         (None, None) => (scenario("drive")?, 0),
     };
     diagnostics.note_hidden();
-    let mut driver = Driver::new(&machine.platform, options).map_err(|e| anyhow!("{e}"))?;
+    let (points, torque) = cue_samples(machine, &samples, &options)?;
     let start = samples[0].0;
-    let end = samples[samples.len() - 1].0;
-    let ticks = ((end - start) / options.period).floor() as usize + 1;
-    let mut points = Vec::with_capacity(ticks);
-    for k in 0..ticks {
-        let t = start + k as f64 * options.period;
-        let (f, w) = vehicle_at(&samples, t);
-        points.push(driver.tick(
-            t - start,
-            Some(Input::Vehicle {
-                specific_force: f,
-                angular_velocity: w.map(f64::to_radians),
-            }),
-        ));
-    }
-    let torque = turntable_torque(machine, &points, options.period);
     let destination = crate::shared::rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {
         let mut out = crate::shared::report::open_output(Some(path))?;

@@ -124,32 +124,48 @@ fn interpolate(table: &[(f64, [f64; 6])], t: f64) -> [f64; 6] {
     std::array::from_fn(|i| a[i] + (b[i] - a[i]) * f)
 }
 
-/// `trislide simulate`.
-///
-/// # Errors
-/// On bad input or when writing fails.
-pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
-    use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate};
-    let model = *machine.dynamics()?;
-    let platform = &machine.platform;
-    let mut diagnostics = args.motion.verbosity.diagnostics();
-    let given = !args.motion.motion.is_empty()
-        || args.motion.motion_file.is_some()
-        || args.motion.trajectory.is_some();
-    let (samples, motion, _) = if given {
-        motion_samples(&args.motion, &mut diagnostics)?
-    } else if args.controller == "efforts" {
-        (Vec::new(), None, 0)
-    } else {
-        bail!("no motion to follow: give --motion, --motion-file or --trajectory");
-    };
-    diagnostics.note_hidden();
-    // The reference at any time: the analytic motion, or the trajectory interpolated linearly
-    // (held at its ends).
-    let reference = |t: f64| -> MotionState {
-        if let Some(m) = &motion {
+/// What a simulation runs: the controller and its gains, the start, the step and how long.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// `feedforward`, `pd`, `computed-torque` or `efforts`.
+    pub controller: String,
+    /// PD stiffness, N/m.
+    pub kp: f64,
+    /// PD damping, N·s/m.
+    pub kd: f64,
+    /// Computed torque's natural frequency, Hz.
+    pub bandwidth: f64,
+    /// Start offset from the motion's first pose (mm, degrees), at rest.
+    pub start_offset: Option<[f64; 6]>,
+    /// RK4 step, s.
+    pub step: f64,
+    /// Duration, s (default: the trajectory's, the efforts table's, or 10 s).
+    pub duration: Option<f64>,
+}
+
+/// The reference a simulation follows: an analytic motion, or samples interpolated linearly
+/// (held at their ends).
+pub struct Reference<'a> {
+    /// The analytic motion, when there is one.
+    pub motion: Option<&'a trislide::motion::Motion>,
+    /// The samples (empty when none is given).
+    pub samples: &'a [trislide::motion::PoseSample],
+}
+
+impl Reference<'_> {
+    /// Whether a motion or samples were given (else the machine starts at rest at home).
+    #[must_use]
+    pub fn given(&self) -> bool {
+        self.motion.is_some() || !self.samples.is_empty()
+    }
+
+    /// The reference state at time `t`, s.
+    #[must_use]
+    pub fn at(&self, t: f64) -> MotionState {
+        if let Some(m) = self.motion {
             return m.sample(t).state();
         }
+        let samples = self.samples;
         if samples.is_empty() {
             return MotionState::at_rest(Pose::HOME);
         }
@@ -173,93 +189,175 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
             &mix(a.rates, b.rates),
             &mix(a.accelerations, b.accelerations),
         )
+    }
+}
+
+/// A simulation's answer: the samples, the duration simulated and, per sample, the largest
+/// joint tracking error (m) when a reference was given.
+pub struct Simulated {
+    /// The simulated samples, one per step from t = 0.
+    pub samples: Vec<trislide::simulation::SimulatedSample>,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Largest joint error from the reference per sample, m (`None` without a reference).
+    pub tracking: Vec<Option<f64>>,
+}
+
+/// Simulates `machine` under `settings.controller` following `reference` (or under the
+/// efforts table, `t_s` and six efforts, linear between rows), as `trislide simulate`.
+///
+/// # Errors
+/// For a machine without `[mass]`, bad settings, a controller that needs a reference or a
+/// table it lacks, or a simulation that stops (the state leaves the workspace).
+pub fn simulate_machine(
+    machine: &Machine,
+    reference: &Reference<'_>,
+    efforts: Option<&[(f64, [f64; 6])]>,
+    settings: &Settings,
+) -> Result<Simulated> {
+    use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate};
+    let model = *machine.dynamics()?;
+    let platform = &machine.platform;
+    let given = reference.given();
+    if !given && settings.controller != "efforts" {
+        bail!("no motion to follow: give --motion, --motion-file or --trajectory");
+    }
+    let duration = match (settings.duration, reference.samples.last()) {
+        (Some(d), _) => d,
+        (None, Some(last)) => last.t - reference.samples[0].t,
+        (None, None) => 10.0,
     };
-    let duration = match (
-        &args.motion.duration,
-        samples.last(),
-        args.controller.as_str(),
-    ) {
-        (Some(d), _, _) => *d,
-        (None, Some(last), _) => last.t - samples[0].t,
-        (None, None, _) => 10.0,
-    };
-    let first = reference(0.0);
+    let first = reference.at(0.0);
     let mut start = State {
         placement: trislide::Placement::from_pose(&first.pose, platform.home_height()),
         twist: first.twist,
     };
-    if let Some(offset) = &args.start_offset {
-        let o = Pose::from_mm_deg(crate::shared::parse_six(
-            std::slice::from_ref(offset),
-            "--start-offset",
-            "X,Y,Z,ROLL,PITCH,YAW (mm, degrees)",
-        )?);
+    if let Some(offset) = settings.start_offset {
+        let o = Pose::from_mm_deg(offset);
         let p = first.pose.to_array();
         let shifted: [f64; 6] = std::array::from_fn(|k| p[k] + o.to_array()[k]);
         start = State::at_rest(platform, &Pose::from_array(shifted));
     }
-    if !(args.step.is_finite() && args.step > 0.0 && args.step <= 0.1) {
+    if !(settings.step.is_finite() && settings.step > 0.0 && settings.step <= 0.1) {
         bail!(
             "--step: must be a positive number of seconds up to 0.1, got {}",
-            args.step
+            settings.step
         );
     }
-    let simulated = match args.controller.as_str() {
+    let simulated = match settings.controller.as_str() {
         "feedforward" => {
             let mut c = OpenLoop(|t: f64| {
-                inverse_dynamics(platform, &model, &reference(t))
+                inverse_dynamics(platform, &model, &reference.at(t))
                     .map(|id| id.efforts())
                     .unwrap_or([f64::NAN; 6])
             });
-            simulate(platform, &model, &mut c, start, duration, args.step)
+            simulate(platform, &model, &mut c, start, duration, settings.step)
         }
         "efforts" => {
-            let path = args
-                .efforts
-                .as_ref()
+            let table = efforts
+                .filter(|t| !t.is_empty())
                 .ok_or_else(|| anyhow!("--controller efforts needs --efforts CSV"))?;
-            let table = read_efforts(path)?;
-            let duration = args.motion.duration.unwrap_or(table[table.len() - 1].0);
+            let duration = settings.duration.unwrap_or(table[table.len() - 1].0);
             if !given {
                 start = State::at_rest(platform, &Pose::HOME);
             }
-            let mut c = OpenLoop(|t: f64| interpolate(&table, t));
-            simulate(platform, &model, &mut c, start, duration, args.step)
+            let mut c = OpenLoop(|t: f64| interpolate(table, t));
+            simulate(platform, &model, &mut c, start, duration, settings.step)
         }
         "pd" => {
             let mut c = Pd {
                 platform,
                 model: &model,
-                kp: args.kp,
-                kd: args.kd,
-                reference: Box::new(reference),
+                kp: settings.kp,
+                kd: settings.kd,
+                reference: Box::new(|t| reference.at(t)),
             };
-            simulate(platform, &model, &mut c, start, duration, args.step)
+            simulate(platform, &model, &mut c, start, duration, settings.step)
         }
         _ => {
-            let w = std::f64::consts::TAU * args.bandwidth;
+            let w = std::f64::consts::TAU * settings.bandwidth;
             let mut c = ComputedTorque {
                 platform,
                 model: &model,
                 kp: w * w,
                 kd: 2.0 * w,
-                reference: Box::new(reference),
+                reference: Box::new(|t| reference.at(t)),
             };
-            simulate(platform, &model, &mut c, start, duration, args.step)
+            simulate(platform, &model, &mut c, start, duration, settings.step)
         }
     };
     let simulated = simulated.map_err(|e| anyhow!("simulation stopped: {e}"))?;
-    let tracking = |s: &trislide::simulation::SimulatedSample| -> Option<f64> {
-        if !given {
-            return None;
-        }
-        let want = trislide::joint_vector(platform, &reference(s.t).pose).ok()?;
-        Some(
-            (0..6)
-                .map(|k| (s.joints.to_array()[k] - want.to_array()[k]).abs())
-                .fold(0.0, f64::max),
-        )
+    let tracking = simulated
+        .iter()
+        .map(|s| {
+            if !given {
+                return None;
+            }
+            let want = trislide::joint_vector(platform, &reference.at(s.t).pose).ok()?;
+            Some(
+                (0..6)
+                    .map(|k| (s.joints.to_array()[k] - want.to_array()[k]).abs())
+                    .fold(0.0, f64::max),
+            )
+        })
+        .collect();
+    Ok(Simulated {
+        samples: simulated,
+        duration,
+        tracking,
+    })
+}
+
+/// `trislide simulate`.
+///
+/// # Errors
+/// On bad input or when writing fails.
+pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
+    let platform = &machine.platform;
+    machine.dynamics()?;
+    let mut diagnostics = args.motion.verbosity.diagnostics();
+    let given = !args.motion.motion.is_empty()
+        || args.motion.motion_file.is_some()
+        || args.motion.trajectory.is_some();
+    let (samples, motion, _) = if given {
+        motion_samples(&args.motion, &mut diagnostics)?
+    } else if args.controller == "efforts" {
+        (Vec::new(), None, 0)
+    } else {
+        bail!("no motion to follow: give --motion, --motion-file or --trajectory");
     };
+    diagnostics.note_hidden();
+    let start_offset = match &args.start_offset {
+        Some(offset) => Some(crate::shared::parse_six(
+            std::slice::from_ref(offset),
+            "--start-offset",
+            "X,Y,Z,ROLL,PITCH,YAW (mm, degrees)",
+        )?),
+        None => None,
+    };
+    let table = match (&args.efforts, args.controller.as_str()) {
+        (Some(path), "efforts") => Some(read_efforts(path)?),
+        _ => None,
+    };
+    let settings = Settings {
+        controller: args.controller.clone(),
+        kp: args.kp,
+        kd: args.kd,
+        bandwidth: args.bandwidth,
+        start_offset,
+        step: args.step,
+        duration: args.motion.duration,
+    };
+    let reference = Reference {
+        motion: motion.as_ref(),
+        samples: &samples,
+    };
+    let Simulated {
+        samples: simulated,
+        duration,
+        tracking,
+    } = simulate_machine(machine, &reference, table.as_deref(), &settings)?;
+    let given = reference.given();
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {
         let mut w = crate::shared::report::open_output(Some(path))?;
@@ -268,7 +366,7 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
             "t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,slide1_N,slide2_N,slide3_N,leg1_N,leg2_N,leg3_N,tracking_error_mm"
         )?;
         let mut buffer = ryu::Buffer::new();
-        for s in &simulated {
+        for (k, s) in simulated.iter().enumerate() {
             let mut line = String::from(buffer.format(s.t));
             for v in s
                 .pose
@@ -281,15 +379,17 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
                 line.push_str(buffer.format(v));
             }
             line.push(',');
-            if let Some(e) = tracking(s) {
+            if let Some(e) = tracking[k] {
                 line.push_str(buffer.format(e * 1000.0));
             }
             writeln!(w, "{line}")?;
         }
         w.flush()?;
     }
-    let worst = simulated.iter().filter_map(tracking).fold(0.0, f64::max);
-    let last = simulated.last().map(|s| (s.t, tracking(s)));
+    let worst = tracking.iter().flatten().fold(0.0, |a: f64, b| a.max(*b));
+    let last = simulated
+        .last()
+        .map(|s| (s.t, tracking[tracking.len() - 1]));
     if args.json {
         writeln!(
             io::stdout().lock(),
