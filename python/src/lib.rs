@@ -5,7 +5,7 @@
 //! `trislide.InvalidInput`), and wraps the answers in small result objects; everything here
 //! takes those arrays without copying them, releases the GIL and runs the batch on every core
 //! (rayon). Units are the files' and the command line's: millimetres and degrees, home-relative
-//! poses; only [`PyMachine::jacobian`] is SI, as the Rust library's.
+//! poses; only the Jacobian is SI, as the Rust library's.
 
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{
@@ -21,7 +21,8 @@ use trislide::dynamics::inverse_dynamics;
 use trislide::kinematics::tracking::{TrackOptions, Tracker};
 use trislide::motion::{PoseSample, estimate_derivatives};
 use trislide::{
-    FkOptions, JointVector, Machine, Platform, Pose, SymmetricGeometry, inverse_kinematics,
+    FkOptions, JointVector, Machine, Placement, Platform, Pose, SymmetricGeometry,
+    inverse_kinematics, inverse_kinematics_reusing,
 };
 use trislide_cli::shared::batch::WARM_START_MM;
 use trislide_cli::shared::report::violations_cell;
@@ -133,16 +134,6 @@ impl PyMachine {
     }
 }
 
-/// One row of `ik`'s answer.
-#[derive(Default, Clone, Copy)]
-struct IkRow {
-    joints: [f64; 6],
-    tilt: [f64; 3],
-    cone: [f64; 3],
-    margin: [f64; 6],
-    reachable: bool,
-}
-
 #[pymethods]
 impl PyMachine {
     /// The built-in machine `name` (`paper-optimum`, `paper-round3`).
@@ -248,7 +239,10 @@ impl PyMachine {
     }
 
     /// Inverse kinematics of (N, 6) poses (mm, degrees): joints (N, 6) mm, reachable (N,),
-    /// violations (N strings), tilt and cone angles (N, 3) degrees, margins (N, 6) mm.
+    /// the violations (a [`Violations`], turned into N strings when asked for), tilt and cone
+    /// angles (N, 3) degrees, margins (N, 6) mm.
+    ///
+    /// Each output is written in place by the worker threads into the buffer numpy then owns.
     fn ik<'py>(
         &self,
         py: Python<'py>,
@@ -258,57 +252,72 @@ impl PyMachine {
         check_finite(values, 6, "poses", &POSE_NAMES)?;
         let platform = self.platform();
         let n = values.len() / 6;
-        let (out, cells) = py.detach(|| {
-            let mut out = vec![IkRow::default(); n];
-            let mut cells: Vec<Option<String>> = vec![None; n];
-            out.par_chunks_mut(ROWS_PER_TASK)
-                .zip(cells.par_chunks_mut(ROWS_PER_TASK))
+        let (joints, tilt, cone, margin, reachable, problems) = py.detach(|| {
+            // Zeroed buffers come from the allocator as fresh pages: no pass to clear them.
+            let mut joints = vec![0.0; 6 * n];
+            let mut tilt = vec![0.0; 3 * n];
+            let mut cone = vec![0.0; 3 * n];
+            let mut margin = vec![0.0; 6 * n];
+            let mut reachable = vec![false; n];
+            let problems: Vec<(usize, Problem)> = joints
+                .par_chunks_mut(6 * ROWS_PER_TASK)
+                .zip(tilt.par_chunks_mut(3 * ROWS_PER_TASK))
+                .zip(cone.par_chunks_mut(3 * ROWS_PER_TASK))
+                .zip(margin.par_chunks_mut(6 * ROWS_PER_TASK))
+                .zip(reachable.par_chunks_mut(ROWS_PER_TASK))
                 .zip(values.par_chunks(6 * ROWS_PER_TASK))
-                .for_each(|((out, cells), input)| {
-                    for ((row, cell), pose) in out.iter_mut().zip(cells).zip(input.chunks_exact(6))
-                    {
-                        let ik = match inverse_kinematics(platform, &Pose::from_mm_deg(six(pose))) {
-                            Ok(ik) => ik,
-                            Err(e) => {
-                                row.joints = [f64::NAN; 6];
-                                *cell = Some(format!("error: {e}"));
-                                continue;
+                .enumerate()
+                .flat_map_iter(
+                    |(task, (((((joints, tilt), cone), margin), reachable), input))| {
+                        let mut problems = Vec::new();
+                        let mut list = Vec::new();
+                        let first = task * ROWS_PER_TASK;
+                        for (k, pose) in input.chunks_exact(6).enumerate() {
+                            let mm_deg = six(pose);
+                            let placement = Placement::from_pose(
+                                &Pose::from_mm_deg(mm_deg),
+                                platform.home_height(),
+                            );
+                            let ik = match inverse_kinematics_reusing(
+                                platform,
+                                &placement,
+                                std::mem::take(&mut list),
+                            ) {
+                                Ok(ik) => ik,
+                                Err(e) => {
+                                    joints[6 * k..6 * k + 6].fill(f64::NAN);
+                                    problems.push((first + k, Problem::Error(e.to_string())));
+                                    continue;
+                                }
+                            };
+                            joints[6 * k..6 * k + 6].copy_from_slice(&ik.joints.to_mm());
+                            for i in 0..3 {
+                                let leg = &ik.legs[i];
+                                tilt[3 * k + i] = leg.tilt().to_degrees();
+                                cone[3 * k + i] = leg.cone_angle().to_degrees();
+                                margin[6 * k + i] = ik.slide_margin[i] * 1e3;
+                                margin[6 * k + 3 + i] = ik.leg_margin[i] * 1e3;
                             }
-                        };
-                        row.joints = ik.joints.to_mm();
-                        row.tilt = ik.legs.map(|l| l.tilt().to_degrees());
-                        row.cone = ik.legs.map(|l| l.cone_angle().to_degrees());
-                        for k in 0..3 {
-                            row.margin[k] = ik.slide_margin[k] * 1e3;
-                            row.margin[k + 3] = ik.leg_margin[k] * 1e3;
+                            reachable[k] = ik.violations.is_empty();
+                            if !ik.violations.is_empty() {
+                                // The cell is written from the pose again when asked for.
+                                problems.push((first + k, Problem::Unreachable(mm_deg)));
+                            }
+                            list = ik.violations;
                         }
-                        row.reachable = ik.is_reachable();
-                        if !row.reachable {
-                            *cell = Some(violations_cell(&ik.violations));
-                        }
-                    }
-                });
-            (out, cells)
+                        problems
+                    },
+                )
+                .collect();
+            (joints, tilt, cone, margin, reachable, problems)
         });
-        let mut joints = Vec::with_capacity(n * 6);
-        let mut tilt = Vec::with_capacity(n * 3);
-        let mut cone = Vec::with_capacity(n * 3);
-        let mut margin = Vec::with_capacity(n * 6);
-        let mut reachable = Vec::with_capacity(n);
-        for r in &out {
-            joints.extend_from_slice(&r.joints);
-            tilt.extend_from_slice(&r.tilt);
-            cone.extend_from_slice(&r.cone);
-            margin.extend_from_slice(&r.margin);
-            reachable.push(r.reachable);
-        }
-        let empty = PyString::intern(py, "");
-        let violations = PyList::new(
+        let violations = Bound::new(
             py,
-            cells.iter().map(|c| match c {
-                Some(text) => PyString::new(py, text),
-                None => empty.clone(),
-            }),
+            Violations {
+                platform: platform.clone(),
+                rows: n,
+                problems,
+            },
         )?;
         PyTuple::new(
             py,
@@ -624,7 +633,7 @@ impl PyMachine {
     }
 
     /// Forward dynamics (RK4) as `trislide simulate`: the machine under `controller`
-    /// following the motion given as arrays (as [`PyMachine::dynamics`]; none for
+    /// following the motion given as arrays (as `dynamics`; none for
     /// `efforts` alone), or under an efforts table (M, 7): t_s and slide1..leg3 N. Returns
     /// t (N,) s, poses (N, 6) mm and degrees, joints (N, 6) mm, efforts (N, 6) N, the
     /// tracking error (N,) mm (NaN without a reference) and the duration simulated, s.
@@ -865,7 +874,7 @@ fn pose_samples(
     let times = t
         .as_slice()
         .map_err(|_| invalid_input("t_s: the array is not contiguous"))?;
-    let values = rows(&poses, 6, "poses")?;
+    let values = rows(poses, 6, "poses")?;
     let n = values.len() / 6;
     if times.len() != n {
         return Err(invalid_input(format!(
@@ -936,6 +945,91 @@ fn pose_samples(
     estimate_derivatives(&mut samples, rates.is_some(), accelerations.is_some())
         .map_err(|e| library_error(&e))?;
     Ok(samples)
+}
+
+/// What was wrong with one row of a batch.
+enum Problem {
+    /// The pose (mm, degrees) violates limits.
+    Unreachable([f64; 6]),
+    /// The library's error (a pose it could not solve).
+    Error(String),
+}
+
+/// The violations of an `ik` batch, kept as the library gave them and written as the CSV's
+/// `violations` cells only when asked for: `tolist()` gives one string per row (empty for a
+/// reachable pose), and the object indexes like that list.
+#[pyclass(module = "trislide._trislide", frozen)]
+pub struct Violations {
+    platform: Platform,
+    rows: usize,
+    /// Rows with a problem, in increasing order.
+    problems: Vec<(usize, Problem)>,
+}
+
+impl Violations {
+    fn cell(&self, problem: &Problem) -> String {
+        match problem {
+            Problem::Unreachable(pose) => {
+                match inverse_kinematics(&self.platform, &Pose::from_mm_deg(*pose)) {
+                    Ok(ik) => violations_cell(&ik.violations),
+                    Err(e) => format!("error: {e}"),
+                }
+            }
+            Problem::Error(message) => format!("error: {message}"),
+        }
+    }
+}
+
+#[pymethods]
+impl Violations {
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    /// The cell of row `k` (negative counts from the end).
+    fn __getitem__(&self, k: isize) -> PyResult<String> {
+        let n = self.rows as isize;
+        let index = if k < 0 { k + n } else { k };
+        if !(0..n).contains(&index) {
+            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "row {k} of {} rows",
+                self.rows
+            )));
+        }
+        let index = index as usize;
+        Ok(self
+            .problems
+            .binary_search_by_key(&index, |(row, _)| *row)
+            .map_or_else(|_| String::new(), |at| self.cell(&self.problems[at].1)))
+    }
+
+    /// One string per row.
+    fn tolist<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let cells: Vec<(usize, String)> = py.detach(|| {
+            self.problems
+                .par_iter()
+                .map(|(row, p)| (*row, self.cell(p)))
+                .collect()
+        });
+        let empty = PyString::intern(py, "");
+        let mut next = cells.iter().peekable();
+        PyList::new(
+            py,
+            (0..self.rows).map(|k| match next.peek() {
+                Some((row, text)) if *row == k => {
+                    next.next();
+                    PyString::new(py, text)
+                }
+                _ => empty.clone(),
+            }),
+        )
+    }
+
+    /// How many rows have a problem.
+    #[getter]
+    fn count(&self) -> usize {
+        self.problems.len()
+    }
 }
 
 /// One row of `fk`'s answer.

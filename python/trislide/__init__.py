@@ -110,15 +110,26 @@ class IkResult:
     outside).
     """
 
-    __slots__ = ("joints", "reachable", "violations", "tilt_deg", "cone_deg", "margin_mm")
+    __slots__ = ("joints", "reachable", "tilt_deg", "cone_deg", "margin_mm", "_cells", "_violations")
 
     def __init__(self, joints, reachable, violations, tilt_deg, cone_deg, margin_mm):
         self.joints = joints
         self.reachable = reachable
-        self.violations = violations
         self.tilt_deg = tilt_deg
         self.cone_deg = cone_deg
         self.margin_mm = margin_mm
+        # The cells are written from the library's violations when first asked for.
+        self._cells = violations
+        self._violations = violations if isinstance(violations, (str, list)) else None
+
+    @property
+    def violations(self):
+        """The violated limits of each pose: N strings (one string for a single pose), each
+        ``code=excess`` joined by ``;`` as the ``violations`` column of ``trislide ik``,
+        empty for a reachable pose."""
+        if self._violations is None:
+            self._violations = self._cells.tolist()
+        return self._violations
 
     def __repr__(self) -> str:
         if isinstance(self.violations, str):

@@ -28,7 +28,7 @@ pub use kinematics::forward::{
 };
 pub use kinematics::inverse::{
     InverseKinematics, LegState, Placement, inverse_kinematics, inverse_kinematics_at,
-    is_reachable, joint_vector, legs_at,
+    inverse_kinematics_reusing, is_reachable, joint_vector, legs_at,
 };
 pub use kinematics::jacobian::{
     Twist, angular_velocity_to_euler_rates, condition_number, euler_rate_matrix_platform,

@@ -51,6 +51,7 @@ impl Pose {
 
     /// A pose from `[x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg]`, the units of files and
     /// the command line.
+    #[inline]
     #[must_use]
     pub fn from_mm_deg(values: [Real; 6]) -> Self {
         Self::new(
@@ -64,6 +65,7 @@ impl Pose {
     }
 
     /// `[x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg]`.
+    #[inline]
     #[must_use]
     pub fn to_mm_deg(&self) -> [Real; 6] {
         [
@@ -77,12 +79,14 @@ impl Pose {
     }
 
     /// `[x, y, z, roll, pitch, yaw]` in metres and radians.
+    #[inline]
     #[must_use]
     pub fn to_array(&self) -> [Real; 6] {
         [self.x, self.y, self.z, self.roll, self.pitch, self.yaw]
     }
 
     /// A pose from `[x, y, z, roll, pitch, yaw]` in metres and radians.
+    #[inline]
     #[must_use]
     pub fn from_array(v: [Real; 6]) -> Self {
         Self::new(v[0], v[1], v[2], v[3], v[4], v[5])
@@ -141,6 +145,7 @@ impl JointVector {
     pub const COLUMNS: [&'static str; 6] = ["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"];
 
     /// A joint vector from `[d1, d2, d3, l1, l2, l3]` in metres.
+    #[inline]
     #[must_use]
     pub fn from_array(v: [Real; 6]) -> Self {
         Self {
@@ -150,12 +155,14 @@ impl JointVector {
     }
 
     /// A joint vector from `[d1_mm, .., l3_mm]`, the units of files.
+    #[inline]
     #[must_use]
     pub fn from_mm(v: [Real; 6]) -> Self {
         Self::from_array(v.map(|x| x / 1000.0))
     }
 
     /// `[d1, d2, d3, l1, l2, l3]`, metres.
+    #[inline]
     #[must_use]
     pub fn to_array(&self) -> [Real; 6] {
         [
@@ -169,6 +176,7 @@ impl JointVector {
     }
 
     /// `[d1_mm, .., l3_mm]`.
+    #[inline]
     #[must_use]
     pub fn to_mm(&self) -> [Real; 6] {
         self.to_array().map(|x| x * 1000.0)

@@ -19,6 +19,7 @@ pub struct Placement {
 impl Placement {
     /// The placement of a home-relative pose on a machine whose home height is `home_height`
     /// (metres).
+    #[inline]
     #[must_use]
     pub fn from_pose(pose: &Pose, home_height: Real) -> Self {
         Self {
@@ -71,6 +72,7 @@ impl LegState {
     /// 0 when the leg is upright, negative when it leans towards the base centre (as at home
     /// on the symmetric machine), so that `w_i = cos θ_i v_i + sin θ_i n_i` with
     /// `n_i = u_i × v_i`.
+    #[inline]
     #[must_use]
     pub fn tilt(&self) -> Real {
         self.tilt_cos_sin.1.atan2(self.tilt_cos_sin.0)
@@ -78,6 +80,7 @@ impl LegState {
 
     /// The angle (radians) between the leg axis and the cone axis of its spherical joint (the
     /// leg's direction at home, carried with the platform).
+    #[inline]
     #[must_use]
     pub fn cone_angle(&self) -> Real {
         self.cone_cos.clamp(-1.0, 1.0).acos()
@@ -305,6 +308,22 @@ pub fn inverse_kinematics_at(
     platform: &Platform,
     placement: &Placement,
 ) -> Result<InverseKinematics> {
+    inverse_kinematics_reusing(platform, placement, Vec::new())
+}
+
+/// [`inverse_kinematics_at`] writing the violations into `violations` (cleared first), so
+/// that a batch reuses one list's memory from pose to pose: take the list back from the
+/// answer's `violations` for the next call.
+///
+/// # Errors
+/// As [`inverse_kinematics_at`].
+#[inline]
+pub fn inverse_kinematics_reusing(
+    platform: &Platform,
+    placement: &Placement,
+    mut violations: Vec<Violation>,
+) -> Result<InverseKinematics> {
+    violations.clear();
     if !placement.origin.iter().all(|v| v.is_finite())
         || !placement.rotation.iter().all(|v| v.is_finite())
     {
@@ -319,7 +338,6 @@ pub fn inverse_kinematics_at(
         leg: legs.map(|l| l.length),
     };
     check_joints(&joints)?;
-    let mut violations = Vec::new();
     let [l_min, l_max] = platform.leg_length_range();
     let mut slide_margin = [0.0; 3];
     let mut leg_margin = [0.0; 3];
