@@ -233,6 +233,21 @@ class DynamicsResult:
     def __len__(self) -> int:
         return len(self.flags)
 
+    @property
+    def joint_positions(self) -> np.ndarray:
+        """``joints``: the joint positions (N, 6) mm."""
+        return self.joints
+
+    @property
+    def joint_rates(self) -> np.ndarray:
+        """``joint_speeds``: the joint speeds (N, 6) mm/s."""
+        return self.joint_speeds
+
+    @property
+    def power(self) -> np.ndarray:
+        """``power_w``: the actuators' total power (N,) W."""
+        return self.power_w
+
     def __repr__(self) -> str:
         peak = np.nanmax(np.abs(self.efforts), axis=0) if len(self) else np.zeros(6)
         return f"DynamicsResult({len(self)} samples, peak efforts {np.array2string(peak, precision=1)} N)"
