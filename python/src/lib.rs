@@ -292,8 +292,9 @@ impl PyMachine {
                             };
                             joints[6 * k..6 * k + 6].copy_from_slice(&ik.joints.to_mm());
                             for i in 0..3 {
-                                tilt[3 * k + i] = ik.tilt[i].to_degrees();
-                                cone[3 * k + i] = ik.cone[i].to_degrees();
+                                let leg = &ik.legs[i];
+                                tilt[3 * k + i] = leg.tilt().to_degrees();
+                                cone[3 * k + i] = leg.cone_angle().to_degrees();
                                 margin[6 * k + i] = ik.slide_margin[i] * 1e3;
                                 margin[6 * k + 3 + i] = ik.leg_margin[i] * 1e3;
                             }

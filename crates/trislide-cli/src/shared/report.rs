@@ -305,9 +305,9 @@ pub fn write_ik_json(
         out.extend_from_slice(b",\"leg_margin_mm\":");
         json_number(out, digits, ik.leg_margin[i] * 1000.0);
         out.extend_from_slice(b",\"tilt_deg\":");
-        json_number(out, digits, ik.tilt[i].to_degrees());
+        json_number(out, digits, leg.tilt().to_degrees());
         out.extend_from_slice(b",\"cone_deg\":");
-        json_number(out, digits, ik.cone[i].to_degrees());
+        json_number(out, digits, leg.cone_angle().to_degrees());
         out.extend_from_slice(b",\"axis\":");
         json_triple(out, digits, [leg.axis.x, leg.axis.y, leg.axis.z]);
         out.extend_from_slice(b",\"joint_mm\":");
@@ -344,8 +344,8 @@ pub fn ik_json(platform: &Platform, pose_mm_deg: &[f64; 6], ik: &InverseKinemati
                 "l_mm": leg.length * 1000.0,
                 "slide_margin_mm": ik.slide_margin[i] * 1000.0,
                 "leg_margin_mm": ik.leg_margin[i] * 1000.0,
-                "tilt_deg": ik.tilt[i].to_degrees(),
-                "cone_deg": ik.cone[i].to_degrees(),
+                "tilt_deg": leg.tilt().to_degrees(),
+                "cone_deg": leg.cone_angle().to_degrees(),
                 "axis": [leg.axis.x, leg.axis.y, leg.axis.z],
                 "joint_mm": [leg.joint.x * 1000.0, leg.joint.y * 1000.0, leg.joint.z * 1000.0],
                 "carriage_mm": [leg.carriage.x * 1000.0, leg.carriage.y * 1000.0, leg.carriage.z * 1000.0],

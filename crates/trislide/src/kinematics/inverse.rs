@@ -115,11 +115,6 @@ pub struct InverseKinematics {
     pub slide_margin: [Real; 3],
     /// Each leg's distance to the nearer end of its length range, metres (negative outside).
     pub leg_margin: [Real; 3],
-    /// Each leg's tilt θ_i about its slideway, radians ([`LegState::tilt`], computed once).
-    pub tilt: [Real; 3],
-    /// Each leg's angle to its spherical joint's cone axis, radians
-    /// ([`LegState::cone_angle`], computed once).
-    pub cone: [Real; 3],
 }
 
 impl InverseKinematics {
@@ -346,8 +341,6 @@ pub fn inverse_kinematics_reusing(
     let [l_min, l_max] = platform.leg_length_range();
     let mut slide_margin = [0.0; 3];
     let mut leg_margin = [0.0; 3];
-    let tilt = legs.map(|l| l.tilt());
-    let cone = legs.map(|l| l.cone_angle());
     for (i, leg) in legs.iter().enumerate() {
         let s_max = platform.slideways()[i].length;
         slide_margin[i] = leg.slide.min(s_max - leg.slide);
@@ -368,12 +361,13 @@ pub fn inverse_kinematics_reusing(
         check(LimitKind::LegMin, leg.length, l_min, true);
         check(LimitKind::LegMax, leg.length, l_max, false);
         let limits = platform.limits();
-        if let Some(limit) = limits.spherical_joint_cone {
-            check(LimitKind::SphericalCone, cone[i], limit, false);
+        if let Some(cone) = limits.spherical_joint_cone {
+            check(LimitKind::SphericalCone, leg.cone_angle(), cone, false);
         }
         if let Some([lo, hi]) = limits.leg_tilt_range {
-            check(LimitKind::TiltMin, tilt[i], lo, true);
-            check(LimitKind::TiltMax, tilt[i], hi, false);
+            let tilt = leg.tilt();
+            check(LimitKind::TiltMin, tilt, lo, true);
+            check(LimitKind::TiltMax, tilt, hi, false);
         }
     }
     if let Some(clearance) = platform.limits().leg_clearance {
@@ -401,8 +395,6 @@ pub fn inverse_kinematics_reusing(
         violations,
         slide_margin,
         leg_margin,
-        tilt,
-        cone,
     })
 }
 
