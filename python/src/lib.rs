@@ -278,11 +278,13 @@ impl PyMachine {
                                 &Pose::from_mm_deg(mm_deg),
                                 platform.home_height(),
                             );
-                            let ik = match inverse_kinematics_reusing(
+                            // Read in place: moving the answer out would copy it.
+                            let answer = inverse_kinematics_reusing(
                                 platform,
                                 &placement,
                                 std::mem::take(&mut list),
-                            ) {
+                            );
+                            let ik = match &answer {
                                 Ok(ik) => ik,
                                 Err(e) => {
                                     joints[6 * k..6 * k + 6].fill(f64::NAN);
@@ -303,7 +305,9 @@ impl PyMachine {
                                 // The cell is written from the pose again when asked for.
                                 problems.push((first + k, Problem::Unreachable(mm_deg)));
                             }
-                            list = ik.violations;
+                            if let Ok(ik) = answer {
+                                list = ik.violations;
+                            }
                         }
                         problems
                     },

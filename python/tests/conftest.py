@@ -51,10 +51,11 @@ def _find_cli():
         if not os.access(given, os.X_OK):
             raise RuntimeError(f"TRISLIDE_BIN={given} is not an executable")
         return given
-    for profile in ("release", "debug"):
-        candidate = ROOT / "target" / profile / "trislide"
-        if candidate.exists():
-            return str(candidate)
+    # The most recently built of the workspace's binaries, else the one on PATH.
+    built = [ROOT / "target" / profile / "trislide" for profile in ("release", "debug")]
+    built = [b for b in built if b.exists()]
+    if built:
+        return str(max(built, key=lambda b: b.stat().st_mtime))
     return shutil.which("trislide")
 
 

@@ -75,7 +75,7 @@ impl LegState {
     #[inline]
     #[must_use]
     pub fn tilt(&self) -> Real {
-        self.tilt_cos_sin.1.atan2(self.tilt_cos_sin.0)
+        libm::atan2(self.tilt_cos_sin.1, self.tilt_cos_sin.0)
     }
 
     /// The angle (radians) between the leg axis and the cone axis of its spherical joint (the
@@ -83,7 +83,7 @@ impl LegState {
     #[inline]
     #[must_use]
     pub fn cone_angle(&self) -> Real {
-        self.cone_cos.clamp(-1.0, 1.0).acos()
+        libm::acos(self.cone_cos.clamp(-1.0, 1.0))
     }
 
     /// The leg frame of paper eqs. 7-10 as a rotation from the leg frame `{i}` to `{B}`: its
