@@ -896,22 +896,7 @@ fn pose_samples(
             times[k]
         )));
     }
-    let rate_names = [
-        "vx_mm_s",
-        "vy_mm_s",
-        "vz_mm_s",
-        "vroll_deg_s",
-        "vpitch_deg_s",
-        "vyaw_deg_s",
-    ];
-    let acceleration_names = [
-        "ax_mm_s2",
-        "ay_mm_s2",
-        "az_mm_s2",
-        "aroll_deg_s2",
-        "apitch_deg_s2",
-        "ayaw_deg_s2",
-    ];
+    use trislide_cli::shared::motion::{ACCELERATION_COLUMNS, RATE_COLUMNS};
     let given = |array: Option<&PyReadonlyArray2<'_, f64>>,
                  what: &str,
                  names: &[&str]|
@@ -931,8 +916,8 @@ fn pose_samples(
             }
         }
     };
-    let rates = given(rates, "rates", &rate_names)?;
-    let accelerations = given(accelerations, "accelerations", &acceleration_names)?;
+    let rates = given(rates, "rates", &RATE_COLUMNS)?;
+    let accelerations = given(accelerations, "accelerations", &ACCELERATION_COLUMNS)?;
     let scale = |k: usize| if k < 3 { 1e-3 } else { 1f64.to_radians() };
     let mut samples: Vec<PoseSample> = (0..n)
         .map(|i| PoseSample {

@@ -98,7 +98,25 @@ def _single(array: np.ndarray, single: bool) -> Any:
     return array[0] if single else array
 
 
-class IkResult:
+class _Result:
+    """A batch's answer: its fields are its ``__slots__``, given in that order (or by name)."""
+
+    __slots__ = ()
+
+    def __init__(self, *values: Any, **named: Any) -> None:
+        if len(values) > len(self.__slots__):
+            raise TypeError(f"{type(self).__name__} takes {len(self.__slots__)} fields")
+        for name, value in zip(self.__slots__, values):
+            setattr(self, name, value)
+        for name, value in named.items():
+            setattr(self, name, value)
+
+    def as_dict(self) -> Dict[str, Any]:
+        """The fields as a dict (for pandas, JSON, ...)."""
+        return {name: getattr(self, name) for name in self.__slots__ if not name.startswith("_")}
+
+
+class IkResult(_Result):
     """Inverse kinematics of one pose or of N poses.
 
     Attributes (N the number of poses; without the N axis for a single pose):
@@ -122,6 +140,12 @@ class IkResult:
         self._cells = violations
         self._violations = violations if isinstance(violations, (str, list)) else None
 
+    def as_dict(self) -> Dict[str, Any]:
+        """The fields as a dict (for pandas, JSON, ...)."""
+        fields = {name: getattr(self, name) for name in ("joints", "reachable", "tilt_deg", "cone_deg", "margin_mm")}
+        fields["violations"] = self.violations
+        return fields
+
     @property
     def violations(self):
         """The violated limits of each pose: N strings (one string for a single pose), each
@@ -139,7 +163,7 @@ class IkResult:
         return f"IkResult({n} poses, {int(np.count_nonzero(self.reachable))} reachable)"
 
 
-class FkResult:
+class FkResult(_Result):
     """Forward kinematics of one joint vector or of N, tracked along a trajectory.
 
     ``poses`` (N, 6) mm and degrees (NaN where not converged), ``converged`` (N,) bool,
@@ -159,15 +183,6 @@ class FkResult:
         "det_sign",
     )
 
-    def __init__(self, poses, converged, residual_mm, iterations, reachable, violations, det_sign):
-        self.poses = poses
-        self.converged = converged
-        self.residual_mm = residual_mm
-        self.iterations = iterations
-        self.reachable = reachable
-        self.violations = violations
-        self.det_sign = det_sign
-
     def __repr__(self) -> str:
         if isinstance(self.violations, str):
             return (
@@ -178,7 +193,7 @@ class FkResult:
         return f"FkResult({n} joint vectors, {int(np.count_nonzero(self.converged))} converged)"
 
 
-class FkAllResult:
+class FkAllResult(_Result):
     """Every assembly mode of one joint vector, nearest the guess first.
 
     ``poses`` (k, 6) mm and degrees, ``residual_mm`` (k,), ``reachable`` (k,) bool,
@@ -188,14 +203,6 @@ class FkAllResult:
 
     __slots__ = ("poses", "residual_mm", "reachable", "det_sign", "violations", "odd_count_reason")
 
-    def __init__(self, poses, residual_mm, reachable, det_sign, violations, odd_count_reason):
-        self.poses = poses
-        self.residual_mm = residual_mm
-        self.reachable = reachable
-        self.det_sign = det_sign
-        self.violations = violations
-        self.odd_count_reason = odd_count_reason
-
     def __len__(self) -> int:
         return len(self.violations)
 
@@ -203,7 +210,7 @@ class FkAllResult:
         return f"FkAllResult({len(self)} assembly modes)"
 
 
-class DynamicsResult:
+class DynamicsResult(_Result):
     """Inverse dynamics of a sampled motion (``trislide dynamics``' columns).
 
     ``t_s`` (N,), ``efforts`` (N, 6) N (slide1..slide3, leg1..leg3, the force each motor
@@ -225,10 +232,6 @@ class DynamicsResult:
         "pose_rates",
         "pose_accelerations",
     )
-
-    def __init__(self, **fields):
-        for k, v in fields.items():
-            setattr(self, k, v)
 
     def __len__(self) -> int:
         return len(self.flags)
@@ -593,21 +596,13 @@ class Machine:
             *self._core.cue(rows, values["rate_hz"], values["ramp_s"], values["watchdog_s"], bool(turntable))
         )
 
-class SimulationResult:
+class SimulationResult(_Result):
     """A simulated motion (``trislide simulate``' columns): ``t_s`` (N,), ``poses`` (N, 6) mm
     and degrees, ``joints`` (N, 6) mm, ``efforts`` (N, 6) N (slide1..leg3, what the
     controller applied), ``tracking_error_mm`` (N,) the largest joint error from the
     reference (NaN without one) and ``duration_s``."""
 
     __slots__ = ("t_s", "poses", "joints", "efforts", "tracking_error_mm", "duration_s")
-
-    def __init__(self, t_s, poses, joints, efforts, tracking_error_mm, duration_s):
-        self.t_s = t_s
-        self.poses = poses
-        self.joints = joints
-        self.efforts = efforts
-        self.tracking_error_mm = tracking_error_mm
-        self.duration_s = duration_s
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -617,7 +612,7 @@ class SimulationResult:
         return f"SimulationResult({len(self)} samples over {self.duration_s} s, worst tracking error {worst:.3g} mm)"
 
 
-class CueResult:
+class CueResult(_Result):
     """Set-points from vehicle motion (``trislide cue``' columns): ``t_s`` (M,), ``poses``
     (M, 6) mm and degrees, ``joints`` (M, 6) mm, ``joint_speeds`` (M, 6) mm/s, ``status``
     (M,) the status bits and ``status_text`` their names, ``turntable`` (M, 2) the
@@ -625,16 +620,6 @@ class CueResult:
     description has ``[turntable]`` and ``[mass]`` (else None)."""
 
     __slots__ = ("t_s", "poses", "joints", "joint_speeds", "status", "status_text", "turntable", "turntable_nm")
-
-    def __init__(self, t_s, poses, joints, joint_speeds, status, status_text, turntable, turntable_nm):
-        self.t_s = t_s
-        self.poses = poses
-        self.joints = joints
-        self.joint_speeds = joint_speeds
-        self.status = status
-        self.status_text = status_text
-        self.turntable = turntable
-        self.turntable_nm = turntable_nm
 
     def __len__(self) -> int:
         return len(self.t_s)

@@ -19,7 +19,10 @@ PathLike = Union[str, "os.PathLike[str]"]
 class InvalidInput(ValueError): ...
 class InvalidMachine(ValueError): ...
 
-class IkResult:
+class _Result:
+    def as_dict(self) -> Dict[str, Any]: ...
+
+class IkResult(_Result):
     joints: FloatArray
     reachable: Union[BoolArray, bool]
     tilt_deg: FloatArray
@@ -28,7 +31,7 @@ class IkResult:
     @property
     def violations(self) -> Union[List[str], str]: ...
 
-class FkResult:
+class FkResult(_Result):
     poses: FloatArray
     converged: Union[BoolArray, bool]
     residual_mm: Union[FloatArray, float]
@@ -37,7 +40,7 @@ class FkResult:
     violations: Union[List[str], str]
     det_sign: Union[IntArray, int]
 
-class FkAllResult:
+class FkAllResult(_Result):
     poses: FloatArray
     residual_mm: FloatArray
     reachable: BoolArray
@@ -46,7 +49,7 @@ class FkAllResult:
     odd_count_reason: Optional[str]
     def __len__(self) -> int: ...
 
-class DynamicsResult:
+class DynamicsResult(_Result):
     t_s: FloatArray
     efforts: FloatArray
     joints: FloatArray
@@ -64,7 +67,7 @@ class DynamicsResult:
     def power(self) -> FloatArray: ...
     def __len__(self) -> int: ...
 
-class SimulationResult:
+class SimulationResult(_Result):
     t_s: FloatArray
     poses: FloatArray
     joints: FloatArray
@@ -73,7 +76,7 @@ class SimulationResult:
     duration_s: float
     def __len__(self) -> int: ...
 
-class CueResult:
+class CueResult(_Result):
     t_s: FloatArray
     poses: FloatArray
     joints: FloatArray

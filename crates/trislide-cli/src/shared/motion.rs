@@ -120,7 +120,8 @@ fn add_term(motion: &mut Motion, spec: &str) -> Result<()> {
     Ok(())
 }
 
-const RATE_COLUMNS: [&str; 6] = [
+/// The pose-rate columns of a trajectory CSV (mm/s, deg/s).
+pub const RATE_COLUMNS: [&str; 6] = [
     "vx_mm_s",
     "vy_mm_s",
     "vz_mm_s",
@@ -128,7 +129,8 @@ const RATE_COLUMNS: [&str; 6] = [
     "vpitch_deg_s",
     "vyaw_deg_s",
 ];
-const ACCELERATION_COLUMNS: [&str; 6] = [
+/// The pose-acceleration columns of a trajectory CSV (mm/s², deg/s²).
+pub const ACCELERATION_COLUMNS: [&str; 6] = [
     "ax_mm_s2",
     "ay_mm_s2",
     "az_mm_s2",
