@@ -15,6 +15,8 @@ next to the Rust figures of the same session. `--quick` runs a tenth of each siz
 """
 
 import argparse
+import pathlib
+import sys
 import statistics
 import time
 
@@ -22,81 +24,15 @@ import numpy as np
 
 import trislide
 
+# The numpy peer is the tests' independent reference IK.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+from numpy_ik import NumpyIk  # noqa: E402
+
 
 def random_poses(n, seed):
     rng = np.random.default_rng(seed)
     half = np.array([120.0, 100.0, 80.0, 17.0, 17.0, 29.0])
     return rng.uniform(-half, half, (n, 6))
-
-
-class NumpyIk:
-    """The same IK as `Machine.ik`, vectorised in numpy from the machine's description: the
-    joints, the tilt and cone angles, the margins, and reachability on every limit (joint
-    ranges, spherical-joint cone, leg tilt range, clearance between the legs)."""
-
-    def __init__(self, machine):
-        d = machine.describe()
-        self.starts = np.array([s["start_mm"] for s in d["slideways"]])
-        self.u = np.array([s["direction"] for s in d["slideways"]])
-        self.travel = np.array([s["travel_mm"] for s in d["slideways"]])
-        self.joints = np.array(d["platform_joints_mm"])
-        self.home = d["home_height_mm"]
-        self.l_min, self.l_max = d["leg_length_mm"]["min"], d["leg_length_mm"]["max"]
-        self.n = np.cross(self.u, [0.0, 0.0, 1.0])
-        limits = d["limits"]
-        self.cone = limits["spherical_joint_cone_deg"]
-        self.tilt_range = limits["leg_tilt_range_deg"]
-        self.clearance = limits["leg_clearance_mm"]
-        # The cone axes: the legs' directions at home, carried with the platform.
-        _, leg, _ = self.legs(np.zeros((1, 6)))
-        self.cone_axes = leg[0] / np.linalg.norm(leg[0], axis=1)[:, None]
-
-    def legs(self, poses):
-        r, p, w = (np.radians(poses[:, k]) for k in (3, 4, 5))
-        cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
-        R = np.empty((len(poses), 3, 3))
-        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = cw * cp, cw * sp * sr - sw * cr, cw * sp * cr + sw * sr
-        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = sw * cp, sw * sp * sr + cw * cr, sw * sp * cr - cw * sr
-        R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = -sp, cp * sr, cp * cr
-        T = poses[:, :3] + np.array([0.0, 0.0, self.home])
-        P = T[:, None, :] + np.einsum("nij,kj->nki", R, self.joints)
-        rel = P - self.starts[None]
-        d = np.einsum("nki,ki->nk", rel, self.u)
-        leg = rel - d[:, :, None] * self.u[None]
-        return d, leg, (R, P)
-
-    @staticmethod
-    def segment_distance(p0, p1, q0, q1):
-        """Shortest distance between segments [p0, p1] and [q0, q1], row by row (Ericson)."""
-        d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-        a, e = (d1 * d1).sum(1), (d2 * d2).sum(1)
-        b, c, f = (d1 * d2).sum(1), (d1 * r).sum(1), (d2 * r).sum(1)
-        denom = a * e - b * b
-        s = np.where(denom > 1e-18, np.clip((b * f - c * e) / np.where(denom > 1e-18, denom, 1), 0, 1), 0)
-        t = (b * s + f) / e
-        s = np.where(t < 0, np.clip(-c / a, 0, 1), np.where(t > 1, np.clip((b - c) / a, 0, 1), s))
-        t = np.clip(t, 0, 1)
-        gap = p0 + d1 * s[:, None] - (q0 + d2 * t[:, None])
-        return np.sqrt((gap * gap).sum(1))
-
-    def __call__(self, poses):
-        d, leg, (R, P) = self.legs(poses)
-        l = np.linalg.norm(leg, axis=2)
-        w = leg / l[:, :, None]
-        margin = np.hstack([np.minimum(d, self.travel - d), np.minimum(l - self.l_min, self.l_max - l)])
-        tilt = np.degrees(np.arctan2(np.einsum("nki,ki->nk", w, self.n), w[:, :, 2]))
-        axes = np.einsum("nij,kj->nki", R, self.cone_axes)
-        cone = np.degrees(np.arccos(np.clip((w * axes).sum(2), -1, 1)))
-        ok = (margin >= 0).all(axis=1)
-        if self.cone is not None:
-            ok &= (cone <= self.cone).all(axis=1)
-        if self.tilt_range is not None:
-            ok &= ((tilt >= self.tilt_range[0]) & (tilt <= self.tilt_range[1])).all(axis=1)
-        if self.clearance is not None:
-            b = P - leg
-            for i, j in ((0, 1), (1, 2), (0, 2)):
-                ok &= self.segment_distance(b[:, i], P[:, i], b[:, j], P[:, j]) >= self.clearance
-        return np.hstack([d, l]), ok, margin, tilt, cone
 
 
 def median_time(f, runs):
@@ -117,7 +53,7 @@ def main():
     m = trislide.Machine.default()
 
     poses = random_poses(1_000_000 // scale, 42)
-    peer = NumpyIk(m)
+    peer = NumpyIk(m).ik
     mine = m.ik(poses)
     theirs = peer(poses)
     for got, want in zip((mine.joints, mine.margin_mm, mine.tilt_deg, mine.cone_deg), theirs[:1] + theirs[2:]):

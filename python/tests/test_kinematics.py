@@ -10,59 +10,7 @@ import pytest
 
 import trislide
 from conftest import EXPLICIT_TOML
-
-
-def rotation(poses):
-    """R = Rz(yaw) Ry(pitch) Rx(roll) (SPEC.md), shape (N, 3, 3)."""
-    r, p, w = (np.radians(poses[:, k]) for k in (3, 4, 5))
-    cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
-    R = np.empty((len(poses), 3, 3))
-    R[:, 0] = np.stack([cw * cp, cw * sp * sr - sw * cr, cw * sp * cr + sw * sr], axis=1)
-    R[:, 1] = np.stack([sw * cp, sw * sp * sr + cw * cr, sw * sp * cr - cw * sr], axis=1)
-    R[:, 2] = np.stack([-sp, cp * sr, cp * cr], axis=1)
-    return R
-
-
-class NumpyIk:
-    """The 3-PRPS inverse kinematics written from the geometry alone: carriage i slides along
-    u_i from a_i; its leg turns about u_i, so the leg lies in the plane through b_i normal to
-    u_i: d_i = (P_i - a_i) . u_i and l_i = |P_i - a_i - d_i u_i|."""
-
-    def __init__(self, machine):
-        d = machine.describe()
-        self.starts = np.array([s["start_mm"] for s in d["slideways"]])
-        self.u = np.array([s["direction"] for s in d["slideways"]])
-        self.travel = np.array([s["travel_mm"] for s in d["slideways"]])
-        self.joints = np.array(d["platform_joints_mm"])
-        self.home = d["home_height_mm"]
-        self.l_range = (d["leg_length_mm"]["min"], d["leg_length_mm"]["max"])
-
-    def legs(self, poses):
-        T = poses[:, :3] + np.array([0.0, 0.0, self.home])
-        R = rotation(poses)
-        arms = np.einsum("nij,kj->nki", R, self.joints)
-        P = T[:, None, :] + arms
-        rel = P - self.starts[None]
-        d = np.einsum("nki,ki->nk", rel, self.u)
-        leg = rel - d[:, :, None] * self.u[None]
-        return d, leg, arms
-
-    def ik(self, poses):
-        d, leg, _ = self.legs(poses)
-        l = np.linalg.norm(leg, axis=2)
-        lo, hi = self.l_range
-        margin = np.hstack([np.minimum(d, self.travel - d), np.minimum(l - lo, hi - l)])
-        return np.hstack([d, l]), margin
-
-    def jacobian(self, pose):
-        """q̇ = J (v, ω): a carriage moves with the joint's velocity along u_i, a leg with
-        its component along the leg (the carriage moves normal to the leg)."""
-        d, leg, arms = self.legs(pose[None])
-        w = leg[0] / np.linalg.norm(leg[0], axis=1)[:, None]
-        m = arms[0] / 1000.0
-        rows = [np.hstack([self.u[i], np.cross(m[i], self.u[i])]) for i in range(3)]
-        rows += [np.hstack([w[i], np.cross(m[i], w[i])]) for i in range(3)]
-        return np.array(rows)
+from numpy_ik import NumpyIk
 
 
 def random_poses(n, seed, scale=1.0):
@@ -81,7 +29,7 @@ def machine(request):
 def test_ik_agrees_with_an_independent_numpy_ik(machine):
     poses = random_poses(2000, 1)
     r = machine.ik(poses)
-    q, margin = NumpyIk(machine).ik(poses)
+    q, reachable, margin, tilt, cone = NumpyIk(machine).ik(poses)
     assert r.joints.shape == (2000, 6) and r.joints.dtype == np.float64
     np.testing.assert_allclose(r.joints, q, rtol=0, atol=1e-9)
     np.testing.assert_allclose(r.margin_mm, margin, rtol=0, atol=1e-9)
@@ -96,21 +44,17 @@ def test_ik_agrees_with_an_independent_numpy_ik(machine):
         for j in np.flatnonzero(margin[k] < -1e-6):
             assert names[j] in r.violations[k], (r.violations[k], margin[k])
     assert all(v == "" for v, ok in zip(r.violations, r.reachable) if ok)
-    assert r.tilt_deg.shape == (2000, 3) and r.cone_deg.shape == (2000, 3)
+    np.testing.assert_allclose(r.tilt_deg, tilt, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r.cone_deg, cone, rtol=0, atol=1e-6)
+    # Reachability on every limit (joint ranges, cone, tilt range, clearance) agrees.
+    np.testing.assert_array_equal(r.reachable, reachable)
 
 
-def test_tilt_is_the_angle_about_the_slideway():
+def test_the_legs_lean_towards_the_base_centre_at_home():
+    # SPEC.md: the tilt is negative when a leg leans towards the base centre.
     m = trislide.Machine.default()
-    poses = random_poses(300, 2, 0.5)
-    d, leg, _ = NumpyIk(m).legs(poses)
-    u = NumpyIk(m).u
-    v = np.array([0.0, 0.0, 1.0])
-    n = np.cross(u, v)
-    w = leg / np.linalg.norm(leg, axis=2)[:, :, None]
-    tilt = np.degrees(np.arctan2(np.einsum("nki,ki->nk", w, n), w[:, :, 2]))
-    np.testing.assert_allclose(m.ik(poses).tilt_deg, tilt, atol=1e-9)
-    # At home the legs lean towards the base centre: a negative tilt.
     assert (m.ik(np.zeros(6)).tilt_deg < 0).all()
+    assert (np.abs(m.ik(np.zeros(6)).cone_deg) < 1e-6).all()
 
 
 def test_one_pose_gives_the_shapes_without_the_batch_axis():
