@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::commands::{
-    cue, describe, design, drive, dynamics, fk, ik, serve, simulate, singularity, workspace,
+    cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate, singularity, workspace,
 };
 
 /// trislide: design, analyse, see and drive the 3-leg 6-DOF linear-motor parallel platform
@@ -71,6 +71,10 @@ pub enum Command {
     /// The machine in 3D in the browser: a web page and a JSON API over the IK, on
     /// 127.0.0.1:8080 by default.
     Serve(serve::ServeArgs),
+    /// Model files for other tools: MJCF (MuJoCo, Pinocchio), URDF with its loops (ROS), and
+    /// the MJCF configuration of every pose of a CSV.
+    #[command(after_help = export::EXAMPLES)]
+    Export(export::ExportArgs),
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = design::EXAMPLES)]
     Design(design::DesignArgs),

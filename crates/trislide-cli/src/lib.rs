@@ -12,7 +12,7 @@ pub mod shared;
 use clap::Parser;
 
 use crate::commands::{
-    cue, describe, design, drive, dynamics, fk, ik, serve, simulate, singularity, workspace,
+    cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate, singularity, workspace,
 };
 
 /// Parses `args` (the first being the program name) and runs the command.
@@ -42,5 +42,6 @@ where
         cli::Command::Cue(a) => cue::run(&machine, a),
         cli::Command::Drive(a) => drive::run(&machine, a),
         cli::Command::Serve(a) => serve::run(platform, a),
+        cli::Command::Export(a) => export::run(&machine, a),
     }
 }

@@ -28,5 +28,19 @@ fn no_command_module_imports_another() {
         }
         checked += 1;
     }
-    assert_eq!(checked, 11, "one module per command");
+    // One module per command: every file is declared in mod.rs, and the command line has a
+    // subcommand for each.
+    let declared = std::fs::read_to_string(dir.join("mod.rs"))
+        .expect("mod.rs")
+        .lines()
+        .filter(|l| l.starts_with("pub mod "))
+        .count();
+    let cli = std::fs::read_to_string(dir.join("../cli.rs")).expect("cli.rs");
+    let subcommands = cli.matches("Args),").count();
+    assert_eq!(checked, declared, "one module per command");
+    assert!(checked >= 12, "the commands' modules: {checked}");
+    assert!(
+        subcommands >= checked,
+        "a subcommand per module: {subcommands} for {checked}"
+    );
 }

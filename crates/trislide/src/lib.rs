@@ -7,6 +7,7 @@ pub mod design;
 pub mod drive;
 pub mod dynamics;
 pub mod error;
+pub mod export;
 pub mod geometry;
 pub mod kinematics;
 pub mod machine;

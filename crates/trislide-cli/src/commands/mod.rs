@@ -6,6 +6,7 @@ pub mod describe;
 pub mod design;
 pub mod drive;
 pub mod dynamics;
+pub mod export;
 pub mod fk;
 pub mod ik;
 pub mod serve;

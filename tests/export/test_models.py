@@ -1,0 +1,375 @@
+"""The exported models, loaded where users load them: MuJoCo (the `mujoco` package) and
+Pinocchio (`pin`), checked against trislide's own kinematics and dynamics.
+
+Needs the `trislide` binary (TRISLIDE_BIN, else target/{debug,release}/trislide) and the
+`mujoco` package; the Pinocchio checks run where `pin` is installed.
+
+    pip install mujoco pin pytest numpy && pytest -q tests/export
+"""
+
+import csv
+import io
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+# A machine with three unequal slideways at odd angles, off the ground plane, and a full
+# inertia tensor: nothing in the model may rely on the symmetric layout.
+UNEVEN = """
+name = "uneven"
+
+[explicit]
+slideway_starts_mm = [[351.123456789, -135.5, 3.25], [-291.913, -235.609, -1.5], [-58.087, 370.609, 0.1]]
+slideway_ends_mm   = [[349.9, 141.7, 3.25], [-50.3, -372.25, 2.0], [-299.1, 233.3, 0.1]]
+platform_joints_mm = [[201.5, 0.3, 0.0], [-100.7, -173.205, 1.1], [-99.1, 170.0, -0.7]]
+home_height_mm = 551.3
+leg_stroke_mm = 330.7
+
+[mass]
+platform_kg = 181.3
+platform_com_mm = [1.1, -2.3, 121.7]
+platform_inertia_kgm2 = [14.1, 15.2, 20.3, 0.11, -0.07, 0.013]
+carriage_kg = 15.1
+housing_kg = 9.3
+housing_com_mm = 180.7
+housing_inertia_kgm2 = [0.021, 0.153]
+rod_kg = 3.3
+rod_com_mm = 250.1
+rod_inertia_kgm2 = [0.0031, 0.061]
+gravity_mps2 = 9.81
+"""
+
+POSE = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
+JOINTS = ["d1", "d2", "d3", "l1", "l2", "l3"]
+EFFORTS = ["slide1_N", "slide2_N", "slide3_N", "leg1_N", "leg2_N", "leg3_N"]
+
+
+def binary():
+    given = os.environ.get("TRISLIDE_BIN")
+    if given:
+        return given
+    built = [ROOT / "target" / p / "trislide" for p in ("release", "debug")]
+    built = [b for b in built if b.exists()]
+    if not built:
+        pytest.skip("no trislide binary: cargo build, or set TRISLIDE_BIN")
+    return str(max(built, key=lambda b: b.stat().st_mtime))
+
+
+def trislide(*args, ok=(0, 1)):
+    done = subprocess.run([binary(), *map(str, args)], capture_output=True, text=True)
+    assert done.returncode in ok, f"trislide {' '.join(map(str, args))}: {done.stderr}"
+    return done
+
+
+@pytest.fixture(scope="module", params=["paper-optimum", "uneven"])
+def machine(request, tmp_path_factory):
+    """(platform arguments, the MJCF path, the model) of each machine."""
+    folder = tmp_path_factory.mktemp(request.param)
+    if request.param == "uneven":
+        description = folder / "uneven.toml"
+        description.write_text(UNEVEN)
+        platform = ["--platform", description]
+    else:
+        platform = []
+    path = folder / "machine.xml"
+    trislide(*platform, "export", "mjcf", "-o", path)
+    return platform, path, mujoco.MjModel.from_xml_path(str(path))
+
+
+def write_csv(path, header, rows):
+    np.savetxt(path, rows, delimiter=",", fmt="%.17g", header=",".join(header), comments="")
+
+
+def read_csv(text):
+    rows = list(csv.DictReader(io.StringIO(text)))
+    return rows
+
+
+def qpos_of(platform, poses, folder):
+    """`trislide export qpos` of the poses, (N, nq)."""
+    path = folder / "poses.csv"
+    write_csv(path, POSE, poses)
+    rows = read_csv(trislide(*platform, "export", "qpos", "--input", path).stdout)
+    return np.array([[float(v) for v in r.values()] for r in rows])
+
+
+def rotation(pose):
+    r, p, w = np.radians(pose[3:])
+    cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
+    return np.array(
+        [
+            [cw * cp, cw * sp * sr - sw * cr, cw * sp * cr + sw * sr],
+            [sw * cp, sw * sp * sr + cw * cr, sw * sp * cr - cw * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def home_height(platform):
+    import json
+
+    return json.loads(trislide(*platform, "describe", "--json").stdout)["home_height_mm"] / 1000
+
+
+def reachable_poses(platform, n, seed, scale=1.0):
+    rng = np.random.default_rng(seed)
+    half = np.array([60.0, 50.0, 40.0, 8.0, 8.0, 12.0]) * scale
+    poses = rng.uniform(-half, half, (4 * n, 6))
+    path = pathlib.Path(os.environ.get("TMPDIR", "/tmp")) / f"trislide-export-{os.getpid()}.csv"
+    write_csv(path, POSE, poses)
+    rows = read_csv(trislide(*platform, "ik", "--input", path).stdout)
+    path.unlink()
+    keep = [k for k, r in enumerate(rows) if r["reachable"] == "true"]
+    assert len(keep) >= n
+    return poses[keep[:n]]
+
+
+def loop_gap(model, data):
+    """The largest loop gap (m): every equality row's violation after mj_forward."""
+    return np.abs(data.efc_pos[: data.ne]).max()
+
+
+def test_the_model_has_the_layout_users_script_against(machine):
+    _, _, m = machine
+    names = [m.joint(i).name for i in range(m.njnt)]
+    assert names == ["d1", "tilt1", "l1", "platform_ball", "d2", "tilt2", "l2", "d3", "tilt3", "l3"]
+    assert [m.actuator(i).name for i in range(m.nu)] == JOINTS
+    assert m.nq == 13 and m.nv == 12 and m.neq == 2
+    assert m.opt.timestep <= 5e-4 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    for name in ("tip1", "tip2", "tip3", "joint1", "joint2", "joint3", "platform_frame"):
+        m.site(name)
+    assert m.body(0).name == "world" and m.body(1).name == "base" and m.body_parentid[1] == 0
+
+
+def test_qpos_closes_the_loops_and_puts_the_platform_at_the_pose(machine, tmp_path):
+    platform, _, m = machine
+    poses = reachable_poses(platform, 40, 1)
+    qpos = qpos_of(platform, poses, tmp_path)
+    assert qpos.shape == (40, 13)
+    d = mujoco.MjData(m)
+    z0 = home_height(platform)
+    for pose, q in zip(poses, qpos):
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        assert loop_gap(m, d) < 1e-9
+        site = d.site("platform_frame")
+        want = np.array([pose[0] / 1000, pose[1] / 1000, z0 + pose[2] / 1000])
+        np.testing.assert_allclose(site.xpos, want, atol=1e-9)
+        np.testing.assert_allclose(site.xmat.reshape(3, 3), rotation(pose), atol=1e-9)
+    # The joint values are the IK's, in metres and radians.
+    path = tmp_path / "p.csv"
+    write_csv(path, POSE, poses)
+    ik = read_csv(trislide(*platform, "ik", "--input", path).stdout)
+    for q, row in zip(qpos, ik):
+        np.testing.assert_allclose(q[[0, 7, 10]], [float(row[k]) / 1000 for k in ("d1_mm", "d2_mm", "d3_mm")], atol=1e-12)
+        np.testing.assert_allclose(q[[2, 9, 12]], [float(row[k]) / 1000 for k in ("l1_mm", "l2_mm", "l3_mm")], atol=1e-12)
+
+
+def motion(t):
+    """A smooth motion on all six axes (mm, deg) with its exact rates and accelerations."""
+    a = np.array([40.0, 30.0, 25.0, 5.0, 4.0, 6.0])
+    w = 2 * np.pi * np.array([0.7, 0.9, 1.1, 0.5, 0.6, 0.8])
+    s, c = np.sin(w * t[:, None]), np.cos(w * t[:, None])
+    return a * s, a * w * c, -a * w**2 * s
+
+
+def trislide_dynamics(platform, t, folder):
+    poses, rates, accelerations = motion(t)
+    path = folder / "motion.csv"
+    header = ["t_s", *POSE, "vx_mm_s", "vy_mm_s", "vz_mm_s", "vroll_deg_s", "vpitch_deg_s", "vyaw_deg_s",
+              "ax_mm_s2", "ay_mm_s2", "az_mm_s2", "aroll_deg_s2", "apitch_deg_s2", "ayaw_deg_s2"]
+    write_csv(path, header, np.hstack([t[:, None], poses, rates, accelerations]))
+    rows = read_csv(trislide(*platform, "dynamics", "--trajectory", path, "--no-friction", "-o", "-").stdout)
+    get = lambda names: np.array([[float(r[n]) for n in names] for r in rows])  # noqa: E731
+    joints = get([j + "_mm" for j in JOINTS]) / 1000
+    speeds = get([j + "_mm_s" for j in JOINTS]) / 1000
+    accels = get([j + "_mm_s2" for j in JOINTS]) / 1000
+    return poses, joints, speeds, accels, get(EFFORTS)
+
+
+ACTUATED_DOFS = None
+
+
+def dofs(m):
+    """The velocity indices of the six actuated joints."""
+    return [m.jnt_dofadr[m.joint(name).id] for name in JOINTS]
+
+
+def loop_jacobian(m, d):
+    """The 6 x nv Jacobian of the two loop gaps (tip_k - joint_k)."""
+    rows = []
+    for k in (2, 3):
+        jt, jj = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jt, None, d.site(f"tip{k}").id)
+        mujoco.mj_jacSite(m, d, jj, None, d.site(f"joint{k}").id)
+        rows.append(jt - jj)
+    return np.vstack(rows)
+
+
+def tree_state(m, d, q, speeds, accels):
+    """qvel and qacc of the open tree for the actuated joints' speeds and accelerations: the
+    loop gaps' velocity and acceleration are zero (the acceleration's bias term by central
+    differences of the loop Jacobian along qvel)."""
+    S = np.zeros((6, m.nv))
+    S[range(6), dofs(m)] = 1.0
+    d.qpos[:] = q
+    mujoco.mj_forward(m, d)
+    Jc = loop_jacobian(m, d)
+    A = np.vstack([Jc, S])
+    qvel = np.linalg.solve(A, np.concatenate([np.zeros(6), speeds]))
+    h = 1e-6
+    jac = []
+    for sign in (1, -1):
+        qq = q.copy()
+        mujoco.mj_integratePos(m, qq, sign * qvel, h)
+        d.qpos[:] = qq
+        mujoco.mj_forward(m, d)
+        jac.append(loop_jacobian(m, d))
+    bias = (jac[0] - jac[1]) / (2 * h) @ qvel
+    qacc = np.linalg.solve(A, np.concatenate([-bias, accels]))
+    return qvel, qacc, S, Jc
+
+
+def test_closed_chain_inverse_dynamics_is_trislides(machine, tmp_path):
+    platform, _, m = machine
+    t = np.linspace(0.0, 2.0, 41)
+    poses, _, speeds, accels, efforts = trislide_dynamics(platform, t, tmp_path)
+    qpos = qpos_of(platform, poses, tmp_path)
+    d = mujoco.MjData(m)
+    peak = np.abs(efforts).max()
+    worst = 0.0
+    for k in range(len(t)):
+        qvel, qacc, S, Jc = tree_state(m, d, qpos[k], speeds[k], accels[k])
+        d.qpos[:], d.qvel[:], d.qacc[:] = qpos[k], qvel, qacc
+        flags = m.opt.disableflags
+        m.opt.disableflags = flags | int(mujoco.mjtDisableBit.mjDSBL_EQUALITY)
+        mujoco.mj_inverse(m, d)
+        m.opt.disableflags = flags
+        # qfrc_inverse = Sᵀ τ + Jcᵀ λ: the actuator efforts and the loops' forces.
+        solution = np.linalg.solve(np.hstack([S.T, Jc.T]), d.qfrc_inverse)
+        worst = max(worst, np.abs(solution[:6] - efforts[k]).max())
+    assert worst < 1e-6 * peak, (worst, peak)
+
+
+def test_feedforward_efforts_drive_mujoco_along_the_motion(machine, tmp_path):
+    """Open loop: the efforts of `trislide dynamics` drive MuJoCo's forward dynamics of the
+    model along the motion for 2 s. The machine under force control alone is unstable (an
+    error doubles in about 0.2 s), so the replay integrates with RK4 and the efforts at each
+    step's middle; the model's own implicitfast, a first-order scheme, drifts by some 20 mm
+    over the 2 s that way (measured), which is the integrator's error, not the model's."""
+    platform, _, m = machine
+    step = m.opt.timestep
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    t = np.arange(0.0, 2.0 + step / 4, step / 2)
+    poses, _, speeds, accels, efforts = trislide_dynamics(platform, t, tmp_path)
+    checks = list(range(0, len(t), 40))
+    qpos = qpos_of(platform, poses[checks], tmp_path)
+    d = mujoco.MjData(m)
+    qvel, _, _, _ = tree_state(m, d, qpos[0], speeds[0], accels[0])
+    mujoco.mj_resetData(m, d)
+    d.qpos[:], d.qvel[:] = qpos[0], qvel
+    z0 = home_height(platform)
+    worst = 0.0
+    for k in range((len(t) - 1) // 2):
+        d.ctrl[:] = efforts[2 * k + 1]
+        mujoco.mj_step(m, d)
+        if (2 * k + 2) % 40 == 0:
+            mujoco.mj_forward(m, d)
+            want = poses[2 * k + 2]
+            target = np.array([want[0] / 1000, want[1] / 1000, z0 + want[2] / 1000])
+            worst = max(worst, np.linalg.norm(d.site("platform_frame").xpos - target))
+            assert loop_gap(m, d) < 1e-6
+    assert worst < 1e-3, worst
+
+
+pin = None
+try:
+    import pinocchio as pin  # noqa: F811
+except ImportError:  # pragma: no cover - where pin does not install
+    pass
+
+
+@pytest.mark.skipif(pin is None, reason="pin (Pinocchio) is not installed")
+def test_pinocchio_reads_the_mjcf_and_its_loops_close_at_home(machine):
+    _, path, m = machine
+    model, constraints, *_ = pin.buildModelAndConstraintsFromMJCF(str(path))
+    assert len(constraints) == 2
+    # MuJoCo's home keyframe, with the ball's quaternion as Pinocchio orders it (x, y, z, w).
+    q = m.key("home").qpos.copy()
+    ball = m.jnt_qposadr[m.joint("platform_ball").id]
+    q[ball : ball + 4] = np.roll(q[ball : ball + 4], -1)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    for c in constraints:
+        a = data.oMi[c.joint1_id] * c.joint1_placement
+        b = data.oMi[c.joint2_id] * c.joint2_placement
+        assert np.linalg.norm(a.translation - b.translation) < 1e-9
+
+
+@pytest.mark.skipif(pin is None, reason="pin (Pinocchio) is not installed")
+def test_the_urdf_tree_and_its_yaml_close_at_home(machine, tmp_path):
+    platform, _, m = machine
+    urdf = tmp_path / "machine.urdf"
+    trislide(*platform, "export", "urdf", "-o", urdf)
+    yaml_text = urdf.with_suffix(".yaml").read_text()
+    assert "closed_loop:" in yaml_text and "[tip2, joint2]" in yaml_text and "name_mot: [d1, d2, d3, l1, l2, l3]" in yaml_text
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    # The URDF's joint values at home: MuJoCo's, with the ball's rotation Q = Rx(a) Ry(b) Rz(c).
+    home = m.key("home").qpos
+    values = {m.joint(i).name: home[m.jnt_qposadr[i]] for i in range(m.njnt) if m.joint(i).name != "platform_ball"}
+    ball = m.jnt_qposadr[m.joint("platform_ball").id]
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, home[ball : ball + 4])
+    R = R.reshape(3, 3)
+    values["platform_ball_y"] = np.arcsin(np.clip(R[0, 2], -1, 1))
+    values["platform_ball_x"] = np.arctan2(-R[1, 2], R[2, 2])
+    values["platform_ball_z"] = np.arctan2(-R[0, 1], R[0, 0])
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        q[model.joints[j].idx_q] = values[model.names[j]]
+    pin.framesForwardKinematics(model, data, q)
+    for k in (2, 3):
+        tip = data.oMf[model.getFrameId(f"tip{k}")].translation
+        joint = data.oMf[model.getFrameId(f"joint{k}")].translation
+        assert np.linalg.norm(tip - joint) < 1e-9
+    frame = data.oMf[model.getFrameId("platform_frame")]
+    np.testing.assert_allclose(frame.translation, [0, 0, home_height(platform)], atol=1e-9)
+    np.testing.assert_allclose(frame.rotation, np.eye(3), atol=1e-9)
+
+
+def test_a_machine_without_mass_needs_kinematic_only(tmp_path):
+    description = tmp_path / "bare.toml"
+    description.write_text(UNEVEN.split("[mass]")[0])
+    failed = trislide("--platform", description, "export", "mjcf", "-o", tmp_path / "m.xml", ok=(2,))
+    assert "[mass]" in failed.stderr and "kinematic-only" in failed.stderr
+    trislide("--platform", description, "export", "mjcf", "--kinematic-only", "-o", tmp_path / "m.xml")
+    text = (tmp_path / "m.xml").read_text()
+    assert "Kinematic only" in text
+    mujoco.MjModel.from_xml_path(str(tmp_path / "m.xml"))
+
+
+def test_keyframes_and_bad_rows(tmp_path):
+    path = tmp_path / "m.xml"
+    trislide("export", "mjcf", "-o", path, "--keyframe", "up=0,0,80,0,0,0", "--keyframe", "tilted=10,0,0,5,0,0")
+    m = mujoco.MjModel.from_xml_path(str(path))
+    assert [m.key(i).name for i in range(m.nkey)] == ["home", "up", "tilted"]
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 1)
+    mujoco.mj_forward(m, d)
+    assert loop_gap(m, d) < 1e-9 and abs(d.site("platform_frame").xpos[2] - 0.63) < 1e-9
+    bad = trislide("export", "mjcf", "-o", path, "--keyframe", "up=0,0,x,0,0,0", ok=(2,))
+    assert "--keyframe up" in bad.stderr
+    poses = tmp_path / "poses.csv"
+    poses.write_text("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n0,0,0,0,0,0\n0,0,nan,0,0,0\n500,0,0,0,0,0\n")
+    done = trislide("export", "qpos", "--input", poses, ok=(2,))
+    rows = read_csv(done.stdout)
+    assert len(rows) == 3 and rows[1]["d1"] == "" and rows[2]["d1"] != ""
+    assert "line 3" in done.stderr and "z_mm" in done.stderr
