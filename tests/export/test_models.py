@@ -322,27 +322,24 @@ def test_the_urdf_tree_and_its_yaml_close_at_home(machine, tmp_path):
     assert "closed_loop:" in yaml_text and "[tip2, joint2]" in yaml_text and "name_mot: [d1, d2, d3, l1, l2, l3]" in yaml_text
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
-    # The URDF's joint values at home: MuJoCo's, with the ball's rotation Q = Rx(a) Ry(b) Rz(c).
-    home = m.key("home").qpos
-    values = {m.joint(i).name: home[m.jnt_qposadr[i]] for i in range(m.njnt) if m.joint(i).name != "platform_ball"}
-    ball = m.jnt_qposadr[m.joint("platform_ball").id]
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, home[ball : ball + 4])
-    R = R.reshape(3, 3)
-    values["platform_ball_y"] = np.arcsin(np.clip(R[0, 2], -1, 1))
-    values["platform_ball_x"] = np.arctan2(-R[1, 2], R[2, 2])
-    values["platform_ball_z"] = np.arctan2(-R[0, 1], R[0, 0])
-    q = pin.neutral(model)
-    for j in range(1, model.njoints):
-        q[model.joints[j].idx_q] = values[model.names[j]]
-    pin.framesForwardKinematics(model, data, q)
-    for k in (2, 3):
-        tip = data.oMf[model.getFrameId(f"tip{k}")].translation
-        joint = data.oMf[model.getFrameId(f"joint{k}")].translation
-        assert np.linalg.norm(tip - joint) < 1e-9
-    frame = data.oMf[model.getFrameId("platform_frame")]
-    np.testing.assert_allclose(frame.translation, [0, 0, home_height(platform)], atol=1e-9)
-    np.testing.assert_allclose(frame.rotation, np.eye(3), atol=1e-9)
+    # `export qpos --urdf` gives the URDF's joint values of each pose, by joint name.
+    poses = reachable_poses(platform, 20, 3)
+    path = tmp_path / "poses.csv"
+    write_csv(path, POSE, poses)
+    rows = read_csv(trislide(*platform, "export", "qpos", "--urdf", "--input", path).stdout)
+    z0 = home_height(platform)
+    for pose, row in zip(poses, rows):
+        q = pin.neutral(model)
+        for j in range(1, model.njoints):
+            q[model.joints[j].idx_q] = float(row[model.names[j]])
+        pin.framesForwardKinematics(model, data, q)
+        for k in (2, 3):
+            tip = data.oMf[model.getFrameId(f"tip{k}")].translation
+            joint = data.oMf[model.getFrameId(f"joint{k}")].translation
+            assert np.linalg.norm(tip - joint) < 1e-9
+        frame = data.oMf[model.getFrameId("platform_frame")]
+        np.testing.assert_allclose(frame.translation, [pose[0] / 1000, pose[1] / 1000, z0 + pose[2] / 1000], atol=1e-9)
+        np.testing.assert_allclose(frame.rotation, rotation(pose), atol=1e-9)
 
 
 def test_a_machine_without_mass_needs_kinematic_only(tmp_path):

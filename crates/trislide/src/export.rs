@@ -162,6 +162,42 @@ pub fn qpos(platform: &Platform, pose: &Pose) -> Result<[Real; 13]> {
     ])
 }
 
+/// Names of the URDF's joints with a value, in the order of [`urdf_joint_values`].
+pub const URDF_JOINT_NAMES: [&str; 12] = [
+    "d1",
+    "tilt1",
+    "l1",
+    "platform_ball_x",
+    "platform_ball_y",
+    "platform_ball_z",
+    "d2",
+    "tilt2",
+    "l2",
+    "d3",
+    "tilt3",
+    "l3",
+];
+
+/// The URDF's joint values of a pose, in [`URDF_JOINT_NAMES`] order: as [`qpos`], with the
+/// ball's rotation `Q = Rx(a) Ry(b) Rz(c)` given by its three revolute joints `(a, b, c)`
+/// (radians; `b` in [-π/2, π/2]).
+///
+/// # Errors
+/// As [`qpos`].
+pub fn urdf_joint_values(platform: &Platform, pose: &Pose) -> Result<[Real; 12]> {
+    let q = qpos(platform, pose)?;
+    let ball = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        q[3], q[4], q[5], q[6],
+    ));
+    let r = ball.to_rotation_matrix().into_inner();
+    let b = r[(0, 2)].clamp(-1.0, 1.0).asin();
+    let a = (-r[(1, 2)]).atan2(r[(2, 2)]);
+    let c = (-r[(0, 1)]).atan2(r[(0, 0)]);
+    Ok([
+        q[0], q[1], q[2], a, b, c, q[7], q[8], q[9], q[10], q[11], q[12],
+    ])
+}
+
 fn qpos_text(values: &[Real; 13]) -> String {
     values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(" ")
 }

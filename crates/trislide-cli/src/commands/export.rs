@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand};
-use trislide::export::{ExportOptions, QPOS_NAMES, loops_yaml, mjcf, qpos, urdf};
+use trislide::export::{
+    ExportOptions, QPOS_NAMES, URDF_JOINT_NAMES, loops_yaml, mjcf, qpos, urdf, urdf_joint_values,
+};
 use trislide::{Machine, Pose};
 
 use crate::shared::batch::{POSE_COLUMNS, csv_reader, header_columns};
@@ -43,7 +45,8 @@ pub enum ExportFormat {
     /// loops and the actuated joints (Gepetto's toolbox-parallel-robots form).
     Urdf(ModelArgs),
     /// The full MJCF configuration `qpos` of every pose of a CSV (header
-    /// x_mm,..,yaw_deg), in the model's joint order, to play it in MuJoCo.
+    /// x_mm,..,yaw_deg), in the model's joint order, to play it in MuJoCo (with --urdf: the
+    /// URDF's joint values).
     Qpos(QposArgs),
 }
 
@@ -76,6 +79,10 @@ pub struct QposArgs {
     /// Write the configurations here ('-' or absent: standard output).
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// The URDF's joint values instead (the ball as platform_ball_x, _y, _z, radians), for
+    /// RViz's joint states.
+    #[arg(long)]
+    pub urdf: bool,
     /// `--verbose`: every problem row on standard error.
     #[command(flatten)]
     pub verbosity: Verbosity,
@@ -173,7 +180,17 @@ fn qpos_batch(machine: &Machine, args: &QposArgs) -> Result<u8> {
         .clone();
     let columns = header_columns(&headers, &POSE_COLUMNS).map_err(|e| anyhow!("{name}: {e}"))?;
     let mut out = csv::Writer::from_writer(report::open_output(args.output.as_deref())?);
-    out.write_record(QPOS_NAMES)?;
+    let width = if args.urdf {
+        URDF_JOINT_NAMES.len()
+    } else {
+        QPOS_NAMES.len()
+    };
+    if args.urdf {
+        out.write_record(URDF_JOINT_NAMES)?;
+    } else {
+        out.write_record(QPOS_NAMES)?;
+    }
+    let empty = vec![""; width];
     let mut diagnostics = args.verbosity.diagnostics();
     let (mut rows, mut bad, mut unreachable) = (0usize, 0usize, 0usize);
     let mut buffer = ryu::Buffer::new();
@@ -184,7 +201,7 @@ fn qpos_batch(machine: &Machine, args: &QposArgs) -> Result<u8> {
             Err(e) => {
                 bad += 1;
                 diagnostics.report(format_args!("{name}: {e}"));
-                out.write_record([""; 13])?;
+                out.write_record(&empty)?;
                 continue;
             }
         };
@@ -208,11 +225,16 @@ fn qpos_batch(machine: &Machine, args: &QposArgs) -> Result<u8> {
             Err(message) => {
                 bad += 1;
                 diagnostics.report(format_args!("{name} line {line}: {message}"));
-                out.write_record([""; 13])?;
+                out.write_record(&empty)?;
                 continue;
             }
         };
-        match qpos(platform, &pose) {
+        let values = if args.urdf {
+            urdf_joint_values(platform, &pose).map(|v| v.to_vec())
+        } else {
+            qpos(platform, &pose).map(|v| v.to_vec())
+        };
+        match values {
             Ok(values) => {
                 if !trislide::is_reachable(platform, &pose) {
                     unreachable += 1;
@@ -225,7 +247,7 @@ fn qpos_batch(machine: &Machine, args: &QposArgs) -> Result<u8> {
             Err(e) => {
                 bad += 1;
                 diagnostics.report(format_args!("{name} line {line}: {e}"));
-                out.write_record([""; 13])?;
+                out.write_record(&empty)?;
             }
         }
     }
