@@ -180,7 +180,16 @@ def motion(t):
     return a * s, a * w * c, -a * w**2 * s
 
 
-def trislide_dynamics(platform, t, folder):
+def gentle_motion(t):
+    """A heave of 20 mm at 0.5 Hz with a roll of 3° at 0.3 Hz (mm, deg), with its exact rates
+    and accelerations."""
+    a = np.array([0.0, 0.0, 20.0, 3.0, 0.0, 0.0])
+    w = 2 * np.pi * np.array([1.0, 1.0, 0.5, 0.3, 1.0, 1.0])
+    s, c = np.sin(w * t[:, None]), np.cos(w * t[:, None])
+    return a * s, a * w * c, -a * w**2 * s
+
+
+def trislide_dynamics(platform, t, folder, motion=motion):
     poses, rates, accelerations = motion(t)
     path = folder / "motion.csv"
     header = ["t_s", *POSE, "vx_mm_s", "vy_mm_s", "vz_mm_s", "vroll_deg_s", "vpitch_deg_s", "vyaw_deg_s",
@@ -263,7 +272,8 @@ def test_feedforward_efforts_drive_mujoco_along_the_motion(machine, tmp_path):
     model along the motion for 2 s. The machine under force control alone is unstable (an
     error doubles in about 0.2 s), so the replay integrates with RK4 and the efforts at each
     step's middle; the model's own implicitfast, a first-order scheme, drifts by some 20 mm
-    over the 2 s that way (measured), which is the integrator's error, not the model's."""
+    over the 2 s on this brisk motion (measured), which is the integrator's error, not the
+    model's (on a gentle motion it stays within 1 mm: the next test)."""
     platform, _, m = machine
     step = m.opt.timestep
     m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
@@ -286,6 +296,33 @@ def test_feedforward_efforts_drive_mujoco_along_the_motion(machine, tmp_path):
             target = np.array([want[0] / 1000, want[1] / 1000, z0 + want[2] / 1000])
             worst = max(worst, np.linalg.norm(d.site("platform_frame").xpos - target))
             assert loop_gap(m, d) < 1e-6
+    assert worst < 1e-3, worst
+
+
+def test_the_model_as_exported_follows_a_gentle_motion_under_its_efforts(machine, tmp_path):
+    """The model's own integrator (implicitfast, 0.5 ms) with the efforts held over each step
+    follows a heave-and-roll within 1 mm for 2 s."""
+    platform, path, _ = machine
+    m = mujoco.MjModel.from_xml_path(str(path))
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    step = m.opt.timestep
+    t = np.arange(0.0, 2.0 + step / 2, step)
+    poses, _, speeds, accels, efforts = trislide_dynamics(platform, t, tmp_path, gentle_motion)
+    q0 = qpos_of(platform, poses[:1], tmp_path)[0]
+    d = mujoco.MjData(m)
+    qvel, _, _, _ = tree_state(m, d, q0, speeds[0], accels[0])
+    mujoco.mj_resetData(m, d)
+    d.qpos[:], d.qvel[:] = q0, qvel
+    z0 = home_height(platform)
+    worst = 0.0
+    for k in range(len(t) - 1):
+        d.ctrl[:] = efforts[k]
+        mujoco.mj_step(m, d)
+        if (k + 1) % 40 == 0:
+            mujoco.mj_forward(m, d)
+            want = poses[k + 1]
+            target = np.array([want[0] / 1000, want[1] / 1000, z0 + want[2] / 1000])
+            worst = max(worst, np.linalg.norm(d.site("platform_frame").xpos - target))
     assert worst < 1e-3, worst
 
 
