@@ -94,8 +94,17 @@ def _vector(value: Any, what: str, width: int = 6) -> List[float]:
     return [float(v) for v in array]
 
 
-def _single(array: np.ndarray, single: bool) -> Any:
-    return array[0] if single else array
+def _call(function, single: bool, batch: str, one: str, *args: Any) -> Any:
+    """Calls the core; for a single row, its messages name the value (``one``), not row 0
+    of the batch (``batch``)."""
+    try:
+        return function(*args)
+    except InvalidInput as e:
+        text = str(e)
+        prefix = f"{batch} row 0: "
+        if single and text.startswith(prefix):
+            raise InvalidInput(f"{one}: {text[len(prefix):]}") from None
+        raise
 
 
 class _Result:
@@ -404,7 +413,7 @@ class Machine:
         """Inverse kinematics of a pose (6,) or of poses (N, 6): x, y, z mm, roll, pitch,
         yaw degrees, home-relative. See :class:`IkResult`."""
         rows, single = _rows(poses, "poses")
-        joints, reachable, violations, tilt, cone, margin = self._core.ik(rows)
+        joints, reachable, violations, tilt, cone, margin = _call(self._core.ik, single, "poses", "pose", rows)
         if single:
             return IkResult(joints[0], bool(reachable[0]), violations[0], tilt[0], cone[0], margin[0])
         return IkResult(joints, reachable, violations, tilt, cone, margin)
@@ -420,8 +429,8 @@ class Machine:
         start = [0.0] * 6 if guess is None else _vector(guess, "guess")
         if not isinstance(max_iterations, int) or max_iterations < 1:
             raise InvalidInput(f"max_iterations: expected a positive integer, got {max_iterations!r}")
-        poses, converged, residual, iterations, reachable, violations, det = self._core.fk(
-            rows, start, max_iterations
+        poses, converged, residual, iterations, reachable, violations, det = _call(
+            self._core.fk, single, "joints", "joints", rows, start, max_iterations
         )
         if single:
             return FkResult(
