@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod calibration;
 #[cfg(feature = "toml")]
 pub mod description;
 pub mod design;
