@@ -20,31 +20,9 @@ mujoco = pytest.importorskip("mujoco")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
-# A machine with three unequal slideways at odd angles, off the ground plane, and a full
-# inertia tensor: nothing in the model may rely on the symmetric layout.
-UNEVEN = """
-name = "uneven"
-
-[explicit]
-slideway_starts_mm = [[351.123456789, -135.5, 3.25], [-291.913, -235.609, -1.5], [-58.087, 370.609, 0.1]]
-slideway_ends_mm   = [[349.9, 141.7, 3.25], [-50.3, -372.25, 2.0], [-299.1, 233.3, 0.1]]
-platform_joints_mm = [[201.5, 0.3, 0.0], [-100.7, -173.205, 1.1], [-99.1, 170.0, -0.7]]
-home_height_mm = 551.3
-leg_stroke_mm = 330.7
-
-[mass]
-platform_kg = 181.3
-platform_com_mm = [1.1, -2.3, 121.7]
-platform_inertia_kgm2 = [14.1, 15.2, 20.3, 0.11, -0.07, 0.013]
-carriage_kg = 15.1
-housing_kg = 9.3
-housing_com_mm = 180.7
-housing_inertia_kgm2 = [0.021, 0.153]
-rod_kg = 3.3
-rod_com_mm = 250.1
-rod_inertia_kgm2 = [0.0031, 0.061]
-gravity_mps2 = 9.81
-"""
+# A machine with three unequal slideways at odd angles, off the ground plane, every limit and
+# a full inertia tensor: nothing in the model may rely on the symmetric layout.
+UNEVEN = (ROOT / "tests" / "fixtures" / "uneven.toml").read_text()
 
 POSE = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
 JOINTS = ["d1", "d2", "d3", "l1", "l2", "l3"]
