@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::commands::{
-    cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate, singularity, workspace,
+    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate,
+    singularity, workspace,
 };
 
 /// trislide: design, analyse, see and drive the 3-leg 6-DOF linear-motor parallel platform
@@ -71,6 +72,10 @@ pub enum Command {
     /// The machine in 3D in the browser: a web page and a JSON API over the IK, on
     /// 127.0.0.1:8080 by default.
     Serve(serve::ServeArgs),
+    /// Calibration: identify the machine as built from joint readings at measured poses, or
+    /// plan the poses to measure.
+    #[command(after_help = calibrate::EXAMPLES)]
+    Calibrate(calibrate::CalibrateArgs),
     /// Model files for other tools: MJCF (MuJoCo, Pinocchio), URDF with its loops (ROS), and
     /// the MJCF configuration of every pose of a CSV.
     #[command(after_help = export::EXAMPLES)]

@@ -12,7 +12,8 @@ pub mod shared;
 use clap::Parser;
 
 use crate::commands::{
-    cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate, singularity, workspace,
+    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate,
+    singularity, workspace,
 };
 
 /// Parses `args` (the first being the program name) and runs the command.
@@ -43,5 +44,6 @@ where
         cli::Command::Drive(a) => drive::run(&machine, a),
         cli::Command::Serve(a) => serve::run(platform, a),
         cli::Command::Export(a) => export::run(&machine, a),
+        cli::Command::Calibrate(a) => calibrate::run(&machine, a),
     }
 }

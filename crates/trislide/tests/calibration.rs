@@ -151,3 +151,38 @@ fn too_few_or_bad_measurements_are_refused() {
         .to_string();
     assert!(error.contains("measurement 8"), "{error}");
 }
+
+/// Planned poses condition the identification better than as many random ones.
+#[test]
+fn planned_poses_condition_the_identification_better_than_random_ones() {
+    let nominal = Platform::paper_optimum();
+    let mut rng = StdRng::seed_from_u64(3);
+    let (truth, carriage, leg) = as_built(&nominal, &mut rng);
+    let measure = |poses: &[Pose]| -> Vec<Measurement> {
+        poses
+            .iter()
+            .map(|pose| Measurement {
+                readings: readings_of(&truth, carriage, leg, pose),
+                pose: *pose,
+            })
+            .collect()
+    };
+    let planned = trislide::calibration::plan_poses(&nominal, 40, 600).unwrap();
+    assert_eq!(planned.len(), 40);
+    assert!(planned.iter().all(|p| trislide::is_reachable(&nominal, p)));
+    let random = random_poses(&mut rng, 40, &nominal);
+    let options = CalibrationOptions::default();
+    let with_plan = calibrate(&nominal, &measure(&planned), &options).unwrap();
+    let with_random = calibrate(&nominal, &measure(&random), &options).unwrap();
+    eprintln!(
+        "condition: planned {:.1}, random {:.1}",
+        with_plan.condition, with_random.condition
+    );
+    assert!(
+        with_plan.condition < with_random.condition,
+        "planned {} random {}",
+        with_plan.condition,
+        with_random.condition
+    );
+    assert!(trislide::calibration::plan_poses(&nominal, 3, 100).is_err());
+}

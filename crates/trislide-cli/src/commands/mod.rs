@@ -1,6 +1,7 @@
 //! One module per subcommand, each with its clap arguments and its `run`; what several of them
 //! use lives in [`crate::shared`].
 
+pub mod calibrate;
 pub mod cue;
 pub mod describe;
 pub mod design;

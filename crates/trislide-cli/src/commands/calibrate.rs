@@ -1,0 +1,255 @@
+//! `trislide calibrate`: identify the machine as built from joint readings at measured poses,
+//! and plan the poses to measure.
+
+use std::io::{self, Write};
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Args, Subcommand};
+use serde_json::json;
+use trislide::calibration::{Calibration, CalibrationOptions, Measurement, calibrate, plan_poses};
+use trislide::{JointVector, Machine, Pose};
+
+use crate::shared::batch::{POSE_COLUMNS, csv_reader, header_columns};
+use crate::shared::diagnostics::Verbosity;
+use crate::shared::report;
+
+/// Examples shown after `--help`.
+pub const EXAMPLES: &str = "\
+Examples:
+  trislide calibrate plan --poses 40 -o plan.csv
+  trislide calibrate --measurements m.csv
+  trislide --platform rig.toml calibrate --measurements m.csv --json
+
+Measurements: one row per pose, the joint readings d1_mm..l3_mm the controller reports and
+the measured pose x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg (in {B}, home-relative).";
+
+/// Options of `trislide calibrate`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct CalibrateArgs {
+    /// `plan`: where to measure.
+    #[command(subcommand)]
+    pub plan: Option<CalibrateMode>,
+    /// Measurements CSV: d1_mm..l3_mm and x_mm..yaw_deg per row.
+    #[arg(long, short = 'm', value_name = "CSV")]
+    pub measurements: Option<PathBuf>,
+    /// Print the report as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// `--verbose`: every bad row on standard error.
+    #[command(flatten)]
+    pub verbosity: Verbosity,
+}
+
+/// What `trislide calibrate` can do besides identifying.
+#[derive(Debug, Subcommand)]
+pub enum CalibrateMode {
+    /// Reachable poses that make the identification well conditioned (D-optimal among
+    /// candidates spread over the workspace), as a pose CSV to drive to.
+    Plan(PlanArgs),
+}
+
+/// Options of `trislide calibrate plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// How many poses.
+    #[arg(long, default_value_t = 40, value_name = "N")]
+    pub poses: usize,
+    /// Candidate poses to choose from.
+    #[arg(long, default_value_t = 2000, value_name = "N")]
+    pub candidates: usize,
+    /// Write the poses here ('-' or absent: standard output).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// `trislide calibrate`.
+///
+/// # Errors
+/// For unreadable or bad measurements, too few of them, or a plan that cannot be made.
+pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
+    if let Some(CalibrateMode::Plan(plan)) = &args.plan {
+        if plan.candidates > 200_000 {
+            bail!("--candidates: at most 200000, got {}", plan.candidates);
+        }
+        let poses = plan_poses(&machine.platform, plan.poses, plan.candidates)?;
+        let mut out = csv::Writer::from_writer(report::open_output(plan.output.as_deref())?);
+        out.write_record(POSE_COLUMNS)?;
+        for p in &poses {
+            out.serialize(p.to_mm_deg())?;
+        }
+        out.flush()?;
+        eprintln!(
+            "trislide: {} poses to measure on {} (chosen from {} candidates)",
+            poses.len(),
+            machine.name(),
+            plan.candidates
+        );
+        return Ok(0);
+    }
+    let Some(path) = &args.measurements else {
+        bail!("give --measurements CSV (or `calibrate plan` for where to measure)");
+    };
+    let name = path.display().to_string();
+    let mut reader = csv_reader()
+        .from_path(path)
+        .with_context(|| format!("cannot read measurements {name}"))?;
+    let headers = reader
+        .headers()
+        .with_context(|| format!("{name}: cannot read the header"))?
+        .clone();
+    let joints =
+        header_columns(&headers, &JointVector::COLUMNS).map_err(|e| anyhow!("{name}: {e}"))?;
+    let pose = header_columns(&headers, &POSE_COLUMNS).map_err(|e| anyhow!("{name}: {e}"))?;
+    let mut diagnostics = args.verbosity.diagnostics();
+    let mut measurements = Vec::new();
+    let mut bad = 0;
+    for record in reader.records() {
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                bad += 1;
+                diagnostics.report(format_args!("{name}: {e}"));
+                continue;
+            }
+        };
+        let line = record.position().map_or(0, |p| p.line());
+        let read = |columns: &[usize], names: &[&str]| -> Result<[f64; 6], String> {
+            let mut v = [0.0; 6];
+            for (k, &c) in columns.iter().enumerate() {
+                let text = record.get(c).unwrap_or("").trim();
+                v[k] = text
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("{}: '{text}' is not a finite number", names[k]))?;
+            }
+            Ok(v)
+        };
+        match (
+            read(&joints, &JointVector::COLUMNS),
+            read(&pose, &POSE_COLUMNS),
+        ) {
+            (Ok(q), Ok(p)) => measurements.push(Measurement {
+                readings: JointVector::from_mm(q),
+                pose: Pose::from_mm_deg(p),
+            }),
+            (Err(message), _) | (_, Err(message)) => {
+                bad += 1;
+                diagnostics.report(format_args!("{name} line {line}: {message}; row skipped"));
+            }
+        }
+    }
+    diagnostics.note_hidden();
+    let c = calibrate(
+        &machine.platform,
+        &measurements,
+        &CalibrationOptions::default(),
+    )
+    .map_err(|e| anyhow!("{name}: {e}"))?;
+    let mut out = io::stdout().lock();
+    if args.json {
+        writeln!(
+            out,
+            "{:#}",
+            report_json(machine, &c, measurements.len(), bad)
+        )?;
+    } else {
+        write_report(&mut out, machine, &c, measurements.len(), bad)?;
+    }
+    Ok(u8::from(bad > 0) * 2)
+}
+
+/// A parameter's value in the report's units: mm for positions and offsets, degrees for
+/// turns.
+fn shown(name: &str, v: f64) -> (f64, &'static str) {
+    if name.contains("_turn_") {
+        (v.to_degrees(), "deg")
+    } else {
+        (v * 1000.0, "mm")
+    }
+}
+
+fn report_json(machine: &Machine, c: &Calibration, rows: usize, bad: usize) -> serde_json::Value {
+    let parameters: Vec<_> = c
+        .parameters
+        .iter()
+        .map(|p| {
+            let (nominal, unit) = shown(&p.name, p.nominal);
+            json!({
+                "name": p.name,
+                "unit": unit,
+                "nominal": nominal,
+                "identified": shown(&p.name, p.value).0,
+                "std_dev": shown(&p.name, p.std_dev).0,
+                "held": p.held,
+            })
+        })
+        .collect();
+    json!({
+        "machine": machine.name(),
+        "measurements": rows,
+        "bad_rows": bad,
+        "residual_before_mm": {"rms": c.before.rms * 1000.0, "worst": c.before.worst * 1000.0},
+        "residual_after_mm": {"rms": c.after.rms * 1000.0, "worst": c.after.worst * 1000.0},
+        "condition": c.condition,
+        "unidentifiable": c.unidentifiable,
+        "iterations": c.iterations,
+        "parameters": parameters,
+    })
+}
+
+fn write_report(
+    out: &mut impl Write,
+    machine: &Machine,
+    c: &Calibration,
+    rows: usize,
+    bad: usize,
+) -> Result<()> {
+    writeln!(
+        out,
+        "calibration of {} from {rows} measurements ({bad} bad rows)",
+        machine.name()
+    )?;
+    writeln!(
+        out,
+        "joint residuals  before: rms {:.4} mm, worst {:.4} mm; after: rms {:.4} mm, worst {:.4} mm",
+        c.before.rms * 1000.0,
+        c.before.worst * 1000.0,
+        c.after.rms * 1000.0,
+        c.after.worst * 1000.0
+    )?;
+    writeln!(
+        out,
+        "condition number {:.1} ({} iterations)",
+        c.condition, c.iterations
+    )?;
+    if !c.unidentifiable.is_empty() {
+        writeln!(
+            out,
+            "held at nominal (the measurements cannot tell them apart): {}",
+            c.unidentifiable.join(", ")
+        )?;
+    }
+    writeln!(
+        out,
+        "{:<26}{:>14}{:>14}{:>12}  unit",
+        "parameter", "nominal", "identified", "std dev"
+    )?;
+    for p in &c.parameters {
+        let (nominal, unit) = shown(&p.name, p.nominal);
+        let value = shown(&p.name, p.value).0;
+        let sd = if p.held {
+            "held".to_owned()
+        } else {
+            format!("{:.4}", shown(&p.name, p.std_dev).0)
+        };
+        writeln!(
+            out,
+            "{:<26}{nominal:>14.4}{value:>14.4}{sd:>12}  {unit}",
+            p.name
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,130 @@
+//! `trislide calibrate` as a user runs it: plan, measure a machine built off its drawing (its
+//! IK at the planned poses), identify it from the nominal description.
+
+use std::path::Path;
+use std::process::Command;
+
+const AS_BUILT: &str = r#"
+name = "as-built"
+[explicit]
+slideway_starts_mm = [[351.0, -134.0, 1.0], [-291.4, -236.6, -0.5], [-59.8, 372.1, 0.8]]
+slideway_ends_mm   = [[350.2, 136.0, 1.5], [-57.0, -371.6, 0.7], [-292.3, 234.5, 0.2]]
+platform_joints_mm = [[201.2, 0.8, 0.5], [-100.4, -172.9, -0.9], [-99.3, 174.0, 0.4]]
+home_height_mm = 550.0
+leg_min_length_mm = 405.087712549569
+leg_stroke_mm = 330.0
+"#;
+
+fn trislide(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args(args)
+        .output()
+        .expect("trislide runs")
+}
+
+fn rows(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .expect("a CSV")
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+#[test]
+fn plan_measure_identify() {
+    let dir = std::env::temp_dir().join(format!("trislide-calibrate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a folder");
+    let plan = dir.join("plan.csv");
+    let truth = dir.join("as-built.toml");
+    std::fs::write(&truth, AS_BUILT).expect("written");
+    let done = trislide(&[
+        "calibrate",
+        "plan",
+        "--poses",
+        "40",
+        "-o",
+        plan.to_str().unwrap(),
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let poses = rows(&plan);
+    assert_eq!(poses.len(), 41);
+    for row in &poses[1..] {
+        for angle in &row[3..6] {
+            assert!(angle.parse::<f64>().unwrap().abs() <= 30.0 + 1e-9);
+        }
+    }
+    // The as-built machine's joint readings at the planned poses.
+    let readings = dir.join("readings.csv");
+    let done = trislide(&[
+        "--platform",
+        truth.to_str().unwrap(),
+        "ik",
+        "--input",
+        plan.to_str().unwrap(),
+        "-o",
+        readings.to_str().unwrap(),
+    ]);
+    assert!(done.status.success() || done.status.code() == Some(1));
+    let measured: Vec<String> = std::iter::once(
+        "d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg".to_owned(),
+    )
+    .chain(
+        rows(&readings)[1..]
+            .iter()
+            .zip(&poses[1..])
+            .map(|(q, p)| format!("{},{}", q[..6].join(","), p.join(","))),
+    )
+    .collect();
+    let measurements = dir.join("m.csv");
+    std::fs::write(&measurements, measured.join("\n") + "\n").expect("written");
+    let done = trislide(&[
+        "calibrate",
+        "--measurements",
+        measurements.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
+    assert!(report["residual_before_mm"]["rms"].as_f64().unwrap() > 0.5);
+    assert!(report["residual_after_mm"]["worst"].as_f64().unwrap() < 1e-6);
+    let value = |name: &str| {
+        report["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .unwrap()["identified"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!((value("joint1_x") - 201.2).abs() < 1e-6);
+    assert!((value("joint3_y") - 174.0).abs() < 1e-6);
+    // Slideway 1 starts 1 mm further along itself: its carriage reads 1 mm less (divided by
+    // the cosine of its 0.17° turn, as the start is held where the nominal line crosses it).
+    let u: [f64; 3] = [-0.8, 270.0, 0.5];
+    let cosine = u[1] / (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    assert!(
+        (value("carriage1_offset") + 1.0 / cosine).abs() < 1e-6,
+        "{}",
+        value("carriage1_offset")
+    );
+    assert_eq!(report["unidentifiable"].as_array().unwrap().len(), 3);
+    // Too few rows: a clear error, exit 2.
+    std::fs::write(&measurements, measured[..4].join("\n") + "\n").expect("written");
+    let done = trislide(&[
+        "calibrate",
+        "--measurements",
+        measurements.to_str().unwrap(),
+    ]);
+    assert_eq!(done.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&done.stderr).contains("3 measurements"));
+    std::fs::remove_dir_all(&dir).ok();
+}
