@@ -80,12 +80,15 @@ fn plan_measure_identify() {
     )
     .collect();
     let measurements = dir.join("m.csv");
+    let calibrated = dir.join("calibrated.toml");
     std::fs::write(&measurements, measured.join("\n") + "\n").expect("written");
     let done = trislide(&[
         "calibrate",
         "--measurements",
         measurements.to_str().unwrap(),
         "--json",
+        "-o",
+        calibrated.to_str().unwrap(),
     ]);
     assert!(
         done.status.success(),
@@ -117,6 +120,44 @@ fn plan_measure_identify() {
         value("carriage1_offset")
     );
     assert_eq!(report["unidentifiable"].as_array().unwrap().len(), 3);
+    // The written machine reads like the machine as built at fresh poses.
+    let fresh = dir.join("fresh.csv");
+    std::fs::write(
+        &fresh,
+        "x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n12,-30,25,4,-2,7\n-50,20,-10,-3,5,-12\n",
+    )
+    .expect("written");
+    let ik = |platform: &Path| {
+        let out = trislide(&[
+            "--platform",
+            platform.to_str().unwrap(),
+            "ik",
+            "--input",
+            fresh.to_str().unwrap(),
+        ]);
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .take(6)
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect::<Vec<_>>()
+    };
+    let (want, got) = (ik(&truth), ik(&calibrated));
+    assert_eq!(want.len(), 2);
+    for (a, b) in want.iter().zip(&got) {
+        for k in 0..6 {
+            assert!((a[k] - b[k]).abs() < 1e-6, "{a:?} vs {b:?}");
+        }
+    }
+    let text = std::fs::read_to_string(&calibrated).expect("the identified machine");
+    assert!(
+        text.contains("[explicit]") && text.contains("[offsets]") && text.contains("[mass]"),
+        "{text}"
+    );
     // Too few rows: a clear error, exit 2.
     std::fs::write(&measurements, measured[..4].join("\n") + "\n").expect("written");
     let done = trislide(&[

@@ -121,6 +121,8 @@ struct Nominal {
     up: [Vector3; 3],
     side: [Vector3; 3],
     joint: [Vector3; 3],
+    /// The nominal machine's reading offsets (d1..l3), metres.
+    offsets: [Real; 6],
     home_height: Real,
 }
 
@@ -133,6 +135,7 @@ impl Nominal {
             up: std::array::from_fn(|i| s[i].upright),
             side: std::array::from_fn(|i| s[i].tilt_reference),
             joint: *platform.platform_joints(),
+            offsets: platform.reading_offsets().to_array(),
             home_height: platform.home_height(),
         }
     }
@@ -143,7 +146,13 @@ impl Nominal {
         let start = self.start[i] + self.along[i] * p[0] + self.up[i] * p[1] + self.side[i] * p[2];
         let direction = (self.along[i] + self.side[i] * p[3] - self.up[i] * p[4]).normalize();
         let joint = self.joint[i] + Vector3::new(p[5], p[6], p[7]);
-        (start, direction, joint, p[8], p[9])
+        (
+            start,
+            direction,
+            joint,
+            self.offsets[i] + p[8],
+            self.offsets[3 + i] + p[9],
+        )
     }
 
     /// The six readings the model predicts at `pose`.
@@ -371,10 +380,11 @@ pub fn calibrate(
     };
     let nominal_value = |k: usize| {
         let (i, p) = (k / PER_LEG, k % PER_LEG);
-        if (5..8).contains(&p) {
-            model.joint[i][p - 5]
-        } else {
-            0.0
+        match p {
+            5..=7 => model.joint[i][p - 5],
+            8 => model.offsets[i],
+            9 => model.offsets[3 + i],
+            _ => 0.0,
         }
     };
     let parameters = (0..n)
@@ -397,6 +407,27 @@ pub fn calibrate(
         unidentifiable: held.iter().map(|&k| names[k].clone()).collect(),
         iterations,
     })
+}
+
+impl Calibration {
+    /// The identified machine: `nominal`'s name, limits and everything its description says
+    /// beyond the geometry, on the identified geometry with the identified reading offsets.
+    ///
+    /// # Errors
+    /// [`Error::InvalidPlatform`] when the identified geometry is not a valid machine (home
+    /// unreachable on it, for one).
+    pub fn machine(&self, nominal: &crate::Machine) -> Result<crate::Machine> {
+        let platform =
+            Platform::from_explicit(nominal.name(), self.geometry, *nominal.platform.limits())?
+                .with_reading_offsets(JointVector {
+                    slide: self.carriage_offsets,
+                    leg: self.leg_offsets,
+                })?;
+        Ok(crate::Machine {
+            platform,
+            ..nominal.clone()
+        })
+    }
 }
 
 /// The joint readings a machine with `geometry`, reading offsets and the nominal home height

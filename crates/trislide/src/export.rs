@@ -155,8 +155,9 @@ pub fn qpos(platform: &Platform, pose: &Pose) -> Result<[Real; 13]> {
     } else {
         (q.w, q.i, q.j, q.k)
     };
-    let [d1, d2, d3] = ik.joints.slide;
-    let [l1, l2, l3] = ik.joints.leg;
+    // The model's joints are geometric: no reading offsets.
+    let [d1, d2, d3] = ik.legs.map(|l| l.slide);
+    let [l1, l2, l3] = ik.legs.map(|l| l.length);
     Ok([
         d1, tilt[0], l1, w, x, y, z, d2, tilt[1], l2, d3, tilt[2], l3,
     ])

@@ -6,6 +6,7 @@
 
 use crate::error::{Error, Result};
 use crate::math::{Real, Vector3};
+use crate::pose::JointVector;
 
 /// Angles `beta_i` (radians) of legs 1, 2, 3 about the base z axis: 0°, 240°, 120° (the paper's
 /// P1, P2, P3).
@@ -252,6 +253,9 @@ pub struct Platform {
     symmetric: Option<SymmetricGeometry>,
     /// The explicit form it was assembled from, as given (a description writes it back).
     explicit: ExplicitGeometry,
+    /// What each joint reads beyond its geometric value (a carriage's zero, a cylinder's
+    /// length offset), metres: the IK adds them, the FK takes them off.
+    reading_offsets: JointVector,
 }
 
 pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> Error {
@@ -409,6 +413,7 @@ impl Platform {
             cone_axes: [Vector3::z(); 3],
             symmetric,
             explicit: g,
+            reading_offsets: JointVector::default(),
         };
         Ok(platform)
     }
@@ -467,6 +472,30 @@ impl Platform {
     #[must_use]
     pub fn explicit_geometry(&self) -> &ExplicitGeometry {
         &self.explicit
+    }
+
+    /// What each joint reads beyond its geometric value, metres (zero unless calibrated):
+    /// [`crate::inverse_kinematics`] and [`crate::joint_vector`] add them to the geometric
+    /// joint values, the forward kinematics takes them off the readings it is given. Travel
+    /// and length limits stay on the geometric values.
+    #[must_use]
+    pub fn reading_offsets(&self) -> &JointVector {
+        &self.reading_offsets
+    }
+
+    /// The machine with these reading offsets (metres).
+    ///
+    /// # Errors
+    /// [`Error::InvalidPlatform`] naming `offsets` when one is not finite.
+    pub fn with_reading_offsets(mut self, offsets: JointVector) -> Result<Self> {
+        if let Some(name) = offsets.first_non_finite() {
+            return Err(invalid(
+                "offsets",
+                format!("the reading offset of {name} must be a finite number"),
+            ));
+        }
+        self.reading_offsets = offsets;
+        Ok(self)
     }
 
     /// The symmetric parameters the machine was built from, if it was.

@@ -186,3 +186,61 @@ fn planned_poses_condition_the_identification_better_than_random_ones() {
     );
     assert!(trislide::calibration::plan_poses(&nominal, 3, 100).is_err());
 }
+
+/// Reading offsets: the IK adds them, the FK and the assembly modes take them off, and a
+/// description keeps them.
+#[test]
+fn reading_offsets_are_added_by_ik_and_taken_off_by_fk() {
+    let plain = Platform::paper_optimum();
+    let offsets = trislide::JointVector::from_mm([0.7, -0.4, 1.1, -0.9, 0.3, 0.6]);
+    let shifted = plain.clone().with_reading_offsets(offsets).unwrap();
+    let pose = Pose::from_mm_deg([20.0, -10.0, 30.0, 5.0, -3.0, 10.0]);
+    let q0 = trislide::inverse_kinematics(&plain, &pose)
+        .unwrap()
+        .joints
+        .to_array();
+    let q = trislide::inverse_kinematics(&shifted, &pose)
+        .unwrap()
+        .joints;
+    let fast = trislide::joint_vector(&shifted, &pose).unwrap().to_array();
+    for k in 0..6 {
+        assert!((q.to_array()[k] - q0[k] - offsets.to_array()[k]).abs() < 1e-15);
+        assert!((fast[k] - q.to_array()[k]).abs() < 1e-12);
+    }
+    let fk = trislide::forward_kinematics_from_home(&shifted, &q).unwrap();
+    assert!(
+        (fk.pose
+            .to_array()
+            .iter()
+            .zip(pose.to_array())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max))
+            < 1e-10
+    );
+    let modes = trislide::assembly_modes::assembly_modes(&shifted, &q, &Pose::HOME).unwrap();
+    assert!((modes[0].pose.x - pose.x).abs() < 1e-9 && modes[0].residual < 1e-9);
+    // The description writes and reads them.
+    let mut machine = trislide::Machine::paper_optimum();
+    machine.platform = shifted;
+    let text = machine.to_toml();
+    assert!(
+        text.contains("[offsets]") && text.contains("carriage_offsets_mm"),
+        "{text}"
+    );
+    let again = trislide::Machine::from_toml_str(&text).unwrap();
+    assert_eq!(again.platform.reading_offsets(), &offsets);
+    let bad = text.replace("[offsets]", "[offsets]\nsome_key = 1");
+    assert!(trislide::Machine::from_toml_str(&bad).is_err());
+    assert!(
+        plain
+            .with_reading_offsets(trislide::JointVector::from_mm([
+                f64::NAN,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0
+            ]))
+            .is_err()
+    );
+}

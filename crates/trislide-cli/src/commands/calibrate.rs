@@ -18,7 +18,8 @@ use crate::shared::report;
 pub const EXAMPLES: &str = "\
 Examples:
   trislide calibrate plan --poses 40 -o plan.csv
-  trislide calibrate --measurements m.csv
+  trislide calibrate --measurements m.csv -o calibrated.toml
+  trislide --platform calibrated.toml ik 10,0,20,0,5,0
   trislide --platform rig.toml calibrate --measurements m.csv --json
 
 Measurements: one row per pose, the joint readings d1_mm..l3_mm the controller reports and
@@ -34,6 +35,10 @@ pub struct CalibrateArgs {
     /// Measurements CSV: d1_mm..l3_mm and x_mm..yaw_deg per row.
     #[arg(long, short = 'm', value_name = "CSV")]
     pub measurements: Option<PathBuf>,
+    /// Write the identified machine here: an `[explicit]` description with the reading
+    /// offsets in `[offsets]`, everything else of the nominal description kept.
+    #[arg(long, short = 'o', value_name = "TOML")]
+    pub output: Option<PathBuf>,
     /// Print the report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -148,6 +153,17 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
         &CalibrationOptions::default(),
     )
     .map_err(|e| anyhow!("{name}: {e}"))?;
+    if let Some(path) = &args.output {
+        let identified = c
+            .machine(machine)
+            .map_err(|e| anyhow!("the identified machine is not valid: {e}"))?;
+        std::fs::write(path, identified.to_toml())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!(
+            "trislide: wrote the identified machine to {}",
+            path.display()
+        );
+    }
     let mut out = io::stdout().lock();
     if args.json {
         writeln!(

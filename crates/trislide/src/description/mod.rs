@@ -32,6 +32,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{ExplicitGeometry, Limits, Platform, SymmetricGeometry};
 use crate::machine::{Machine, Turntable};
 use crate::math::{Matrix3, Vector3};
+use crate::pose::JointVector;
 
 /// The built-in default machine's description (the paper's optimum).
 pub const PAPER_OPTIMUM_TOML: &str = include_str!("../../../../platforms/paper-optimum.toml");
@@ -225,7 +226,27 @@ fn from_description(d: Description, origin: &str, default_name: &str) -> Result<
             Platform::from_explicit(name, geometry, limits)
         }
     };
-    let platform = platform.map_err(|e| invalid(origin, describe_error(&e)))?;
+    let mut platform = platform.map_err(|e| invalid(origin, describe_error(&e)))?;
+    if let Some(o) = &d.offsets {
+        let slide = o.carriage_offsets_mm.unwrap_or([0.0; 3]);
+        let leg = o.leg_length_offsets_mm.unwrap_or([0.0; 3]);
+        for (key, values) in [
+            ("carriage_offsets_mm", slide),
+            ("leg_length_offsets_mm", leg),
+        ] {
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                return Err(invalid(
+                    origin,
+                    format!("key offsets.{key}: value {} must be a finite number", k + 1),
+                ));
+            }
+        }
+        platform = platform
+            .with_reading_offsets(JointVector::from_mm([
+                slide[0], slide[1], slide[2], leg[0], leg[1], leg[2],
+            ]))
+            .map_err(|e| invalid(origin, describe_error(&e)))?;
+    }
     Ok(Machine {
         platform,
         description: d.description,

@@ -17,6 +17,8 @@ pub(crate) struct Description {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub limits: Option<LimitsTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub offsets: Option<OffsetsTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub mass: Option<MassTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionTable>,
@@ -59,6 +61,17 @@ pub(crate) struct ExplicitTable {
     pub leg_stroke_mm: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub leg_min_length_mm: Option<f64>,
+}
+
+/// `[offsets]`: what each joint reads beyond its geometric value (a calibration's), mm; each
+/// key optional, zero by default.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct OffsetsTable {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub carriage_offsets_mm: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_length_offsets_mm: Option<[f64; 3]>,
 }
 
 /// `[limits]`: each key optional.

@@ -3,7 +3,7 @@
 use super::RATING_SCALES;
 use super::tables::{
     ActuatorsTable, CueingTable, Description, ExplicitTable, FrictionTable, GeometryTable,
-    LimitsTable, MassTable, TurntableTable,
+    LimitsTable, MassTable, OffsetsTable, TurntableTable,
 };
 use crate::drive::cueing::CueingParams;
 use crate::dynamics::{Rating, STANDARD_GRAVITY};
@@ -83,6 +83,13 @@ pub(super) fn to_toml(machine: &Machine) -> String {
             home_height_mm: mm(e.home_height),
             leg_stroke_mm: mm(e.leg_stroke),
             leg_min_length_mm: Some(mm(e.leg_min_length)),
+        });
+    }
+    let offsets = platform.reading_offsets().to_array();
+    if offsets.iter().any(|v| *v != 0.0) {
+        d.offsets = Some(OffsetsTable {
+            carriage_offsets_mm: Some([mm(offsets[0]), mm(offsets[1]), mm(offsets[2])]),
+            leg_length_offsets_mm: Some([mm(offsets[3]), mm(offsets[4]), mm(offsets[5])]),
         });
     }
     let l = platform.limits();

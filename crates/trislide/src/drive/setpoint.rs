@@ -254,12 +254,15 @@ impl<'a> Driver<'a> {
         let washout = Washout::new(options.cueing, options.period, options.turntable)?;
         let home = joint_vector(platform, &Pose::HOME)?.to_array();
         let [l_min, l_max] = platform.leg_length_range();
+        // The ranges of the readings: the geometric ranges moved by the reading offsets.
+        let offsets = platform.reading_offsets().to_array();
         let range = std::array::from_fn(|k| {
-            if k < 3 {
+            let [lo, hi] = if k < 3 {
                 [0.0, platform.slideways()[k].length]
             } else {
                 [l_min, l_max]
-            }
+            };
+            [lo + offsets[k], hi + offsets[k]]
         });
         // A joint moves at most 1 per unit of translation and max |p_i| per radian (Euler
         // rates move ω by at most as much again): half the slowest actuator's limits.

@@ -661,7 +661,10 @@ pub fn assembly_modes(
     reference: &Pose,
 ) -> Result<Vec<AssemblyMode>> {
     joints.ensure_finite("joints")?;
-    let circles = Circles::new(platform, joints);
+    // The circles are geometric: the readings less their offsets.
+    let geometric =
+        JointVector::from_vector(&(joints.to_vector() - platform.reading_offsets().to_vector()));
+    let circles = Circles::new(platform, &geometric);
     let Some(coefficients) = resultant_polynomial(&circles) else {
         return Err(Error::NoAssembly {
             reason: "the side-length equations are dependent (the three joint circles are \

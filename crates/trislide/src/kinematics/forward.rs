@@ -145,7 +145,8 @@ pub fn forward_kinematics_with(
 ) -> Result<ForwardKinematics> {
     joints.ensure_finite("joints")?;
     guess.ensure_finite("guess")?;
-    let target = joints.to_vector();
+    // The readings less their offsets: the geometric joint values the constraints match.
+    let target = joints.to_vector() - platform.reading_offsets().to_vector();
     let mut placement = Placement::from_pose(guess, platform.home_height());
     let mut previous = Real::INFINITY;
     let mut iterations = 0;

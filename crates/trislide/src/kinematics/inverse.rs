@@ -198,9 +198,10 @@ pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
         let s = &slideways[i];
         let p = placement.origin + placement.rotation * joints[i] - s.start;
         let d = p.dot(&s.direction);
-        q.slide[i] = d;
+        let offsets = platform.reading_offsets();
+        q.slide[i] = d + offsets.slide[i];
         // |P - b|² = |P - a|² - d²: the leg is orthogonal to its slideway.
-        q.leg[i] = (p.norm_squared() - d * d).max(0.0).sqrt();
+        q.leg[i] = (p.norm_squared() - d * d).max(0.0).sqrt() + offsets.leg[i];
     }
     check_joints(&q)?;
     Ok(q)
@@ -333,9 +334,10 @@ pub fn inverse_kinematics_reusing(
         });
     }
     let legs = legs_at(platform, placement);
+    let offsets = platform.reading_offsets();
     let joints = JointVector {
-        slide: legs.map(|l| l.slide),
-        leg: legs.map(|l| l.length),
+        slide: std::array::from_fn(|i| legs[i].slide + offsets.slide[i]),
+        leg: std::array::from_fn(|i| legs[i].length + offsets.leg[i]),
     };
     check_joints(&joints)?;
     let [l_min, l_max] = platform.leg_length_range();
