@@ -13,7 +13,7 @@ use trislide::{Machine, Pose};
 
 use crate::shared::batch::{POSE_COLUMNS, csv_reader, header_columns};
 use crate::shared::diagnostics::Verbosity;
-use crate::shared::{POSE_NAMES, parse_six, report};
+use crate::shared::{POSE_NAMES, parse_six, report, six_fields};
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -206,20 +206,7 @@ fn qpos_batch(machine: &Machine, args: &QposArgs) -> Result<u8> {
             }
         };
         let line = record.position().map_or(0, |p| p.line());
-        let parsed: Result<[f64; 6], String> = (|| {
-            let mut v = [0.0; 6];
-            for (k, &c) in columns.iter().enumerate() {
-                let text = record.get(c).unwrap_or("").trim();
-                v[k] = text
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| {
-                        format!("{}: '{text}' is not a finite number", POSE_COLUMNS[k])
-                    })?;
-            }
-            Ok(v)
-        })();
+        let parsed = six_fields(&record, &columns, &POSE_COLUMNS);
         let pose = match parsed {
             Ok(v) => Pose::from_mm_deg(v),
             Err(message) => {

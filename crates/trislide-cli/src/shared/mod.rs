@@ -100,3 +100,25 @@ pub fn parse_n<const N: usize>(text: &str, what: &str, names: &str) -> anyhow::R
 pub fn parse_six(parts: &[String], what: &str, names: &str) -> anyhow::Result<[f64; 6]> {
     parse_n::<6>(&parts.join(","), what, names)
 }
+
+/// Six finite numbers from the `columns` of a CSV record (`names` for the message: "x_mm:
+/// 'abc' is not a finite number").
+///
+/// # Errors
+/// The first cell that is not a finite number, named.
+pub fn six_fields(
+    record: &csv::StringRecord,
+    columns: &[usize],
+    names: &[&str],
+) -> Result<[f64; 6], String> {
+    let mut v = [0.0; 6];
+    for (k, &c) in columns.iter().enumerate().take(6) {
+        let text = record.get(c).unwrap_or("").trim();
+        v[k] = text
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("{}: '{text}' is not a finite number", names[k]))?;
+    }
+    Ok(v)
+}
