@@ -12,7 +12,7 @@ use trislide::{JointVector, Machine, Pose};
 
 use crate::shared::batch::{POSE_COLUMNS, csv_reader, header_columns};
 use crate::shared::diagnostics::Verbosity;
-use crate::shared::report;
+use crate::shared::{report, six_fields};
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -120,21 +120,9 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
             }
         };
         let line = record.position().map_or(0, |p| p.line());
-        let read = |columns: &[usize], names: &[&str]| -> Result<[f64; 6], String> {
-            let mut v = [0.0; 6];
-            for (k, &c) in columns.iter().enumerate() {
-                let text = record.get(c).unwrap_or("").trim();
-                v[k] = text
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| format!("{}: '{text}' is not a finite number", names[k]))?;
-            }
-            Ok(v)
-        };
         match (
-            read(&joints, &JointVector::COLUMNS),
-            read(&pose, &POSE_COLUMNS),
+            six_fields(&record, &joints, &JointVector::COLUMNS),
+            six_fields(&record, &pose, &POSE_COLUMNS),
         ) {
             (Ok(q), Ok(p)) => measurements.push(Measurement {
                 readings: JointVector::from_mm(q),
