@@ -158,6 +158,36 @@ fn plan_measure_identify() {
         text.contains("[explicit]") && text.contains("[offsets]") && text.contains("[mass]"),
         "{text}"
     );
+    // A row whose leg 2 reads 2 mm long is named as an outlier (line 8: the header is line
+    // 1), and left out on request.
+    let mut corrupted = measured.clone();
+    let mut cells: Vec<String> = corrupted[7].split(',').map(str::to_owned).collect();
+    cells[4] = format!("{}", cells[4].parse::<f64>().unwrap() + 2.0);
+    corrupted[7] = cells.join(",");
+    std::fs::write(&measurements, corrupted.join("\n") + "\n").expect("written");
+    let args = [
+        "calibrate",
+        "--measurements",
+        measurements.to_str().unwrap(),
+        "--json",
+    ];
+    let done = trislide(&args);
+    let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
+    let lines: Vec<u64> = report["outliers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["line"].as_u64().unwrap())
+        .collect();
+    assert_eq!(lines, [8], "{report:#}");
+    assert!(String::from_utf8_lossy(&done.stderr).contains("line 8: outlier"));
+    let done = trislide(&[&args[..], &["--reject-outliers"]].concat());
+    let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
+    assert_eq!(report["outliers_rejected"], true);
+    assert!(
+        report["residual_after_mm"]["worst"].as_f64().unwrap() < 1e-6,
+        "{report:#}"
+    );
     // Too few rows: a clear error, exit 2.
     std::fs::write(&measurements, measured[..4].join("\n") + "\n").expect("written");
     let done = trislide(&[

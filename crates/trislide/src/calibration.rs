@@ -96,6 +96,9 @@ pub struct Calibration {
     pub unidentifiable: Vec<String>,
     /// Iterations taken.
     pub iterations: usize,
+    /// Each measurement's largest joint-reading residual on the identified machine, metres
+    /// (in the order given): a row far above the rest is an outlier.
+    pub row_residuals: Vec<Real>,
 }
 
 /// Parameters per leg.
@@ -406,6 +409,10 @@ pub fn calibrate(
         condition,
         unidentifiable: held.iter().map(|&k| names[k].clone()).collect(),
         iterations,
+        row_residuals: r
+            .chunks(6)
+            .map(|row| row.iter().fold(0.0, |a: Real, v| a.max(v.abs())))
+            .collect(),
     })
 }
 

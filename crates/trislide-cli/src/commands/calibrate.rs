@@ -39,6 +39,13 @@ pub struct CalibrateArgs {
     /// offsets in `[offsets]`, everything else of the nominal description kept.
     #[arg(long, short = 'o', value_name = "TOML")]
     pub output: Option<PathBuf>,
+    /// A row whose largest joint residual on the identified machine exceeds this (mm) is an
+    /// outlier; default: 5 times the RMS residual, and at least 0.01 mm.
+    #[arg(long, value_name = "MM")]
+    pub outlier_mm: Option<f64>,
+    /// Leave the outlier rows out and identify again from the rest.
+    #[arg(long)]
+    pub reject_outliers: bool,
     /// Print the report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -109,6 +116,7 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
     let pose = header_columns(&headers, &POSE_COLUMNS).map_err(|e| anyhow!("{name}: {e}"))?;
     let mut diagnostics = args.verbosity.diagnostics();
     let mut measurements = Vec::new();
+    let mut lines = Vec::new();
     let mut bad = 0;
     for record in reader.records() {
         let record = match record {
@@ -124,23 +132,55 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
             six_fields(&record, &joints, &JointVector::COLUMNS),
             six_fields(&record, &pose, &POSE_COLUMNS),
         ) {
-            (Ok(q), Ok(p)) => measurements.push(Measurement {
-                readings: JointVector::from_mm(q),
-                pose: Pose::from_mm_deg(p),
-            }),
+            (Ok(q), Ok(p)) => {
+                measurements.push(Measurement {
+                    readings: JointVector::from_mm(q),
+                    pose: Pose::from_mm_deg(p),
+                });
+                lines.push(line);
+            }
             (Err(message), _) | (_, Err(message)) => {
                 bad += 1;
                 diagnostics.report(format_args!("{name} line {line}: {message}; row skipped"));
             }
         }
     }
+    if let Some(limit) = args.outlier_mm
+        && !(limit.is_finite() && limit > 0.0)
+    {
+        bail!("--outlier-mm: must be a positive number of millimetres, got {limit}");
+    }
+    let options = CalibrationOptions::default();
+    let mut c = calibrate(&machine.platform, &measurements, &options)
+        .map_err(|e| anyhow!("{name}: {e}"))?;
+    let limit = args
+        .outlier_mm
+        .map_or((5.0 * c.after.rms).max(1e-5), |mm| mm / 1000.0);
+    let outliers: Vec<(u64, f64)> = c
+        .row_residuals
+        .iter()
+        .zip(&lines)
+        .filter(|(r, _)| **r > limit)
+        .map(|(r, line)| (*line, *r))
+        .collect();
+    for (line, r) in &outliers {
+        diagnostics.report(format_args!(
+            "{name} line {line}: outlier: joint residual {:.4} mm (limit {:.4} mm)",
+            r * 1000.0,
+            limit * 1000.0
+        ));
+    }
     diagnostics.note_hidden();
-    let c = calibrate(
-        &machine.platform,
-        &measurements,
-        &CalibrationOptions::default(),
-    )
-    .map_err(|e| anyhow!("{name}: {e}"))?;
+    if args.reject_outliers && !outliers.is_empty() {
+        let keep: Vec<Measurement> = measurements
+            .iter()
+            .zip(&lines)
+            .filter(|(_, line)| !outliers.iter().any(|(l, _)| l == *line))
+            .map(|(m, _)| *m)
+            .collect();
+        c = calibrate(&machine.platform, &keep, &options)
+            .map_err(|e| anyhow!("{name} without its {} outlier rows: {e}", outliers.len()))?;
+    }
     if let Some(path) = &args.output {
         let identified = c
             .machine(machine)
@@ -154,13 +194,35 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
     }
     let mut out = io::stdout().lock();
     if args.json {
-        writeln!(
-            out,
-            "{:#}",
-            report_json(machine, &c, measurements.len(), bad)
-        )?;
+        let mut value = report_json(machine, &c, measurements.len(), bad);
+        value["outlier_limit_mm"] = (limit * 1000.0).into();
+        value["outliers"] = outliers
+            .iter()
+            .map(|(line, r)| json!({"line": line, "residual_mm": r * 1000.0}))
+            .collect::<Vec<_>>()
+            .into();
+        value["outliers_rejected"] = (args.reject_outliers && !outliers.is_empty()).into();
+        writeln!(out, "{value:#}")?;
     } else {
         write_report(&mut out, machine, &c, measurements.len(), bad)?;
+        if !outliers.is_empty() {
+            writeln!(
+                out,
+                "{} outlier rows (joint residual over {:.4} mm){}: lines {}",
+                outliers.len(),
+                limit * 1000.0,
+                if args.reject_outliers {
+                    ", left out and identified again"
+                } else {
+                    "; --reject-outliers leaves them out"
+                },
+                outliers
+                    .iter()
+                    .map(|(l, _)| l.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )?;
+        }
     }
     Ok(u8::from(bad > 0) * 2)
 }
