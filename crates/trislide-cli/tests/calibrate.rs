@@ -98,6 +98,11 @@ fn plan_measure_identify() {
     let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
     assert!(report["residual_before_mm"]["rms"].as_f64().unwrap() > 0.5);
     assert!(report["residual_after_mm"]["worst"].as_f64().unwrap() < 1e-6);
+    // In pose space too: the FK of the readings on each machine against the measured poses.
+    let pose_error = |key: &str| report[key]["position_mm"]["worst"].as_f64().unwrap();
+    assert!(pose_error("pose_residual_before") > 0.5, "{report:#}");
+    assert!(pose_error("pose_residual_after") < 1e-6, "{report:#}");
+    assert_eq!(report["pose_residual_after"]["fk_failed"], 0);
     let value = |name: &str| {
         report["parameters"]
             .as_array()

@@ -181,9 +181,17 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
         c = calibrate(&machine.platform, &keep, &options)
             .map_err(|e| anyhow!("{name} without its {} outlier rows: {e}", outliers.len()))?;
     }
+    let identified = c.machine(machine);
+    let poses = [
+        pose_residuals(&machine.platform, &measurements),
+        match &identified {
+            Ok(m) => pose_residuals(&m.platform, &measurements),
+            Err(_) => ([f64::NAN; 2], [f64::NAN; 2], measurements.len()),
+        },
+    ];
     if let Some(path) = &args.output {
-        let identified = c
-            .machine(machine)
+        let identified = identified
+            .as_ref()
             .map_err(|e| anyhow!("the identified machine is not valid: {e}"))?;
         std::fs::write(path, identified.to_toml())
             .with_context(|| format!("cannot write {}", path.display()))?;
@@ -195,6 +203,16 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
     let mut out = io::stdout().lock();
     if args.json {
         let mut value = report_json(machine, &c, measurements.len(), bad);
+        for (key, (position, angle, failed)) in ["pose_residual_before", "pose_residual_after"]
+            .iter()
+            .zip(&poses)
+        {
+            value[*key] = json!({
+                "position_mm": {"rms": position[0], "worst": position[1]},
+                "rotation_deg": {"rms": angle[0], "worst": angle[1]},
+                "fk_failed": failed,
+            });
+        }
         value["outlier_limit_mm"] = (limit * 1000.0).into();
         value["outliers"] = outliers
             .iter()
@@ -205,6 +223,13 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
         writeln!(out, "{value:#}")?;
     } else {
         write_report(&mut out, machine, &c, measurements.len(), bad)?;
+        for (label, (position, angle, _)) in ["before", "after"].iter().zip(&poses) {
+            writeln!(
+                out,
+                "pose residuals {label:<7} position rms {:.4} mm, worst {:.4} mm; rotation rms {:.5}°, worst {:.5}°",
+                position[0], position[1], angle[0], angle[1]
+            )?;
+        }
         if !outliers.is_empty() {
             writeln!(
                 out,
@@ -225,6 +250,33 @@ pub fn run(machine: &Machine, args: &CalibrateArgs) -> Result<u8> {
         }
     }
     Ok(u8::from(bad > 0) * 2)
+}
+
+/// Pose residuals of a machine: the FK of each measurement's readings (from its measured
+/// pose) against that pose, as `[rms, worst]` of the position (mm) and of the rotation angle
+/// (degrees); a measurement whose FK fails counts as not converged.
+fn pose_residuals(
+    platform: &trislide::Platform,
+    data: &[Measurement],
+) -> ([f64; 2], [f64; 2], usize) {
+    let (mut position, mut angle, mut failed) = (Vec::new(), Vec::new(), 0);
+    for m in data {
+        match trislide::forward_kinematics(platform, &m.readings, &m.pose) {
+            Ok(fk) => {
+                let origin = |p: &Pose| p.origin(platform.home_height());
+                position.push((origin(&fk.pose) - origin(&m.pose)).norm() * 1000.0);
+                let relative = fk.pose.rotation() * m.pose.rotation().transpose();
+                let turn = ((relative.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+                angle.push(turn.to_degrees());
+            }
+            Err(_) => failed += 1,
+        }
+    }
+    let stats = |v: &[f64]| {
+        let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+        [rms, v.iter().fold(0.0, |a: f64, x| a.max(*x))]
+    };
+    (stats(&position), stats(&angle), failed)
 }
 
 /// A parameter's value in the report's units: mm for positions and offsets, degrees for
