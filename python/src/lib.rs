@@ -17,14 +17,13 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 use rayon::prelude::*;
-use trislide::dynamics::inverse_dynamics;
 use trislide::kinematics::tracking::{TrackOptions, Tracker};
 use trislide::motion::{PoseSample, estimate_derivatives};
 use trislide::{
     FkOptions, JointVector, Machine, Placement, Platform, Pose, SymmetricGeometry,
     inverse_kinematics, inverse_kinematics_reusing,
 };
-use trislide_cli::shared::batch::WARM_START_MM;
+use trislide_cli::shared::batch::continues;
 use trislide_cli::shared::report::violations_cell;
 
 create_exception!(
@@ -172,21 +171,6 @@ impl PyMachine {
         leg_min_length_mm: Option<f64>,
         name: &str,
     ) -> PyResult<Self> {
-        let named = [
-            ("platform_height_mm", platform_height_mm),
-            ("base_height_mm", base_height_mm),
-            ("home_height_mm", home_height_mm),
-            ("leg_stroke_mm", leg_stroke_mm),
-            ("slide_range_mm", slide_range_mm),
-            ("leg_min_length_mm", leg_min_length_mm.unwrap_or(0.0)),
-        ];
-        for (key, value) in named {
-            if !value.is_finite() {
-                return Err(InvalidMachine::new_err(format!(
-                    "{key}: must be a finite number of millimetres, got {value}"
-                )));
-            }
-        }
         let geometry = SymmetricGeometry {
             platform_height: platform_height_mm / 1e3,
             base_height: base_height_mm / 1e3,
@@ -362,12 +346,12 @@ impl PyMachine {
         };
         let n = values.len() / 6;
         let solved = py.detach(|| {
-            // A row continues the previous one when every joint is within WARM_START_MM of
-            // it; runs of continuing rows are solved in order, runs are independent.
+            // Runs of rows that continue each other (`trislide fk --input`'s rule) are solved
+            // in order; runs are independent.
+            let row = |k: usize| JointVector::from_mm(six(&values[6 * k..6 * k + 6]));
             let mut starts = vec![0];
             for k in 1..n {
-                let (a, b) = (&values[6 * (k - 1)..6 * k], &values[6 * k..6 * k + 6]);
-                if !a.iter().zip(b).all(|(a, b)| (a - b).abs() <= WARM_START_MM) {
+                if !continues(&row(k - 1), &row(k)) {
                     starts.push(k);
                 }
             }
@@ -560,44 +544,32 @@ impl PyMachine {
         let n = samples.len();
         let scale = |k: usize| if k < 3 { 1e-3 } else { 1f64.to_radians() };
         let platform = self.platform();
-        let solved: Vec<(Option<trislide::dynamics::InverseDynamics>, String)> = py.detach(|| {
-            samples
-                .par_iter()
-                .with_min_len(256)
-                .map(|s| {
-                    let mut flags = Vec::new();
-                    if let Ok(ik) = inverse_kinematics(platform, &s.pose) {
-                        for v in &ik.violations {
-                            flags.push(format!("unreachable:{}", v.code()));
-                        }
-                    }
-                    match inverse_dynamics(platform, &model, &s.state()) {
-                        Ok(id) => (Some(id), flags.join(";")),
-                        Err(e) => {
-                            flags.push(format!("error: {e}"));
-                            (None, flags.join(";"))
-                        }
-                    }
-                })
-                .collect()
+        let machine = &self.machine;
+        let solved = py.detach(|| {
+            trislide_cli::commands::dynamics::solve_rows(
+                platform,
+                &model,
+                &machine.ratings,
+                &samples,
+            )
         });
         let mut efforts = Vec::with_capacity(6 * n);
         let mut joints = Vec::with_capacity(6 * n);
         let mut joint_rates = Vec::with_capacity(6 * n);
         let mut joint_accelerations = Vec::with_capacity(6 * n);
         let mut power = Vec::with_capacity(n);
-        for (id, _) in &solved {
-            match id {
-                Some(id) => {
+        for row in &solved {
+            match &row.result {
+                Ok(id) => {
                     let f = id.efforts();
                     let v = id.rates.to_array();
                     efforts.extend_from_slice(&f);
                     joints.extend_from_slice(&id.joints.to_mm());
                     joint_rates.extend(v.iter().map(|x| x * 1e3));
                     joint_accelerations.extend(id.accelerations.to_array().iter().map(|x| x * 1e3));
-                    power.push(f.iter().zip(&v).map(|(f, v)| f * v).sum());
+                    power.push(id.power());
                 }
-                None => {
+                Err(_) => {
                     for column in [
                         &mut efforts,
                         &mut joints,
@@ -630,7 +602,7 @@ impl PyMachine {
                 array2(py, joint_rates, 6)?.into_any(),
                 array2(py, joint_accelerations, 6)?.into_any(),
                 array1(py, power).into_any(),
-                PyList::new(py, solved.iter().map(|(_, f)| f.as_str()))?.into_any(),
+                PyList::new(py, solved.iter().map(|row| row.flags.join(";")))?.into_any(),
                 motion.into_any(),
             ],
         )

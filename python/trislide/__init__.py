@@ -74,6 +74,14 @@ def _float_array(value: Any, what: str) -> np.ndarray:
     return np.ascontiguousarray(raw, dtype=np.float64)
 
 
+def _number(value: Any, what: str, error: type = InvalidInput, unit: str = "a number") -> float:
+    """``value`` as a float, or ``error`` naming ``what``."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise error(f"{what}: expected {unit}, got {value!r}") from None
+
+
 def _rows(value: Any, what: str, width: int = 6) -> "tuple[np.ndarray, bool]":
     """(N, width) rows from (width,) or (N, width) input, and whether it was one row."""
     array = _float_array(value, what)
@@ -345,12 +353,7 @@ class Machine:
         }
         if leg_min_length_mm is not None:
             values["leg_min_length_mm"] = leg_min_length_mm
-        numbers = {}
-        for key, value in values.items():
-            try:
-                numbers[key] = float(value)
-            except (TypeError, ValueError):
-                raise InvalidMachine(f"{key}: expected a number of millimetres, got {value!r}") from None
+        numbers = {key: _number(value, key, InvalidMachine, "a number of millimetres") for key, value in values.items()}
         return _machine_of(
             _trislide._Machine.from_geometry(
                 numbers["platform_height_mm"],
@@ -474,10 +477,7 @@ class Machine:
         """The constant-orientation workspace's volume in litres (the cells connected to
         home on a grid of ``resolution_mm``, at ``orientation`` = roll, pitch, yaw degrees),
         as ``trislide workspace volume``."""
-        try:
-            resolution = float(resolution_mm)
-        except (TypeError, ValueError):
-            raise InvalidInput(f"resolution_mm: expected a number, got {resolution_mm!r}") from None
+        resolution = _number(resolution_mm, "resolution_mm")
         return self._core.workspace_volume(resolution, _vector(orientation, "orientation", 3))
 
     # -- dynamics -----------------------------------------------------------------------
@@ -567,16 +567,10 @@ class Machine:
         if efforts is not None:
             e = _rows(efforts, "efforts", 7)[0]
         offset = None if start_offset is None else _vector(start_offset, "start_offset")
-        numbers = {}
-        for name, value in (("kp", kp), ("kd", kd), ("bandwidth_hz", bandwidth_hz), ("step_s", step_s)):
-            try:
-                numbers[name] = float(value)
-            except (TypeError, ValueError):
-                raise InvalidInput(f"{name}: expected a number, got {value!r}") from None
-        duration = None if duration_s is None else float(duration_s)
+        duration = None if duration_s is None else _number(duration_s, "duration_s")
         out = self._core.simulate(
-            t, p, r, a, str(controller), e, numbers["kp"], numbers["kd"], numbers["bandwidth_hz"],
-            offset, numbers["step_s"], duration,
+            t, p, r, a, str(controller), e, _number(kp, "kp"), _number(kd, "kd"),
+            _number(bandwidth_hz, "bandwidth_hz"), offset, _number(step_s, "step_s"), duration,
         )
         return SimulationResult(*out)
 
@@ -595,14 +589,11 @@ class Machine:
         ``rate_hz``. ``turntable`` sends yaw to a turntable (implied by a ``[turntable]``
         table). See :class:`CueResult` and :func:`vehicle_scenario`."""
         rows = _rows(vehicle, "vehicle", 7)[0]
-        values = {}
-        for name, value in (("rate_hz", rate_hz), ("ramp_s", ramp_s), ("watchdog_s", watchdog_s)):
-            try:
-                values[name] = float(value)
-            except (TypeError, ValueError):
-                raise InvalidInput(f"{name}: expected a number, got {value!r}") from None
         return CueResult(
-            *self._core.cue(rows, values["rate_hz"], values["ramp_s"], values["watchdog_s"], bool(turntable))
+            *self._core.cue(
+                rows, _number(rate_hz, "rate_hz"), _number(ramp_s, "ramp_s"),
+                _number(watchdog_s, "watchdog_s"), bool(turntable),
+            )
         )
 
 class SimulationResult(_Result):

@@ -4,9 +4,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use trislide::calibration::{CalibrationOptions, Measurement, calibrate, readings_of};
+use trislide::calibration::{CalibrationOptions, Measurement, calibrate};
 use trislide::math::Vector3;
-use trislide::{Platform, Pose};
+use trislide::{JointVector, Limits, Platform, Pose, joint_vector};
 
 fn bench_calibration(c: &mut Criterion) {
     let nominal = Platform::paper_optimum();
@@ -18,7 +18,14 @@ fn bench_calibration(c: &mut Criterion) {
         truth.slideway_ends[i] += wobble.yzx() * 0.8;
         truth.platform_joints[i] -= wobble.zxy();
     }
-    let (carriage, leg) = ([0.8e-3, -0.5e-3, 0.3e-3], [-0.6e-3, 0.9e-3, 0.2e-3]);
+    let as_built = Platform::from_explicit("as-built", truth, Limits::default())
+        .and_then(|p| {
+            p.with_reading_offsets(JointVector {
+                slide: [0.8e-3, -0.5e-3, 0.3e-3],
+                leg: [-0.6e-3, 0.9e-3, 0.2e-3],
+            })
+        })
+        .expect("a valid machine");
     let measurements: Vec<Measurement> = (0..50)
         .map(|k| {
             let t = k as f64;
@@ -31,7 +38,7 @@ fn bench_calibration(c: &mut Criterion) {
                 18.0 * (0.5 * t).cos(),
             ]);
             Measurement {
-                readings: readings_of(&truth, carriage, leg, &pose),
+                readings: joint_vector(&as_built, &pose).expect("readings"),
                 pose,
             }
         })

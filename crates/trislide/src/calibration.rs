@@ -437,28 +437,6 @@ impl Calibration {
     }
 }
 
-/// The joint readings a machine with `geometry`, reading offsets and the nominal home height
-/// gives at `pose` (the model [`calibrate`] fits; for simulating measurements).
-#[must_use]
-pub fn readings_of(
-    geometry: &ExplicitGeometry,
-    carriage_offsets: [Real; 3],
-    leg_offsets: [Real; 3],
-    pose: &Pose,
-) -> JointVector {
-    let placement = Placement::from_pose(pose, geometry.home_height);
-    let mut q = [0.0; 6];
-    for i in 0..3 {
-        let start = geometry.slideway_starts[i];
-        let u = (geometry.slideway_ends[i] - start).normalize();
-        let rel = placement.origin + placement.rotation * geometry.platform_joints[i] - start;
-        let d = rel.dot(&u);
-        q[i] = d + carriage_offsets[i];
-        q[3 + i] = (rel - u * d).norm() + leg_offsets[i];
-    }
-    JointVector::from_array(q)
-}
-
 /// The largest angle of a planned pose, radians (30°).
 const ANGLE_CAP: Real = 0.523_598_775_598_298_8;
 

@@ -2,9 +2,27 @@
 //! poses with noise, identified from the nominal machine.
 
 use rand::{Rng, SeedableRng, rngs::StdRng};
-use trislide::calibration::{CalibrationOptions, Measurement, calibrate, readings_of};
+use trislide::calibration::{CalibrationOptions, Measurement, calibrate};
 use trislide::math::Vector3;
 use trislide::{ExplicitGeometry, Platform, Pose};
+
+/// What the machine of `geometry` with these reading offsets reads at `pose`.
+fn readings_of(
+    geometry: &ExplicitGeometry,
+    carriage: [f64; 3],
+    leg: [f64; 3],
+    pose: &Pose,
+) -> trislide::JointVector {
+    let platform = Platform::from_explicit("as-built", *geometry, trislide::Limits::default())
+        .and_then(|p| {
+            p.with_reading_offsets(trislide::JointVector {
+                slide: carriage,
+                leg,
+            })
+        })
+        .expect("the machine as built is valid");
+    trislide::joint_vector(&platform, pose).expect("finite readings")
+}
 
 /// The machine as built: slideways up to 2 mm and 0.3° off, joints up to 2 mm, offsets 1 mm.
 fn as_built(nominal: &Platform, rng: &mut StdRng) -> (ExplicitGeometry, [f64; 3], [f64; 3]) {

@@ -69,17 +69,23 @@ const ACTUATORS: [&str; 6] = ["slide1", "slide2", "slide3", "leg1", "leg2", "leg
 const JOINT_NAMES: [&str; 6] = ["d1", "d2", "d3", "l1", "l2", "l3"];
 
 /// One sample's answer.
-struct Row {
-    t: f64,
-    result: Result<trislide::dynamics::InverseDynamics, String>,
-    flags: Vec<String>,
+pub struct Row {
+    /// Time, s.
+    pub t: f64,
+    /// The inverse dynamics, or why the sample could not be solved.
+    pub result: Result<trislide::dynamics::InverseDynamics, String>,
+    /// The `flags` column's entries: `unreachable:CODE`, `ACTUATOR_peak_force`,
+    /// `JOINT_speed`, `JOINT_acceleration`, `error: ...`.
+    pub flags: Vec<String>,
 }
 
 fn rating_of(ratings: &ActuatorRatings, k: usize) -> &Rating {
     if k < 3 { &ratings.slide } else { &ratings.leg }
 }
 
-fn solve_rows(
+/// Solves every sample (on all cores) and flags what `trislide dynamics` flags.
+#[must_use]
+pub fn solve_rows(
     platform: &Platform,
     model: &DynamicModel,
     ratings: &ActuatorRatings,

@@ -1128,6 +1128,17 @@ pub fn echo_poses(
 /// from the previous row's pose rather than from the guess.
 pub const WARM_START_MM: f64 = 10.0;
 
+/// Whether a batch FK row whose joints are `next` continues from the previous solved row's
+/// `previous` (every joint within [`WARM_START_MM`]), rather than starting from the guess.
+#[must_use]
+pub fn continues(previous: &JointVector, next: &JointVector) -> bool {
+    previous
+        .to_mm()
+        .iter()
+        .zip(next.to_mm())
+        .all(|(a, b)| (a - b).abs() <= WARM_START_MM)
+}
+
 /// How a batch FK solves: the first guess and Newton's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FkSettings {
@@ -1191,13 +1202,7 @@ pub fn fk_batch(
                 continue;
             }
         };
-        let continues = previous.is_some_and(|q| {
-            q.to_mm()
-                .iter()
-                .zip(joints.to_mm())
-                .all(|(a, b)| (a - b).abs() <= WARM_START_MM)
-        });
-        if !continues {
+        if !previous.is_some_and(|q| continues(&q, &joints)) {
             tracker.restart();
         }
         let solved = tracker.step(&joints).and_then(|tracked| {

@@ -296,7 +296,7 @@ pub fn write_ik_json(
             1 => b",{\"leg\":2,\"d_mm\":",
             _ => b",{\"leg\":3,\"d_mm\":",
         });
-        // `d_mm` and `l_mm` are the joint values (`slide * 1000`, `length * 1000`).
+        // `d_mm` and `l_mm` are the joint values (with any reading offsets), as in `joints`.
         q.push(out, i);
         out.extend_from_slice(b",\"l_mm\":");
         q.push(out, 3 + i);
@@ -340,8 +340,8 @@ pub fn ik_json(platform: &Platform, pose_mm_deg: &[f64; 6], ik: &InverseKinemati
         .map(|(i, leg)| {
             json!({
                 "leg": i + 1,
-                "d_mm": leg.slide * 1000.0,
-                "l_mm": leg.length * 1000.0,
+                "d_mm": ik.joints.slide[i] * 1000.0,
+                "l_mm": ik.joints.leg[i] * 1000.0,
                 "slide_margin_mm": ik.slide_margin[i] * 1000.0,
                 "leg_margin_mm": ik.leg_margin[i] * 1000.0,
                 "tilt_deg": leg.tilt().to_degrees(),
@@ -519,8 +519,14 @@ mod tests {
             leg_clearance: Some(0.05),
         };
         let name = "rig \"A\\B\"\n\t\u{1}é";
-        let platform =
-            trislide::Platform::from_explicit(name, ExplicitGeometry { ..e }, limits).unwrap();
+        // Reading offsets too: the legs' `d_mm`, `l_mm` are the joint values with them.
+        let platform = trislide::Platform::from_explicit(name, ExplicitGeometry { ..e }, limits)
+            .and_then(|p| {
+                p.with_reading_offsets(trislide::JointVector::from_mm([
+                    0.7, -0.4, 1.1, -0.9, 0.3, 0.6,
+                ]))
+            })
+            .unwrap();
         let machine_json = serde_json::Value::from(platform.name()).to_string();
         let mut digits = zmij::Buffer::new();
         let mut seen_unreachable = 0;

@@ -193,12 +193,12 @@ pub fn joint_vector(platform: &Platform, pose: &Pose) -> Result<JointVector> {
     let placement = Placement::from_pose(pose, platform.home_height());
     let slideways = platform.slideways();
     let joints = platform.platform_joints();
+    let offsets = platform.reading_offsets();
     let mut q = JointVector::default();
     for i in 0..3 {
         let s = &slideways[i];
         let p = placement.origin + placement.rotation * joints[i] - s.start;
         let d = p.dot(&s.direction);
-        let offsets = platform.reading_offsets();
         q.slide[i] = d + offsets.slide[i];
         // |P - b|² = |P - a|² - d²: the leg is orthogonal to its slideway.
         q.leg[i] = (p.norm_squared() - d * d).max(0.0).sqrt() + offsets.leg[i];
