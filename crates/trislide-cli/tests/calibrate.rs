@@ -204,3 +204,194 @@ fn plan_measure_identify() {
     assert!(String::from_utf8_lossy(&done.stderr).contains("3 measurements"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The three targets on the platform of the machine as built, in its {P}, mm.
+const TARGETS: [(&str, [f64; 3]); 3] = [
+    ("A", [150.0, 50.0, 80.0]),
+    ("B", [-120.0, 100.0, 60.0]),
+    ("C", [0.0, -160.0, 100.0]),
+];
+
+/// A point of {P} at a home-relative pose (mm, degrees) of a machine with the home height
+/// `home_mm`, in {B}, mm.
+fn in_base(pose: &[f64], p: &[f64; 3], home_mm: f64) -> [f64; 3] {
+    let r = trislide::math::rotation_from_euler(
+        pose[3].to_radians(),
+        pose[4].to_radians(),
+        pose[5].to_radians(),
+    );
+    let q = r * trislide::math::Vector3::new(p[0], p[1], p[2]);
+    [q.x + pose[0], q.y + pose[1], q.z + pose[2] + home_mm]
+}
+
+#[test]
+fn target_mode_writes_a_machine_that_predicts_the_targets() {
+    let dir = std::env::temp_dir().join(format!("trislide-targets-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a folder");
+    let (plan, truth, readings) = (
+        dir.join("plan.csv"),
+        dir.join("as-built.toml"),
+        dir.join("readings.csv"),
+    );
+    std::fs::write(&truth, AS_BUILT).expect("written");
+    let path = |p: &Path| p.to_str().unwrap().to_owned();
+    assert!(
+        trislide(&["calibrate", "plan", "--poses", "30", "-o", &path(&plan)])
+            .status
+            .success()
+    );
+    let done = trislide(&[
+        "--platform",
+        &path(&truth),
+        "ik",
+        "--input",
+        &path(&plan),
+        "-o",
+        &path(&readings),
+    ]);
+    assert!(done.status.success() || done.status.code() == Some(1));
+    let poses = rows(&plan);
+    let joints = rows(&readings);
+    let mut lines = vec!["d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,target,px_mm,py_mm,pz_mm".to_owned()];
+    let mut measured = Vec::new();
+    for (q, p) in joints[1..].iter().zip(&poses[1..]) {
+        let pose: Vec<f64> = p.iter().map(|v| v.parse().unwrap()).collect();
+        for (name, t) in TARGETS {
+            let at = in_base(&pose, &t, 550.0);
+            lines.push(format!(
+                "{},{name},{},{},{}",
+                q[..6].join(","),
+                at[0],
+                at[1],
+                at[2]
+            ));
+            measured.push(at);
+        }
+    }
+    // One row that does not parse (line 3) and one target 300 mm off (line 11): both named
+    // and left out, exit 2.
+    let good = lines.clone();
+    lines[2] = lines[2].replace(",B,", ",,");
+    let mut far: Vec<String> = lines[10].split(',').map(str::to_owned).collect();
+    far[7] = format!("{}", far[7].parse::<f64>().unwrap() + 300.0);
+    lines[10] = far.join(",");
+    let measurements = dir.join("targets.csv");
+    std::fs::write(&measurements, lines.join("\n") + "\n").expect("written");
+    let calibrated = dir.join("calibrated.toml");
+    let done = trislide(&[
+        "calibrate",
+        "--measurements",
+        &path(&measurements),
+        "--json",
+        "-o",
+        &path(&calibrated),
+    ]);
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("line 3: target: empty"), "{stderr}");
+    assert!(
+        stderr.contains("line 11:") && stderr.contains("unreachable on any nearby machine"),
+        "{stderr}"
+    );
+    let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
+    assert_eq!(report["mode"], "target");
+    assert_eq!(report["bad_rows"], 2);
+    assert!(report["target_residual_before_mm"]["rms"].as_f64().unwrap() > 0.3);
+    assert!(report["target_residual_after_mm"]["worst"].as_f64().unwrap() < 1e-5);
+    // Named in the order first seen: B's first row was the bad one.
+    let named = report["targets"].as_array().unwrap();
+    let names: Vec<&str> = named.iter().map(|t| t["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["A", "C", "B"]);
+    let targets: Vec<[f64; 3]> = TARGETS
+        .iter()
+        .map(|(name, _)| {
+            let t = named.iter().find(|t| t["name"] == *name).unwrap();
+            let p = t["position_mm"].as_array().unwrap();
+            std::array::from_fn(|a| p[a].as_f64().unwrap())
+        })
+        .collect();
+    // The written machine, in the frame of its joint centres: its FK of the readings places
+    // the identified targets where they were measured.
+    let text = std::fs::read_to_string(&calibrated).expect("written");
+    assert!(text.contains("[explicit]") && text.contains("[offsets]"), "{text}");
+    let fk = trislide(&[
+        "--platform",
+        &path(&calibrated),
+        "fk",
+        "--input",
+        &path(&readings),
+    ]);
+    assert!(fk.status.success() || fk.status.code() == Some(1));
+    let fk_rows: Vec<Vec<f64>> = String::from_utf8_lossy(&fk.stdout)
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(6).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(fk_rows.len(), poses.len() - 1);
+    let mut worst: f64 = 0.0;
+    for (k, pose) in fk_rows.iter().enumerate() {
+        for (t, target) in targets.iter().enumerate() {
+            let got = in_base(pose, target, 550.0);
+            let want = measured[3 * k + t];
+            for a in 0..3 {
+                worst = worst.max((got[a] - want[a]).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-3, "the written machine puts a target {worst} mm off");
+    // Without the bad rows, a free frame: the tracker 2 m away and turned 30°; the frame is
+    // found and reported.
+    let turned: Vec<String> = good
+        .iter()
+        .enumerate()
+        .map(|(k, l)| {
+            if k == 0 {
+                return l.clone();
+            }
+            let c: Vec<&str> = l.split(',').collect();
+            let p: Vec<f64> = c[7..10].iter().map(|v| v.parse().unwrap()).collect();
+            // {M} is {B} turned 30° about z, its origin at (2000, -500, 100) mm of {B}.
+            let (s, cs) = 30f64.to_radians().sin_cos();
+            let (x, y, z) = (p[0] - 2000.0, p[1] + 500.0, p[2] - 100.0);
+            format!(
+                "{},{},{},{},{}",
+                c[..7].join(","),
+                cs * x + s * y,
+                -s * x + cs * y,
+                z,
+                ""
+            )
+            .trim_end_matches(',')
+            .to_owned()
+        })
+        .collect();
+    std::fs::write(&measurements, turned.join("\n") + "\n").expect("written");
+    let done = trislide(&[
+        "calibrate",
+        "--measurements",
+        &path(&measurements),
+        "--frame",
+        "free",
+        "--json",
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
+    let frame = &report["frame"];
+    eprintln!("{frame}");
+    assert!((frame["yaw_deg"].as_f64().unwrap() - 30.0).abs() < 0.6, "{frame}");
+    for (key, want) in [("x_mm", 2000.0), ("y_mm", -500.0), ("z_mm", 100.0)] {
+        // The frame's origin is 2 m from the machine: the base held at nominal (build
+        // errors of a millimetre and 0.2°) moves it by up to 2000 × 0.004.
+        assert!(
+            (frame[key].as_f64().unwrap() - want).abs() < 10.0,
+            "{key}: {frame}"
+        );
+    }
+    assert!(report["target_residual_after_mm"]["worst"].as_f64().unwrap() < 1e-5);
+    assert_eq!(report["unidentifiable"].as_array().unwrap().len(), 9);
+    std::fs::remove_dir_all(&dir).ok();
+}

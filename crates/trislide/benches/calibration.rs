@@ -4,7 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use trislide::calibration::{CalibrationOptions, Measurement, calibrate};
+use trislide::calibration::{CalibrationOptions, Measurement, Measurements, calibrate};
 use trislide::math::Vector3;
 use trislide::{JointVector, Limits, Platform, Pose, joint_vector};
 
@@ -48,7 +48,7 @@ fn bench_calibration(c: &mut Criterion) {
             black_box(
                 calibrate(
                     &nominal,
-                    black_box(&measurements),
+                    Measurements::Poses(black_box(&measurements)),
                     &CalibrationOptions::default(),
                 )
                 .ok(),
