@@ -297,7 +297,12 @@ fn target_mode_writes_a_machine_that_predicts_the_targets() {
     assert_eq!(report["mode"], "target");
     assert_eq!(report["bad_rows"], 2);
     assert!(report["target_residual_before_mm"]["rms"].as_f64().unwrap() > 0.3);
-    assert!(report["target_residual_after_mm"]["worst"].as_f64().unwrap() < 1e-5);
+    assert!(
+        report["target_residual_after_mm"]["worst"]
+            .as_f64()
+            .unwrap()
+            < 1e-5
+    );
     // Named in the order first seen: B's first row was the bad one.
     let named = report["targets"].as_array().unwrap();
     let names: Vec<&str> = named.iter().map(|t| t["name"].as_str().unwrap()).collect();
@@ -313,7 +318,10 @@ fn target_mode_writes_a_machine_that_predicts_the_targets() {
     // The written machine, in the frame of its joint centres: its FK of the readings places
     // the identified targets where they were measured.
     let text = std::fs::read_to_string(&calibrated).expect("written");
-    assert!(text.contains("[explicit]") && text.contains("[offsets]"), "{text}");
+    assert!(
+        text.contains("[explicit]") && text.contains("[offsets]"),
+        "{text}"
+    );
     let fk = trislide(&[
         "--platform",
         &path(&calibrated),
@@ -338,7 +346,10 @@ fn target_mode_writes_a_machine_that_predicts_the_targets() {
             }
         }
     }
-    assert!(worst < 1e-3, "the written machine puts a target {worst} mm off");
+    assert!(
+        worst < 1e-3,
+        "the written machine puts a target {worst} mm off"
+    );
     // Without the bad rows, a free frame: the tracker 2 m away and turned 30°; the frame is
     // found and reported.
     let turned: Vec<String> = good
@@ -382,7 +393,10 @@ fn target_mode_writes_a_machine_that_predicts_the_targets() {
     let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
     let frame = &report["frame"];
     eprintln!("{frame}");
-    assert!((frame["yaw_deg"].as_f64().unwrap() - 30.0).abs() < 0.6, "{frame}");
+    assert!(
+        (frame["yaw_deg"].as_f64().unwrap() - 30.0).abs() < 0.6,
+        "{frame}"
+    );
     for (key, want) in [("x_mm", 2000.0), ("y_mm", -500.0), ("z_mm", 100.0)] {
         // The frame's origin is 2 m from the machine: the base held at nominal (build
         // errors of a millimetre and 0.2°) moves it by up to 2000 × 0.004.
@@ -391,7 +405,12 @@ fn target_mode_writes_a_machine_that_predicts_the_targets() {
             "{key}: {frame}"
         );
     }
-    assert!(report["target_residual_after_mm"]["worst"].as_f64().unwrap() < 1e-5);
+    assert!(
+        report["target_residual_after_mm"]["worst"]
+            .as_f64()
+            .unwrap()
+            < 1e-5
+    );
     assert_eq!(report["unidentifiable"].as_array().unwrap().len(), 9);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -91,7 +91,12 @@ fn the_identified_machine_reads_as_the_machine_as_built() {
             }
         })
         .collect();
-    let c = calibrate(&nominal, Measurements::Poses(&measurements), &CalibrationOptions::default()).unwrap();
+    let c = calibrate(
+        &nominal,
+        Measurements::Poses(&measurements),
+        &CalibrationOptions::default(),
+    )
+    .unwrap();
     // The nominal machine is millimetres off; the identified one reads like the true one to a
     // few times the noise at fresh poses.
     eprintln!(
@@ -157,18 +162,26 @@ fn too_few_or_bad_measurements_are_refused() {
         readings: trislide::joint_vector(&nominal, &Pose::HOME).unwrap(),
         pose: Pose::HOME,
     };
-    let error = calibrate(&nominal, Measurements::Poses(&[one; 4]), &CalibrationOptions::default())
-        .unwrap_err()
-        .to_string();
+    let error = calibrate(
+        &nominal,
+        Measurements::Poses(&[one; 4]),
+        &CalibrationOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(
         error.contains("4 measurements") && error.contains("30 parameters"),
         "{error}"
     );
     let mut bad = vec![one; 10];
     bad[7].pose.z = f64::NAN;
-    let error = calibrate(&nominal, Measurements::Poses(&bad), &CalibrationOptions::default())
-        .unwrap_err()
-        .to_string();
+    let error = calibrate(
+        &nominal,
+        Measurements::Poses(&bad),
+        &CalibrationOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(error.contains("measurement 8"), "{error}");
 }
 
@@ -193,7 +206,8 @@ fn planned_poses_condition_the_identification_better_than_random_ones() {
     let random = random_poses(&mut rng, 40, &nominal);
     let options = CalibrationOptions::default();
     let with_plan = calibrate(&nominal, Measurements::Poses(&measure(&planned)), &options).unwrap();
-    let with_random = calibrate(&nominal, Measurements::Poses(&measure(&random)), &options).unwrap();
+    let with_random =
+        calibrate(&nominal, Measurements::Poses(&measure(&random)), &options).unwrap();
     eprintln!(
         "condition: planned {:.1}, random {:.1}",
         with_plan.condition, with_random.condition
@@ -410,7 +424,11 @@ fn target_mode_identifies_the_machine_its_targets_and_the_frame() {
         } else {
             assert_eq!(c.unidentifiable.len(), 3, "{:?}", c.unidentifiable);
             // In {B} the joints and the targets, in the joint frame, are the true ones.
-            for (want, got) in canonical.platform_joints.iter().zip(&c.geometry.platform_joints) {
+            for (want, got) in canonical
+                .platform_joints
+                .iter()
+                .zip(&c.geometry.platform_joints)
+            {
                 assert!((want - got).norm() < 1e-4, "joint {got} vs {want}");
             }
             for (t, (name, position)) in c.targets.iter().zip(targets()) {
@@ -433,10 +451,8 @@ fn target_mode_identifies_the_machine_its_targets_and_the_frame() {
         let (mut worst, mut nominal_worst): (f64, f64) = (0.0, 0.0);
         for pose in &fresh {
             let want = readings_of(&canonical, carriage, leg, pose).to_array();
-            let placement = trislide::kinematics::inverse::Placement::from_pose(
-                pose,
-                truth.home_height,
-            );
+            let placement =
+                trislide::kinematics::inverse::Placement::from_pose(pose, truth.home_height);
             // The same placement as the tracker sees it, and back through the identified
             // frame.
             let seen = trislide::kinematics::inverse::Placement {
@@ -449,8 +465,7 @@ fn target_mode_identifies_the_machine_its_targets_and_the_frame() {
                 rotation: f.rotation * seen.rotation,
             }
             .to_pose(truth.home_height);
-            let got =
-                readings_of(&c.geometry, c.carriage_offsets, c.leg_offsets, &ours).to_array();
+            let got = readings_of(&c.geometry, c.carriage_offsets, c.leg_offsets, &ours).to_array();
             let plain =
                 readings_of(nominal.explicit_geometry(), [0.0; 3], [0.0; 3], pose).to_array();
             for k in 0..6 {
@@ -475,7 +490,11 @@ fn assert_frame_near(
 ) {
     let turn = got.rotation * want.rotation.transpose();
     let angle = ((turn.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
-    assert!(angle.to_degrees() < 0.6, "frame off by {}°", angle.to_degrees());
+    assert!(
+        angle.to_degrees() < 0.6,
+        "frame off by {}°",
+        angle.to_degrees()
+    );
     let home = Vector3::new(0.0, 0.0, home_height);
     let seen = want.rotation.transpose() * (home - want.translation);
     let error = (got.apply(&seen) - home).norm();
@@ -584,15 +603,17 @@ fn rows_far_from_any_nearby_machine_are_named() {
     for row in &mut rows[6..9] {
         row.readings.leg = [5.0; 3];
     }
-    let far = trislide::calibration::far_measurements(
-        &nominal,
-        Measurements::Targets(&rows),
-        &options,
-    )
-    .unwrap();
-    assert_eq!(far.iter().map(|f| f.index).collect::<Vec<_>>(), vec![6, 7, 8], "{far:?}");
+    let far =
+        trislide::calibration::far_measurements(&nominal, Measurements::Targets(&rows), &options)
+            .unwrap();
+    assert_eq!(
+        far.iter().map(|f| f.index).collect::<Vec<_>>(),
+        vec![6, 7, 8],
+        "{far:?}"
+    );
     assert!(
-        far.iter().all(|f| f.deviation.is_infinite() && f.reason.contains("l1 reads 5000.0 mm")),
+        far.iter()
+            .all(|f| f.deviation.is_infinite() && f.reason.contains("l1 reads 5000.0 mm")),
         "{far:?}"
     );
     let error = calibrate(&nominal, Measurements::Targets(&rows[..9]), &options)

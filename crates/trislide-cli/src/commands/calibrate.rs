@@ -373,7 +373,8 @@ fn read_measurements(path: &Path, diagnostics: &mut Diagnostics) -> Result<Measu
             }
         };
         let line = record.position().map_or(0, |p| p.line());
-        let readings = six_fields(&record, &joints, &JointVector::COLUMNS).map(JointVector::from_mm);
+        let readings =
+            six_fields(&record, &joints, &JointVector::COLUMNS).map(JointVector::from_mm);
         let parsed = match &mut rows.kind {
             Rows::Poses(data) => readings
                 .and_then(|q| Ok((q, six_fields(&record, &columns, &POSE_COLUMNS)?)))
@@ -475,9 +476,7 @@ fn report_json(machine: &Machine, c: &Calibration, rows: usize, bad: usize) -> s
             })
         })
         .collect();
-    let mm = |r: &trislide::calibration::Residuals| {
-        json!({"rms": r.rms * 1000.0, "worst": r.worst * 1000.0})
-    };
+    let mm = |r: &trislide::calibration::Residuals| json!({"rms": r.rms * 1000.0, "worst": r.worst * 1000.0});
     let mut value = json!({
         "machine": machine.name(),
         "measurements": rows,

@@ -260,11 +260,8 @@ fn setup(
                     pose: m.pose,
                 })
                 .collect();
-            let mut problem = Problem::new(
-                nominal,
-                Joints::Free(*nominal.platform_joints()),
-                groups,
-            );
+            let mut problem =
+                Problem::new(nominal, Joints::Free(*nominal.platform_joints()), groups);
             if free {
                 // The tracker's platform origins against the nominal FK's.
                 let fk = forward_poses(nominal, data.iter().map(|m| m.readings));
@@ -318,10 +315,7 @@ fn setup(
     // estimates.
     let mut index = 0;
     for group in &problem.groups {
-        let rows = match group {
-            Group::Pose { .. } => 1,
-            Group::Targets { rows, .. } => rows.len(),
-        };
+        let rows = group.input_rows();
         if let Some(reason) = beyond_travel(nominal, group.readings(), options.max_build_error) {
             for k in index..index + rows {
                 if !far.iter().any(|f| f.index == k) {
@@ -335,25 +329,46 @@ fn setup(
         }
         index += rows;
     }
-    // The frame and the targets fitted to the measurements on the nominal machine; the rows
-    // are judged at the nominal FK's poses, which a gross row of the same pose does not move.
-    let mut x = vec![0.0; problem.len()];
-    let fk_poses = poses.clone();
-    let first_estimates = problem.first_estimates();
-    if !first_estimates.is_empty() {
-        levenberg_marquardt(
-            &problem,
-            &mut x,
-            &mut poses,
-            &first_estimates,
-            options.max_iterations,
-        );
-    }
-    let state = problem.state(&x);
     let mut known = vec![false; measurements.len()];
     for f in &far {
         known[f.index] = true;
     }
+    // The frame and the targets fitted to the measurements on the nominal machine, without
+    // the poses already known to be bad; the rows are judged at the nominal FK's poses, which
+    // a gross row of the same pose does not move.
+    let mut x = vec![0.0; problem.len()];
+    let fk_poses = poses.clone();
+    let first_estimates = problem.first_estimates();
+    if !first_estimates.is_empty() {
+        let mut first_row = 0;
+        let good: Vec<usize> = (0..problem.groups.len())
+            .filter(|&g| {
+                let rows = problem.groups[g].input_rows();
+                first_row += rows;
+                !known[first_row - rows..first_row].contains(&true)
+            })
+            .collect();
+        let mut sub = problem.clone();
+        sub.groups = good.iter().map(|&g| problem.groups[g].clone()).collect();
+        let mut sub_poses: Vec<Pose> = good.iter().map(|&g| poses[g]).collect();
+        levenberg_marquardt(
+            &sub,
+            &mut x,
+            &mut sub_poses,
+            &first_estimates,
+            options.max_iterations,
+        );
+        for (&g, p) in good.iter().zip(sub_poses) {
+            poses[g] = p;
+        }
+    }
+    // Judged at the robust first estimates (the targets' medians), or with a free frame
+    // at the fitted frame.
+    let state = if problem.frame.is_some() {
+        problem.state(&x)
+    } else {
+        problem.state(&vec![0.0; problem.len()])
+    };
     let mut index = 0;
     for (g, pose) in fk_poses.iter().enumerate() {
         let len = problem.groups[g].len();
@@ -463,10 +478,13 @@ fn target_problem(
     let mut readings = Vec::new();
     let mut first_row = Vec::new();
     for (k, m) in rows.iter().enumerate() {
-        let target = names.iter().position(|n| *n == m.target).unwrap_or_else(|| {
-            names.push(m.target.clone());
-            names.len() - 1
-        });
+        let target = names
+            .iter()
+            .position(|n| *n == m.target)
+            .unwrap_or_else(|| {
+                names.push(m.target.clone());
+                names.len() - 1
+            });
         let row = TargetRow {
             target,
             position: m.position,
@@ -742,11 +760,10 @@ pub fn calibrate(
     // Hold the parameters the measurements cannot tell apart.
     let mut active: Vec<usize> = (0..n).collect();
     let mut held = Vec::new();
-    let frame_range = problem
-        .frame_at()
-        .map_or(0..0, |at| at..at + 6);
+    let frame_range = problem.frame_at().map_or(0..0, |at| at..at + 6);
+    let full = problem.jacobian(&x, &poses, &active);
     loop {
-        let mut j = problem.jacobian(&x, &poses, &active);
+        let mut j = full.select_columns(active.iter());
         scale_columns(&mut j);
         let svd = j.svd(false, true);
         let (Some(v_t), values) = (svd.v_t, svd.singular_values) else {
@@ -780,8 +797,7 @@ pub fn calibrate(
             };
             row[c].abs() * factor
         };
-        let Some(worst) = (0..active.len()).max_by(|a, b| weight(*a).total_cmp(&weight(*b)))
-        else {
+        let Some(worst) = (0..active.len()).max_by(|a, b| weight(*a).total_cmp(&weight(*b))) else {
             break;
         };
         held.push(active.remove(worst));
@@ -792,8 +808,13 @@ pub fn calibrate(
         }
     }
 
-    let (r, iterations) =
-        levenberg_marquardt(&problem, &mut x, &mut poses, &active, options.max_iterations);
+    let (r, iterations) = levenberg_marquardt(
+        &problem,
+        &mut x,
+        &mut poses,
+        &active,
+        options.max_iterations,
+    );
     if !x.iter().all(|v| v.is_finite()) {
         return Err(invalid(
             "the identification did not converge to a finite machine".into(),

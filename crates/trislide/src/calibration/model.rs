@@ -127,6 +127,14 @@ impl Group {
         }
     }
 
+    /// Input rows of this group.
+    pub fn input_rows(&self) -> usize {
+        match self {
+            Self::Pose { .. } => 1,
+            Self::Targets { rows, .. } => rows.len(),
+        }
+    }
+
     /// Residual rows of this group.
     pub fn len(&self) -> usize {
         match self {
@@ -160,6 +168,7 @@ impl Joints {
 }
 
 /// The problem: the nominal machine's frames, the parametrisation and the measurements.
+#[derive(Clone)]
 pub(super) struct Problem {
     start: [Vector3; 3],
     along: [Vector3; 3],
@@ -404,7 +413,7 @@ impl Problem {
                 *a += d;
             }
             *pose = Pose::from_array(v);
-            if step.norm() < 1e-13 {
+            if step.norm() < 1e-11 {
                 return;
             }
         }
@@ -521,5 +530,11 @@ pub(super) fn joint_circle(p: &[Vector3; 3]) -> (Matrix3, Vector3, Real, Real, R
         let l = local(q);
         l.y.atan2(l.x)
     };
-    (axes, centre, (p[0] - centre).norm(), angle(&p[1]), angle(&p[2]))
+    (
+        axes,
+        centre,
+        (p[0] - centre).norm(),
+        angle(&p[1]),
+        angle(&p[2]),
+    )
 }

@@ -41,7 +41,9 @@ pub fn plan_poses(nominal: &Platform, count: usize, candidates: usize) -> Result
     if count < needed {
         return Err(Error::InvalidInput {
             what: "calibration plan".into(),
-            reason: format!("{count} poses are too few: the identification needs at least {needed}"),
+            reason: format!(
+                "{count} poses are too few: the identification needs at least {needed}"
+            ),
         });
     }
     let ranges = crate::design::workspace::single_axis_ranges(nominal);
@@ -90,7 +92,9 @@ pub fn plan_poses(nominal: &Platform, count: usize, candidates: usize) -> Result
         })
         .collect();
     let problem = Problem::new(nominal, Joints::Free(*nominal.platform_joints()), groups);
-    let active: Vec<usize> = (0..problem.len()).filter(|k| k % PER_LEG != 0 || *k >= 3 * PER_LEG).collect();
+    let active: Vec<usize> = (0..problem.len())
+        .filter(|k| k % PER_LEG != 0 || *k >= 3 * PER_LEG)
+        .collect();
     let x = vec![0.0; problem.len()];
     let full = problem.jacobian(&x, &pool, &active);
     let blocks: Vec<DMatrix<Real>> = (0..pool.len())
@@ -130,8 +134,7 @@ pub fn plan_poses(nominal: &Platform, count: usize, candidates: usize) -> Result
                 continue;
             }
             // det(M + Bᵀ B) = det M · det(I + B M⁻¹ Bᵀ): the 6 × 6 factor decides.
-            let gain =
-                (DMatrix::identity(6, 6) + b * &inverse * b.transpose()).determinant();
+            let gain = (DMatrix::identity(6, 6) + b * &inverse * b.transpose()).determinant();
             if gain > best.0 {
                 best = (gain, c);
             }
