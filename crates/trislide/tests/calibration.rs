@@ -173,6 +173,18 @@ fn too_few_or_bad_measurements_are_refused() {
         error.contains("4 measurements") && error.contains("30 parameters"),
         "{error}"
     );
+    // Ten measurements at one pose: a singular identification, said with the numbers.
+    let error = calibrate(
+        &nominal,
+        Measurements::Poses(&[one; 10]),
+        &CalibrationOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        error.contains("singular") && error.contains("10 poses") && error.contains("beyond the 3"),
+        "{error}"
+    );
     let mut bad = vec![one; 10];
     bad[7].pose.z = f64::NAN;
     let error = calibrate(

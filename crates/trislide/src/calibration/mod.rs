@@ -808,6 +808,26 @@ pub fn calibrate(
         }
     }
 
+    // Beyond the combinations every such measurement leaves (a slideway's shift along itself,
+    // per leg; with a free frame the base and frame together), a held parameter means the
+    // measurements do not span the machine's motion.
+    let structural = 3 + if problem.frame.is_some() { 6 } else { 0 };
+    if held.len() > structural {
+        let extra: Vec<&str> = held[structural..]
+            .iter()
+            .map(|&k| names[k].0.as_str())
+            .collect();
+        return Err(invalid(format!(
+            "the identification is singular: the {} poses leave {} combinations beyond the {} \
+             every calibration has undetermined (first held: {}); measure at more varied poses \
+             (`calibrate plan` chooses them)",
+            problem.groups.len(),
+            extra.len(),
+            structural,
+            extra.join(", ")
+        )));
+    }
+
     let (r, iterations) = levenberg_marquardt(
         &problem,
         &mut x,
