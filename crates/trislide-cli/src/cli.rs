@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 use crate::commands::{
     calibrate, cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate,
-    singularity, workspace,
+    singularity, synthesize, workspace,
 };
 
 /// trislide: design, analyse, see and drive the 3-leg 6-DOF linear-motor parallel platform
@@ -83,4 +83,8 @@ pub enum Command {
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = design::EXAMPLES)]
     Design(design::DesignArgs),
+    /// Design synthesis: the Pareto front of machines that meet a spec's requirements
+    /// (NSGA-II, the requirements as constraints).
+    #[command(after_help = synthesize::EXAMPLES)]
+    Synthesize(synthesize::SynthesizeArgs),
 }

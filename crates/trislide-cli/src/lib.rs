@@ -13,7 +13,7 @@ use clap::Parser;
 
 use crate::commands::{
     calibrate, cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate,
-    singularity, workspace,
+    singularity, synthesize, workspace,
 };
 
 /// Parses `args` (the first being the program name) and runs the command.
@@ -37,6 +37,7 @@ where
         cli::Command::Fk(a) => fk::run(platform, a),
         cli::Command::Workspace(a) => workspace::run(platform, a),
         cli::Command::Design(a) => design::run(a),
+        cli::Command::Synthesize(a) => synthesize::run(a),
         cli::Command::Singularity(a) => singularity::run(platform, a),
         cli::Command::Dynamics(a) => dynamics::run(&machine, a),
         cli::Command::Simulate(a) => simulate::run(&machine, a),

@@ -13,4 +13,5 @@ pub mod ik;
 pub mod serve;
 pub mod simulate;
 pub mod singularity;
+pub mod synthesize;
 pub mod workspace;

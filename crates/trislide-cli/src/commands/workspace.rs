@@ -2,7 +2,7 @@
 //! workspaces, dexterity, and point-cloud export.
 
 use std::fs::File;
-use std::io::{self, BufWriter, IsTerminal, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -16,7 +16,7 @@ use trislide::workspace::{
 use trislide::{Platform, Pose};
 
 use crate::shared::parse_n;
-use crate::shared::report::violation_json;
+use crate::shared::report::{progress_bar, violation_json};
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -216,22 +216,6 @@ fn ranges(platform: &Platform, as_json: bool) -> Result<u8> {
         )?;
     }
     Ok(0)
-}
-
-/// A progress bar on stderr when it is a terminal, else nothing.
-fn progress_bar(what: &str) -> indicatif::ProgressBar {
-    if io::stderr().is_terminal() {
-        let bar = indicatif::ProgressBar::new(1000);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:40}] {percent}% ({elapsed}, {eta} left)",
-        ) {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_message(what.to_owned());
-        bar
-    } else {
-        indicatif::ProgressBar::hidden()
-    }
 }
 
 fn check_resolution(value: f64, flag: &str, unit: &str, min: f64) -> Result<()> {

@@ -399,3 +399,125 @@ impl Figure for TimeSeries {
         Ok(())
     }
 }
+
+/// A marked design on a front plot: its label, its objective values, whether it is feasible.
+pub struct Marked {
+    /// Its label in the legend.
+    pub label: String,
+    /// Its value of each objective, in the front's order.
+    pub values: Vec<f64>,
+    /// Whether it meets every requirement (drawn hollow when not).
+    pub feasible: bool,
+}
+
+/// A Pareto front drawn pairwise: one panel per pair of objectives, the front's designs as
+/// dots and the marked designs as large symbols.
+pub struct FrontPlot {
+    /// Title of the whole picture.
+    pub title: String,
+    /// The objectives' names (with "max" or "min").
+    pub names: Vec<String>,
+    /// The front's designs, each its objective values.
+    pub designs: Vec<Vec<f64>>,
+    /// Designs to mark (the paper's optima).
+    pub marked: Vec<Marked>,
+}
+
+/// The colours of the marked designs.
+const MARK_COLOURS: [RGBColor; 3] = [
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+];
+
+impl Figure for FrontPlot {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        drawing(area.fill(&WHITE))?;
+        let (top, body) = area.split_vertically(40);
+        drawing(top.titled(&self.title, ("sans-serif", 22)))?;
+        let m = self.names.len();
+        let pairs: Vec<(usize, usize)> = if m == 1 {
+            vec![(0, 0)]
+        } else {
+            (0..m)
+                .flat_map(|a| (a + 1..m).map(move |b| (a, b)))
+                .collect()
+        };
+        let columns = (pairs.len() as f64).sqrt().ceil() as usize;
+        let rows = pairs.len().div_ceil(columns);
+        let areas = body.split_evenly((rows, columns));
+        for (&(a, b), panel) in pairs.iter().zip(areas) {
+            let range = |k: usize| {
+                let values = self
+                    .designs
+                    .iter()
+                    .map(|d| d[k])
+                    .chain(self.marked.iter().map(|d| d.values[k]))
+                    .filter(|v| v.is_finite());
+                let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+                if !lo.is_finite() {
+                    return (0.0, 1.0);
+                }
+                let pad = ((hi - lo) * 0.06).max(1e-9 + lo.abs() * 1e-3);
+                (lo - pad, hi + pad)
+            };
+            let ((x0, x1), (y0, y1)) = (range(a), range(b));
+            let mut chart = drawing(
+                ChartBuilder::on(&panel)
+                    .margin(10)
+                    .x_label_area_size(36)
+                    .y_label_area_size(64)
+                    .build_cartesian_2d(x0..x1, y0..y1),
+            )?;
+            drawing(
+                chart
+                    .configure_mesh()
+                    .x_desc(&self.names[a])
+                    .y_desc(&self.names[b])
+                    .draw(),
+            )?;
+            let front = self
+                .designs
+                .iter()
+                .filter(|d| d[a].is_finite() && d[b].is_finite())
+                .map(|d| Circle::new((d[a], d[b]), 3, RGBColor(31, 119, 180).filled()));
+            drawing(chart.draw_series(front))?
+                .label(format!("front ({} designs)", self.designs.len()))
+                .legend(|(x, y)| Circle::new((x + 8, y), 3, RGBColor(31, 119, 180).filled()));
+            for (k, mark) in self.marked.iter().enumerate() {
+                let (u, v) = (mark.values[a], mark.values[b]);
+                if !(u.is_finite() && v.is_finite()) {
+                    continue;
+                }
+                let colour = MARK_COLOURS[k % MARK_COLOURS.len()];
+                let style = if mark.feasible {
+                    colour.filled()
+                } else {
+                    colour.stroke_width(2)
+                };
+                let label = if mark.feasible {
+                    mark.label.clone()
+                } else {
+                    format!("{} (infeasible)", mark.label)
+                };
+                drawing(chart.draw_series(std::iter::once(TriangleMarker::new((u, v), 9, style))))?
+                    .label(label)
+                    .legend(move |(x, y)| TriangleMarker::new((x + 8, y), 6, style));
+            }
+            drawing(
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 12))
+                    .draw(),
+            )?;
+        }
+        Ok(())
+    }
+}

@@ -1,6 +1,7 @@
 //! What the command prints: JSON objects and text tables, in millimetres and degrees.
 
 use std::fmt::Write as _;
+use std::io::{self, IsTerminal};
 
 use serde_json::{Value, json};
 use trislide::{ForwardKinematics, InverseKinematics, JointVector, Platform, Pose, Violation};
@@ -500,6 +501,22 @@ pub fn reachability_text(violations: &[Violation]) -> String {
         let _ = writeln!(out, "  - {v}");
     }
     out
+}
+
+/// A progress bar on stderr when it is a terminal, else nothing.
+pub fn progress_bar(what: &str) -> indicatif::ProgressBar {
+    if io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(1000);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {percent}% ({elapsed}, {eta} left)",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(what.to_owned());
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! Description files (TOML, millimetres and degrees): the machine ([`Machine::from_toml_str`],
 //! [`Machine::from_path`], [`Machine::to_toml`], the built-in machines), motion files
-//! ([`motion_file`]) and design plans ([`plan_file`]). Needs the `toml` feature (on by
-//! default).
+//! ([`motion_file`]), design plans ([`plan_file`]) and synthesis specs ([`synthesis_spec`]).
+//! Needs the `toml` feature (on by default).
 //!
 //! A machine description has a `name`, an optional `description`, exactly one of a
 //! `[geometry]` table (the symmetric parameters of SPEC.md) or an `[explicit]` table (three
@@ -15,6 +15,7 @@
 
 pub mod motion_file;
 pub mod plan_file;
+pub mod synthesis_spec;
 mod tables;
 mod write;
 

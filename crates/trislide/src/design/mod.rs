@@ -1,9 +1,11 @@
 //! Design: what a machine reaches ([`workspace`]), the orthogonal arrays of a matrix experiment
-//! ([`arrays`]) and the paper's Taguchi design with its continuous optimum ([`taguchi`]).
+//! ([`arrays`]), the paper's Taguchi design with its continuous optimum ([`taguchi`]), and the
+//! Pareto front of designs from requirements ([`synthesis`]).
 //!
 //! The items of [`taguchi`] are re-exported here (`trislide::design::run_experiment`, ...).
 
 pub mod arrays;
+pub mod synthesis;
 pub mod taguchi;
 pub mod workspace;
 
