@@ -546,7 +546,11 @@ pub fn evaluate(spec: &Spec, values: &[Real]) -> Design {
         values: values.to_vec(),
         objectives,
         violation,
-        binding: binding.1,
+        binding: if binding.1.is_empty() {
+            "none (no requirement)".to_owned()
+        } else {
+            binding.1
+        },
         misses,
     }
 }
