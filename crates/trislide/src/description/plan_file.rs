@@ -220,21 +220,25 @@ pub fn read_plan(
 /// The base machine a plan names: a built-in name, else a file beside the plan, else a file
 /// relative to the working directory.
 fn named_base(name: &str, origin: &str, dir: Option<&Path>) -> Result<(Platform, String)> {
+    base_machine(name, origin, dir).map(|m| {
+        let name = m.name().to_owned();
+        (m.platform, name)
+    })
+}
+
+/// The base machine a plan or a spec names: a built-in machine, or a description file looked
+/// for beside the plan first (`dir`), then as given. Errors name `origin` and the `base` key.
+pub(super) fn base_machine(name: &str, origin: &str, dir: Option<&Path>) -> Result<Machine> {
     let beside_plan = dir.map(|d| d.join(name));
-    let machine = if BUILT_IN.iter().any(|(n, _)| *n == name) {
+    if BUILT_IN.iter().any(|(n, _)| *n == name) {
         Machine::builtin(name)
     } else {
         match beside_plan {
             Some(p) if p.exists() => Machine::from_path(p),
             _ => Machine::from_path(PathBuf::from(name)),
         }
-    };
-    machine
-        .map(|m| {
-            let name = m.name().to_owned();
-            (m.platform, name)
-        })
-        .map_err(|e| invalid(origin, format!("key base: the base machine '{name}': {e}")))
+    }
+    .map_err(|e| invalid(origin, format!("key base: the base machine '{name}': {e}")))
 }
 
 /// Reads a plan file (a `base` file is looked for beside it first).

@@ -23,13 +23,13 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::motion_file::load_motion;
-use super::{BUILT_IN, invalid, read_file, toml_reason};
+use super::plan_file::base_machine;
+use super::{invalid, read_file, toml_reason};
 use crate::design::synthesis::{
     Objective, QUANTITIES, Quantity, Requirements, Spec, SynthesisOptions, Variable,
 };
 use crate::error::Result;
 use crate::geometry::SymmetricGeometry;
-use crate::machine::Machine;
 use crate::math::Real;
 use crate::pose::Pose;
 
@@ -177,17 +177,7 @@ pub fn read_spec(
 ) -> Result<SpecFile> {
     let file: SpecTable = toml::from_str(text).map_err(|e| invalid(origin, toml_reason(&e)))?;
     let base_name = file.base.as_deref().unwrap_or("paper-optimum");
-    let base = if BUILT_IN.iter().any(|(n, _)| *n == base_name) {
-        Machine::builtin(base_name)
-    } else {
-        Machine::from_path(beside(base_name, dir))
-    }
-    .map_err(|e| {
-        invalid(
-            origin,
-            format!("key base: the base machine '{base_name}': {e}"),
-        )
-    })?;
+    let base = base_machine(base_name, origin, dir)?;
     let geometry = *base.platform.symmetric_geometry().ok_or_else(|| {
         invalid(
             origin,
