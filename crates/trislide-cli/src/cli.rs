@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::commands::{
-    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate,
+    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, perceive, serve, simulate,
     singularity, synthesize, workspace,
 };
 
@@ -83,6 +83,10 @@ pub enum Command {
     /// Optimal design: the Taguchi matrix experiment of a plan (paper Section V, eq. 46).
     #[command(after_help = design::EXAMPLES)]
     Design(design::DesignArgs),
+    /// What the rider feels: the vestibular model's perception of a vehicle's motion or of
+    /// the simulator's set-points (the rider's motion at the head), and their difference.
+    #[command(after_help = perceive::EXAMPLES)]
+    Perceive(perceive::PerceiveArgs),
     /// Design synthesis: the Pareto front of machines that meet a spec's requirements
     /// (NSGA-II, the requirements as constraints).
     #[command(after_help = synthesize::EXAMPLES)]

@@ -12,7 +12,7 @@ pub mod shared;
 use clap::Parser;
 
 use crate::commands::{
-    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, serve, simulate,
+    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, perceive, serve, simulate,
     singularity, synthesize, workspace,
 };
 
@@ -38,6 +38,7 @@ where
         cli::Command::Workspace(a) => workspace::run(platform, a),
         cli::Command::Design(a) => design::run(a),
         cli::Command::Synthesize(a) => synthesize::run(a),
+        cli::Command::Perceive(a) => perceive::run(&machine, a),
         cli::Command::Singularity(a) => singularity::run(platform, a),
         cli::Command::Dynamics(a) => dynamics::run(&machine, a),
         cli::Command::Simulate(a) => simulate::run(&machine, a),

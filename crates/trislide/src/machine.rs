@@ -1,11 +1,12 @@
 //! The whole machine: the kinematic [`Platform`] and what a description says beyond its
-//! geometry (the dynamic model, the actuator ratings, the cueing parameters and the yaw
-//! turntable).
+//! geometry (the dynamic model, the actuator ratings, the cueing parameters, the yaw
+//! turntable and the rider's perception).
 //!
 //! With the `toml` feature (on by default), a [`Machine`] is read from and written to a
 //! description file (see [`crate::description`]).
 
 use crate::drive::cueing::CueingParams;
+use crate::drive::perception::PerceptionParams;
 use crate::dynamics::{ActuatorRatings, DynamicModel};
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
@@ -42,6 +43,9 @@ pub struct Machine {
     pub cueing: CueingParams,
     /// The yaw turntable, when the description has a `[turntable]` table.
     pub turntable: Option<Turntable>,
+    /// The rider's vestibular model and head (defaults where the `[perception]` table is
+    /// silent).
+    pub perception: PerceptionParams,
     /// Where the machine came from, for messages: a file's path, `built-in paper-optimum`,
     /// or `machine NAME` for one made in code. Not part of the description.
     pub origin: String,
@@ -60,6 +64,7 @@ impl Machine {
             ratings: ActuatorRatings::default(),
             cueing: CueingParams::default(),
             turntable: None,
+            perception: PerceptionParams::default(),
             origin,
         }
     }

@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod export;
 pub mod fk;
 pub mod ik;
+pub mod perceive;
 pub mod serve;
 pub mod simulate;
 pub mod singularity;

@@ -6,8 +6,8 @@
 //! A machine description has a `name`, an optional `description`, exactly one of a
 //! `[geometry]` table (the symmetric parameters of SPEC.md) or an `[explicit]` table (three
 //! slideway segments and three platform joint points), an optional `[limits]` table, for the
-//! dynamics optional `[mass]`, `[friction]` and `[actuators]` tables, and optional `[cueing]`
-//! and `[turntable]` tables. Unknown keys are errors; every error names where the text came
+//! dynamics optional `[mass]`, `[friction]` and `[actuators]` tables, and optional `[cueing]`,
+//! `[turntable]` and `[perception]` tables. Unknown keys are errors; every error names where the text came
 //! from and the key ([`Error::InvalidDescription`]).
 //!
 //! Writing ([`Machine::to_toml`]) gives each number as the shortest decimal that reads back
@@ -22,9 +22,13 @@ mod write;
 use std::path::Path;
 
 pub use tables::GeometryTable;
-use tables::{ActuatorsTable, CueingTable, Description, FrictionTable, MassTable, TurntableTable};
+use tables::{
+    ActuatorsTable, CueingTable, Description, FrictionTable, MassTable, PerceptionTable,
+    TurntableTable,
+};
 
 use crate::drive::cueing::CueingParams;
+use crate::drive::perception::PerceptionParams;
 use crate::dynamics::{
     ActuatorFriction, ActuatorRatings, DynamicModel, Friction, MassProperties, Rating,
     STANDARD_GRAVITY,
@@ -183,6 +187,10 @@ fn from_description(d: Description, origin: &str, default_name: &str) -> Result<
         .as_ref()
         .map(|t| turntable(t, origin))
         .transpose()?;
+    let perception = perception(
+        d.perception.as_ref().unwrap_or(&PerceptionTable::default()),
+        origin,
+    )?;
     let name = d.name.unwrap_or_else(|| default_name.to_owned());
     let limits = match d.limits {
         None => Limits::default(),
@@ -255,8 +263,34 @@ fn from_description(d: Description, origin: &str, default_name: &str) -> Result<
         ratings,
         cueing,
         turntable,
+        perception,
         origin: origin.to_owned(),
     })
+}
+
+fn perception(t: &PerceptionTable, origin: &str) -> Result<PerceptionParams> {
+    let d = PerceptionParams::default();
+    let p = PerceptionParams {
+        canal_time_constant: t.canal_time_constant_s.unwrap_or(d.canal_time_constant),
+        canal_adaptation: t.canal_adaptation_s.unwrap_or(d.canal_adaptation),
+        canal_short_time_constant: t
+            .canal_short_time_constant_s
+            .unwrap_or(d.canal_short_time_constant),
+        otolith_lead: t.otolith_lead_s.unwrap_or(d.otolith_lead),
+        otolith_long: t.otolith_long_s.unwrap_or(d.otolith_long),
+        otolith_short: t.otolith_short_s.unwrap_or(d.otolith_short),
+        specific_force_threshold: t
+            .specific_force_threshold_mps2
+            .unwrap_or(d.specific_force_threshold),
+        angular_velocity_threshold: t
+            .angular_velocity_threshold_deg_s
+            .map_or(d.angular_velocity_threshold, |v| v.map(f64::to_radians)),
+        head: t.head_mm.map_or(d.head, |v| {
+            crate::math::Vector3::new(v[0], v[1], v[2]) / 1000.0
+        }),
+    };
+    p.validate().map_err(|e| invalid(origin, e.to_string()))?;
+    Ok(p)
 }
 
 impl GeometryTable {

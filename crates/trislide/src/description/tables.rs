@@ -28,6 +28,8 @@ pub(crate) struct Description {
     pub cueing: Option<CueingTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub turntable: Option<TurntableTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perception: Option<PerceptionTable>,
 }
 
 /// `[geometry]`: the symmetric parameters of SPEC.md, millimetres. Also a plan's inline
@@ -196,4 +198,29 @@ pub(crate) struct TurntableTable {
     pub max_rate_deg_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_acceleration_deg_s2: Option<f64>,
+}
+
+/// `[perception]`: the vestibular model and the rider's head (each key optional; defaults of
+/// [`crate::drive::perception::PerceptionParams`]).
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PerceptionTable {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub canal_time_constant_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub canal_adaptation_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub canal_short_time_constant_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub otolith_lead_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub otolith_long_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub otolith_short_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub specific_force_threshold_mps2: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angular_velocity_threshold_deg_s: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub head_mm: Option<[f64; 3]>,
 }

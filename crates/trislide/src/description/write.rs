@@ -3,9 +3,10 @@
 use super::RATING_SCALES;
 use super::tables::{
     ActuatorsTable, CueingTable, Description, ExplicitTable, FrictionTable, GeometryTable,
-    LimitsTable, MassTable, OffsetsTable, TurntableTable,
+    LimitsTable, MassTable, OffsetsTable, PerceptionTable, TurntableTable,
 };
 use crate::drive::cueing::CueingParams;
+use crate::drive::perception::PerceptionParams;
 use crate::dynamics::{Rating, STANDARD_GRAVITY};
 use crate::machine::{Machine, Turntable};
 use crate::math::Vector3;
@@ -148,6 +149,7 @@ pub(super) fn to_toml(machine: &Machine) -> String {
     d.actuators = actuators(&machine.ratings.slide, &machine.ratings.leg);
     d.cueing = cueing(&machine.cueing);
     d.turntable = machine.turntable.as_ref().map(turntable);
+    d.perception = perception(&machine.perception);
     let body = toml::to_string(&d).unwrap_or_else(|e| format!("# cannot write: {e}\n"));
     format!(
         "# Machine description written by trislide (millimetres and degrees; see the README's \
@@ -215,4 +217,28 @@ fn turntable(t: &Turntable) -> TurntableTable {
         max_rate_deg_s: Some(scaled(t.limits[0], per_deg)),
         max_acceleration_deg_s2: Some(scaled(t.limits[1], per_deg)),
     }
+}
+
+fn perception(p: &PerceptionParams) -> Option<PerceptionTable> {
+    let d = PerceptionParams::default();
+    if *p == d {
+        return None;
+    }
+    let vec3 = |v: [f64; 3], dv: [f64; 3]| (v != dv).then_some(v);
+    Some(PerceptionTable {
+        canal_time_constant_s: unless(p.canal_time_constant, d.canal_time_constant),
+        canal_adaptation_s: unless(p.canal_adaptation, d.canal_adaptation),
+        canal_short_time_constant_s: unless(
+            p.canal_short_time_constant,
+            d.canal_short_time_constant,
+        ),
+        otolith_lead_s: unless(p.otolith_lead, d.otolith_lead),
+        otolith_long_s: unless(p.otolith_long, d.otolith_long),
+        otolith_short_s: unless(p.otolith_short, d.otolith_short),
+        specific_force_threshold_mps2: vec3(p.specific_force_threshold, d.specific_force_threshold),
+        angular_velocity_threshold_deg_s: (p.angular_velocity_threshold
+            != d.angular_velocity_threshold)
+            .then(|| p.angular_velocity_threshold.map(deg)),
+        head_mm: (p.head != d.head).then(|| mm3(&p.head)),
+    })
 }

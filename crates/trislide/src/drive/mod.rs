@@ -1,10 +1,12 @@
-//! Driving the machine: motion cueing from a vehicle's motion to a platform pose ([`cueing`])
-//! and the safe set-point generator of the real-time loop ([`setpoint`]).
+//! Driving the machine: motion cueing from a vehicle's motion to a platform pose ([`cueing`]),
+//! the safe set-point generator of the real-time loop ([`setpoint`]), and what the rider
+//! feels ([`perception`]).
 //!
 //! The items of [`setpoint`] are re-exported here (`trislide::drive::Driver`,
 //! `trislide::drive::status`, ...).
 
 pub mod cueing;
+pub mod perception;
 pub mod setpoint;
 
 pub use setpoint::{DriveOptions, Driver, Input, SetPoint, status};

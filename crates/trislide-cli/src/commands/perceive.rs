@@ -1,0 +1,362 @@
+//! `trislide perceive`: what the rider feels, by the vestibular model of the description's
+//! `[perception]` table: of a vehicle's motion, of the simulator's set-points (the rider's
+//! motion at the head, the platform's and the turntable's), or of both side by side with the
+//! perceived error per channel.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use serde_json::{Value, json};
+use trislide::Machine;
+use trislide::drive::perception::{CHANNELS, Perceived, head_motion, perceive};
+use trislide::motion::{PoseSample, estimate_derivatives};
+use trislide::{Pose, Real};
+
+use crate::shared::batch::{csv_reader, header_columns};
+use crate::shared::diagnostics::Verbosity;
+use crate::shared::report::open_output;
+use crate::shared::vehicle::{VehicleSample, read_vehicle, scenario, vehicle_at};
+
+/// Examples shown after `--help`.
+pub const EXAMPLES: &str = "\
+Examples:
+  trislide perceive --input vehicle.csv -o felt.csv
+  trislide perceive --scenario sustained-turn --json
+  trislide cue --scenario braking -o setpoints.csv && trislide perceive --setpoints setpoints.csv
+  trislide perceive --scenario braking --setpoints setpoints.csv -o compare.csv
+
+The model (per axis): canals tau1 taua s^2 / ((tau1 s + 1)(taua s + 1)(tau2 s + 1)) from
+angular velocity, otoliths (tlead s + 1) / ((tlong s + 1)(tshort s + 1)) from specific force,
+exact for input linear between rows, starting at steady state. Output columns: t_s, the input
+(the vehicle's columns, or the rider's motion at the head head_fx_mps2..head_wz_deg_s), then
+perceived_fx_mps2..perceived_fz_mps2, perceived_wx_deg_s..perceived_wz_deg_s,
+perceived_roll_deg, perceived_pitch_deg (the tilt a rider at rest would feel for that specific
+force) and felt (the channels fx;fy;fz;wx;wy;wz beyond their thresholds from rest). With both
+--input and --setpoints: at the set-points' times, vehicle_perceived_* beside perceived_* and
+error_* (simulator minus vehicle), and each channel's RMS and peak error in the summary.";
+
+/// Options of `trislide perceive`.
+#[derive(Debug, Args)]
+pub struct PerceiveArgs {
+    /// Vehicle motion CSV: t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s (the `cue`
+    /// input).
+    #[arg(long, short = 'i', value_name = "CSV", conflicts_with = "scenario")]
+    pub input: Option<PathBuf>,
+    /// A built-in vehicle scenario instead (the `cue` scenarios).
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Option<String>,
+    /// Set-points CSV (a `cue` or `drive --log` output: t_s, x_mm..yaw_deg, and
+    /// turntable_deg, turntable_deg_s when it turns): the rider's motion at the head.
+    #[arg(long, value_name = "CSV")]
+    pub setpoints: Option<PathBuf>,
+    /// Write the rows here ('-' or absent: standard output, the summary to standard error).
+    #[arg(long, short = 'o', value_name = "CSV")]
+    pub output: Option<PathBuf>,
+    /// Print the summary as JSON (the rows go to --output only).
+    #[arg(long)]
+    pub json: bool,
+    /// `--verbose`: every bad row on standard error.
+    #[command(flatten)]
+    pub verbosity: Verbosity,
+}
+
+const PERCEIVED: [&str; 8] = [
+    "perceived_fx_mps2",
+    "perceived_fy_mps2",
+    "perceived_fz_mps2",
+    "perceived_wx_deg_s",
+    "perceived_wy_deg_s",
+    "perceived_wz_deg_s",
+    "perceived_roll_deg",
+    "perceived_pitch_deg",
+];
+
+const MOTION: [&str; 6] = [
+    "fx_mps2", "fy_mps2", "fz_mps2", "wx_deg_s", "wy_deg_s", "wz_deg_s",
+];
+
+/// `trislide perceive`.
+///
+/// # Errors
+/// For unreadable inputs, bad parameters, or nothing to perceive.
+pub fn run(machine: &Machine, args: &PerceiveArgs) -> Result<u8> {
+    let mut diagnostics = args.verbosity.diagnostics();
+    let mut bad = 0;
+    let vehicle: Option<Vec<VehicleSample>> = match (&args.input, &args.scenario) {
+        (Some(path), _) => {
+            let (samples, skipped) = read_vehicle(path, &mut diagnostics)?;
+            bad += skipped;
+            Some(samples)
+        }
+        (None, Some(name)) => Some(scenario(name)?),
+        (None, None) => None,
+    };
+    let setpoints = match &args.setpoints {
+        Some(path) => Some(rider_motion(machine, path, &mut bad, &mut diagnostics)?),
+        None => None,
+    };
+    diagnostics.note_hidden();
+    let g = machine.cueing.gravity;
+    let si = |s: &VehicleSample| (s.0, s.1, s.2.map(f64::to_radians));
+    let params = &machine.perception;
+    let mut out = csv::Writer::from_writer(open_output(args.output.as_deref())?);
+    let summary = match (vehicle, setpoints) {
+        (None, None) => bail!("give --input CSV, --scenario NAME or --setpoints CSV"),
+        (Some(v), None) | (None, Some(v)) => {
+            let input_names: Vec<String> = if args.setpoints.is_some() {
+                MOTION.iter().map(|c| format!("head_{c}")).collect()
+            } else {
+                MOTION.iter().map(|c| (*c).to_owned()).collect()
+            };
+            let samples: Vec<_> = v.iter().map(si).collect();
+            let felt = perceive(params, &samples, g)?;
+            out.write_record(
+                std::iter::once("t_s".to_owned())
+                    .chain(input_names)
+                    .chain(PERCEIVED.iter().map(|c| (*c).to_owned()))
+                    .chain(std::iter::once("felt".to_owned())),
+            )?;
+            for (s, p) in v.iter().zip(&felt) {
+                let mut row: Vec<String> = vec![s.0.to_string()];
+                row.extend(s.1.iter().chain(&s.2).map(|x| x.to_string()));
+                row.extend(perceived_cells(p));
+                row.push(p.felt_cell());
+                out.write_record(row)?;
+            }
+            felt_summary(&v, &felt)
+        }
+        (Some(vehicle), Some(rider)) => {
+            // The vehicle at the set-points' times, both perceived there.
+            let at: Vec<VehicleSample> = rider
+                .iter()
+                .map(|s| {
+                    let (f, w) = vehicle_at(&vehicle, s.0);
+                    (s.0, f, w)
+                })
+                .collect();
+            let want = perceive(params, &at.iter().map(si).collect::<Vec<_>>(), g)?;
+            let got = perceive(params, &rider.iter().map(si).collect::<Vec<_>>(), g)?;
+            let mut header = vec!["t_s".to_owned()];
+            header.extend(PERCEIVED[..6].iter().map(|c| format!("vehicle_{c}")));
+            header.extend(PERCEIVED.iter().map(|c| (*c).to_owned()));
+            header.push("felt".to_owned());
+            header.extend(MOTION.iter().map(|c| format!("error_{c}")));
+            out.write_record(&header)?;
+            let mut errors: Vec<Vec<f64>> = vec![Vec::new(); 6];
+            for ((s, w), p) in rider.iter().zip(&want).zip(&got) {
+                let mut row = vec![s.0.to_string()];
+                row.extend(perceived_cells(w).into_iter().take(6));
+                row.extend(perceived_cells(p));
+                row.push(p.felt_cell());
+                for (k, e) in errors.iter_mut().enumerate() {
+                    let d = channel(p, k) - channel(w, k);
+                    e.push(d);
+                    row.push(d.to_string());
+                }
+                out.write_record(row)?;
+            }
+            let mut value = felt_summary(&rider, &got);
+            let per_channel: serde_json::Map<String, Value> = CHANNELS
+                .iter()
+                .zip(&errors)
+                .map(|(c, e)| {
+                    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+                    let peak = e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                    ((*c).to_owned(), json!({"rms": rms, "peak": peak}))
+                })
+                .collect();
+            value["perceived_error"] = Value::Object(per_channel);
+            value
+        }
+    };
+    out.flush()?;
+    drop(out);
+    let mut summary = summary;
+    summary["machine"] = machine.name().into();
+    summary["bad_rows"] = bad.into();
+    if args.json {
+        println!("{summary:#}");
+    } else {
+        print_summary(&summary);
+    }
+    Ok(u8::from(bad > 0) * 2)
+}
+
+/// A perceived channel in the file's units: m/s², or deg/s for the rotations.
+fn channel(p: &Perceived, k: usize) -> f64 {
+    if k < 3 {
+        p.specific_force[k]
+    } else {
+        p.angular_velocity[k - 3].to_degrees()
+    }
+}
+
+fn perceived_cells(p: &Perceived) -> Vec<String> {
+    (0..6)
+        .map(|k| channel(p, k))
+        .chain(p.tilt.iter().map(|a| a.to_degrees()))
+        .map(|v| v.to_string())
+        .collect()
+}
+
+/// Per channel: how long it was felt and when first.
+fn felt_summary(samples: &[VehicleSample], felt: &[Perceived]) -> Value {
+    let mut channels = serde_json::Map::new();
+    for (k, name) in CHANNELS.iter().enumerate() {
+        let mut seconds = 0.0;
+        let mut first = None;
+        for (pair, p) in samples.windows(2).zip(felt) {
+            if p.felt[k] {
+                seconds += pair[1].0 - pair[0].0;
+                first.get_or_insert(pair[0].0);
+            }
+        }
+        channels.insert(
+            (*name).to_owned(),
+            json!({"felt_s": seconds, "first_felt_t_s": first}),
+        );
+    }
+    json!({
+        "rows": samples.len(),
+        "duration_s": samples.last().map_or(0.0, |s| s.0) - samples.first().map_or(0.0, |s| s.0),
+        "felt": channels,
+    })
+}
+
+fn print_summary(v: &Value) {
+    eprintln!(
+        "trislide: {} rows of {} ({:.2} s; {} bad rows)",
+        v["rows"],
+        v["machine"].as_str().unwrap_or(""),
+        v["duration_s"].as_f64().unwrap_or(0.0),
+        v["bad_rows"]
+    );
+    for name in CHANNELS {
+        let c = &v["felt"][name];
+        let seconds = c["felt_s"].as_f64().unwrap_or(0.0);
+        let line = match c["first_felt_t_s"].as_f64() {
+            Some(t) => format!("felt for {seconds:.2} s, first at {t:.2} s"),
+            None => "not felt".to_owned(),
+        };
+        let error = match v.get("perceived_error").map(|e| &e[name]) {
+            Some(e) => format!(
+                "; perceived error rms {:.4}, peak {:.4}",
+                e["rms"].as_f64().unwrap_or(f64::NAN),
+                e["peak"].as_f64().unwrap_or(f64::NAN)
+            ),
+            None => String::new(),
+        };
+        eprintln!("trislide:   {name}: {line}{error}");
+    }
+}
+
+/// The rider's motion at the head from a set-points CSV: the pose rates and accelerations by
+/// finite differences (second order), the turntable's rate from `turntable_deg_s` (or the
+/// angle's differences) and its acceleration from the rate's.
+fn rider_motion(
+    machine: &Machine,
+    path: &Path,
+    bad: &mut usize,
+    diagnostics: &mut crate::shared::diagnostics::Diagnostics,
+) -> Result<Vec<VehicleSample>> {
+    let origin = path.display().to_string();
+    let mut reader = csv_reader()
+        .from_path(path)
+        .with_context(|| format!("cannot read set-points {origin}"))?;
+    let headers = reader.headers()?.clone();
+    let names = [
+        "t_s",
+        "x_mm",
+        "y_mm",
+        "z_mm",
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+    ];
+    let columns = header_columns(&headers, &names).map_err(|e| anyhow!("{origin}: {e}"))?;
+    let turntable = headers.iter().position(|h| h == "turntable_deg");
+    let turntable_rate = headers.iter().position(|h| h == "turntable_deg_s");
+    let mut samples: Vec<PoseSample> = Vec::new();
+    let mut spin: Vec<(f64, Option<f64>)> = Vec::new();
+    for record in reader.records() {
+        let Ok(record) = record else {
+            *bad += 1;
+            diagnostics.report(format_args!("{origin}: an unreadable row"));
+            continue;
+        };
+        let line = record.position().map_or(0, |p| p.line());
+        let number = |c: usize| -> Option<f64> {
+            record
+                .get(c)
+                .and_then(|t| t.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+        };
+        let values: Option<Vec<f64>> = columns.iter().map(|&c| number(c)).collect();
+        let angle = turntable.map(number);
+        let (Some(v), Some(true) | None) = (values, angle.map(|a| a.is_some())) else {
+            *bad += 1;
+            diagnostics.report(format_args!(
+                "{origin} line {line}: a pose or turntable cell is not a finite number; row skipped"
+            ));
+            continue;
+        };
+        if samples.last().is_some_and(|s| v[0] <= s.t) {
+            *bad += 1;
+            diagnostics.report(format_args!(
+                "{origin} line {line}: t_s {} does not increase; row skipped",
+                v[0]
+            ));
+            continue;
+        }
+        samples.push(PoseSample {
+            t: v[0],
+            pose: Pose::from_mm_deg([v[1], v[2], v[3], v[4], v[5], v[6]]),
+            rates: [0.0; 6],
+            accelerations: [0.0; 6],
+        });
+        spin.push((
+            angle.flatten().map_or(0.0, f64::to_radians),
+            turntable_rate.and_then(number).map(f64::to_radians),
+        ));
+    }
+    if samples.len() < 3 {
+        bail!(
+            "{origin}: {} usable rows; the rider's motion needs at least 3",
+            samples.len()
+        );
+    }
+    estimate_derivatives(&mut samples, false, false).map_err(|e| anyhow!("{origin}: {e}"))?;
+    // The turntable's rate (given, or the angle's derivative) and acceleration, by the same
+    // differences: one pose axis carries them.
+    let mut table: Vec<PoseSample> = samples
+        .iter()
+        .zip(&spin)
+        .map(|(s, (angle, rate))| PoseSample {
+            t: s.t,
+            pose: Pose::new(*angle, 0.0, 0.0, 0.0, 0.0, 0.0),
+            rates: [rate.unwrap_or(0.0), 0.0, 0.0, 0.0, 0.0, 0.0],
+            accelerations: [0.0; 6],
+        })
+        .collect();
+    let rates_given = spin.iter().all(|(_, r)| r.is_some());
+    estimate_derivatives(&mut table, rates_given, false).map_err(|e| anyhow!("{origin}: {e}"))?;
+    let g = machine
+        .dynamics
+        .as_ref()
+        .map_or(machine.cueing.gravity, |d| d.mass.gravity);
+    Ok(samples
+        .iter()
+        .zip(&table)
+        .map(|(s, t)| {
+            let (f, w) = head_motion(
+                &s.state(),
+                machine.platform.home_height(),
+                &machine.perception.head,
+                [t.rates[0], t.accelerations[0]],
+                g,
+            );
+            (s.t, f, w.map(Real::to_degrees))
+        })
+        .collect())
+}
