@@ -551,6 +551,7 @@ impl PyMachine {
                 &model,
                 &machine.ratings,
                 &samples,
+                None,
             )
         });
         let mut efforts = Vec::with_capacity(6 * n);

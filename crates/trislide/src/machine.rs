@@ -19,6 +19,8 @@ pub struct Turntable {
     pub inertia: Real,
     /// `[speed, acceleration]` limits, rad/s and rad/s².
     pub limits: [Real; 2],
+    /// The drive's torque rating (`max_torque_Nm`), N·m; infinite when unrated.
+    pub max_torque: Real,
 }
 
 impl Turntable {

@@ -8,9 +8,11 @@ use anyhow::Result;
 use clap::Args;
 use rayon::prelude::*;
 use serde_json::json;
-use trislide::dynamics::{ActuatorRatings, DynamicModel, Rating, inverse_dynamics};
+use trislide::dynamics::{
+    ActuatorRatings, DynamicModel, Rating, TurntableMotion, inverse_dynamics_on_turntable,
+};
 use trislide::motion::PoseSample;
-use trislide::{Machine, Platform};
+use trislide::{Machine, Platform, Turntable};
 
 use crate::shared::motion::{MotionArgs, motion_samples};
 use crate::shared::rows_destination;
@@ -21,10 +23,19 @@ pub const EXAMPLES: &str = "Examples:
   trislide dynamics --motion move:0,0,80,0,0,0:1.5:jerk --motion move:0,0,0,0,0,0:1.5 -o forces.csv
   trislide dynamics --trajectory run.csv --plot forces.svg --json
   trislide dynamics --motion-file motions/heave-and-roll.toml
+  trislide dynamics --motion-file motions/heave-and-roll.toml --turntable-rate 120
 
 Output columns: t_s, d1_mm..l3_mm, d1_mm_s..l3_mm_s, d1_mm_s2..l3_mm_s2, slide1_N..slide3_N,
-leg1_N..leg3_N, power_W, flags (unreachable:CODE, ACTUATOR_peak_force, JOINT_speed,
-JOINT_acceleration, error: ...). Exit status 1 when a sample is flagged or a rating exceeded.";
+leg1_N..leg3_N, power_W, (turntable_Nm on a turning base,) flags (unreachable:CODE,
+ACTUATOR_peak_force, JOINT_speed, JOINT_acceleration, turntable_torque, turntable_speed,
+turntable_acceleration, error: ...). Exit
+status 1 when a sample is flagged or a rating exceeded.
+
+A turntable under the base (--turntable-rate DEG_S, or a trajectory's turntable_deg and
+optionally turntable_deg_s, turntable_deg_s2 columns) turns the whole mechanism about the z
+axis of {B}: every body gets its centrifugal, Coriolis and Euler terms, and turntable_Nm is
+the torque its drive gives ([turntable] inertia_kgm2 and every body on it), against
+[turntable] max_torque_Nm, max_rate_deg_s and max_acceleration_deg_s2.";
 
 /// Options of `trislide dynamics`.
 #[derive(Debug, Args)]
@@ -74,6 +85,9 @@ pub struct Row {
     pub t: f64,
     /// The inverse dynamics, or why the sample could not be solved.
     pub result: Result<trislide::dynamics::InverseDynamics, String>,
+    /// With a turntable: its drive's torque, N·m (its own `I Ω̇` and the mechanism's), and
+    /// its rate, rad/s.
+    pub turntable: Option<(f64, f64)>,
     /// The `flags` column's entries: `unreachable:CODE`, `ACTUATOR_peak_force`,
     /// `JOINT_speed`, `JOINT_acceleration`, `error: ...`.
     pub flags: Vec<String>,
@@ -83,25 +97,54 @@ fn rating_of(ratings: &ActuatorRatings, k: usize) -> &Rating {
     if k < 3 { &ratings.slide } else { &ratings.leg }
 }
 
-/// Solves every sample (on all cores) and flags what `trislide dynamics` flags.
+/// Solves every sample (on all cores) and flags what `trislide dynamics` flags; with the
+/// turntable's motion at each sample, on the turning base, its drive (`turntable`: inertia
+/// and torque rating) giving the torque.
 #[must_use]
 pub fn solve_rows(
     platform: &Platform,
     model: &DynamicModel,
     ratings: &ActuatorRatings,
     samples: &[PoseSample],
+    turntable: Option<(&[TurntableMotion], &Turntable)>,
 ) -> Vec<Row> {
     samples
         .par_iter()
-        .map(|s| {
+        .enumerate()
+        .map(|(index, s)| {
             let state = s.state();
+            let spin = turntable.map(|(motion, drive)| (motion[index], drive));
             let mut flags = Vec::new();
             if let Ok(ik) = trislide::inverse_kinematics(platform, &s.pose) {
                 for v in &ik.violations {
                     flags.push(format!("unreachable:{}", v.code()));
                 }
             }
-            let result = inverse_dynamics(platform, model, &state).map_err(|e| e.to_string());
+            let result = inverse_dynamics_on_turntable(
+                platform,
+                model,
+                &state,
+                &spin.map(|(m, _)| m).unwrap_or_default(),
+            )
+            .map_err(|e| e.to_string());
+            let torque = match (&result, spin) {
+                (Ok(id), Some((m, drive))) => {
+                    let torque = drive.inertia * m.acceleration + id.turntable;
+                    if torque.abs() > drive.max_torque {
+                        flags.push("turntable_torque".to_owned());
+                    }
+                    // A rate or acceleration at its limit, to rounding, is within it.
+                    let over = |v: f64, limit: f64| v.abs() > limit * (1.0 + 1e-9);
+                    if over(m.rate, drive.limits[0]) {
+                        flags.push("turntable_speed".to_owned());
+                    }
+                    if over(m.acceleration, drive.limits[1]) {
+                        flags.push("turntable_acceleration".to_owned());
+                    }
+                    Some((torque, m.rate))
+                }
+                _ => None,
+            };
             if let Ok(id) = &result {
                 let (f, v, a) = (
                     id.efforts(),
@@ -126,6 +169,7 @@ pub fn solve_rows(
             Row {
                 t: s.t,
                 result,
+                turntable: torque,
                 flags,
             }
         })
@@ -189,13 +233,38 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
         model.friction = Default::default();
     }
     let mut diagnostics = args.motion.verbosity.diagnostics();
-    let (samples, _, bad_rows) = motion_samples(&args.motion, &mut diagnostics)?;
+    let sampled = motion_samples(&args.motion, &mut diagnostics)?;
+    let (samples, bad_rows) = (sampled.samples, sampled.bad);
     diagnostics.note_hidden();
-    let rows = solve_rows(&machine.platform, &model, &machine.ratings, &samples);
+    // A turntable's motion without a [turntable] table: the mechanism's torque alone.
+    let drive = machine.turntable.unwrap_or(Turntable {
+        inertia: 0.0,
+        limits: [f64::INFINITY; 2],
+        max_torque: f64::INFINITY,
+    });
+    if sampled.turntable.is_some() && machine.turntable.is_none() {
+        eprintln!(
+            "trislide: {} has no [turntable] table: turntable_Nm is the mechanism's torque \
+             alone (no inertia_kgm2 of its own, no max_torque_Nm)",
+            machine.name()
+        );
+    }
+    let rows = solve_rows(
+        &machine.platform,
+        &model,
+        &machine.ratings,
+        &samples,
+        sampled.turntable.as_deref().map(|m| (m, &drive)),
+    );
+    let turning = sampled.turntable.is_some();
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {
         let mut w = crate::shared::report::open_output(Some(path))?;
-        writeln!(w, "{}", DYNAMICS_HEADER.join(","))?;
+        let mut header = DYNAMICS_HEADER.to_vec();
+        if turning {
+            header.insert(header.len() - 1, "turntable_Nm");
+        }
+        writeln!(w, "{}", header.join(","))?;
         let mut buffer = ryu::Buffer::new();
         for row in &rows {
             let mut line = String::with_capacity(400);
@@ -219,8 +288,12 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
                     }
                     line.push(',');
                     line.push_str(buffer.format(id.power()));
+                    if let Some((torque, _)) = row.turntable {
+                        line.push(',');
+                        line.push_str(buffer.format(torque));
+                    }
                 }
-                Err(_) => line.push_str(&",".repeat(25)),
+                Err(_) => line.push_str(&",".repeat(25 + usize::from(turning))),
             }
             line.push(',');
             let flags = row.flags.join(";");
@@ -272,7 +345,9 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
         v
     };
     let rated = |x: f64| if x.is_finite() { json!(x) } else { json!(null) };
-    let exceeded = (0..6).any(|k| !over(k, &summary[k]).is_empty());
+    let turntable = turntable_summary(&rows, &drive);
+    let exceeded = (0..6).any(|k| !over(k, &summary[k]).is_empty())
+        || turntable.as_ref().is_some_and(|t| t.exceeded);
     if args.json {
         let actuators: Vec<_> = (0..6)
             .map(|k| {
@@ -308,6 +383,15 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
                 "peak_power_W": peak_power,
                 "energy_in_J": energy_in,
                 "actuators": actuators,
+                "turntable": turntable.as_ref().map(|t| json!({
+                    "peak_torque_Nm": t.peak,
+                    "rms_torque_Nm": t.rms,
+                    "peak_power_W": t.peak_power,
+                    "peak_rate_deg_s": t.peak_rate.to_degrees(),
+                    "inertia_kgm2": drive.inertia,
+                    "rated_torque_Nm": rated(drive.max_torque),
+                    "exceeded": t.exceeded,
+                })),
             })
         )?;
     } else {
@@ -330,6 +414,24 @@ pub fn run(machine: &Machine, args: &DynamicsArgs) -> Result<u8> {
             failed,
             &over,
         )?;
+        if let Some(t) = &turntable {
+            writeln!(
+                out,
+                "turntable: peak torque {:.1} N·m, rms {:.1} N·m, peak power {:.0} W at up to \
+                 {:.1}°/s (inertia {} kg·m² of its own{}){}",
+                t.peak,
+                t.rms,
+                t.peak_power,
+                t.peak_rate.to_degrees(),
+                drive.inertia,
+                if drive.max_torque.is_finite() {
+                    format!(", rated {} N·m", drive.max_torque)
+                } else {
+                    String::new()
+                },
+                if t.exceeded { ": RATING EXCEEDED" } else { "" }
+            )?;
+        }
     }
     Ok(if bad_rows > 0 || failed > 0 {
         2
@@ -497,4 +599,30 @@ fn plot(path: &Path, machine: &Machine, rows: &[Row]) -> Result<()> {
         ],
     };
     crate::shared::plot::render(path, (1100, 1300), &figure)
+}
+
+/// The turntable's figures over the rows: peak and RMS torque (N·m), peak power (W), peak
+/// rate (rad/s), and whether the torque rating was exceeded.
+struct TurntableSummary {
+    peak: f64,
+    rms: f64,
+    peak_power: f64,
+    peak_rate: f64,
+    exceeded: bool,
+}
+
+fn turntable_summary(rows: &[Row], drive: &Turntable) -> Option<TurntableSummary> {
+    let values: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.turntable).collect();
+    if values.is_empty() {
+        return None;
+    }
+    let peak = values.iter().fold(0.0f64, |a, (t, _)| a.max(t.abs()));
+    let rms = (values.iter().map(|(t, _)| t * t).sum::<f64>() / values.len() as f64).sqrt();
+    Some(TurntableSummary {
+        peak,
+        rms,
+        peak_power: values.iter().fold(0.0f64, |a, (t, r)| a.max((t * r).abs())),
+        peak_rate: values.iter().fold(0.0f64, |a, (_, r)| a.max(r.abs())),
+        exceeded: peak > drive.max_torque,
+    })
 }

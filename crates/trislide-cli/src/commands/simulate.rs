@@ -319,10 +319,17 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     let given = !args.motion.motion.is_empty()
         || args.motion.motion_file.is_some()
         || args.motion.trajectory.is_some();
-    let (samples, motion, _) = if given {
-        motion_samples(&args.motion, &mut diagnostics)?
+    let (samples, motion) = if given {
+        let sampled = motion_samples(&args.motion, &mut diagnostics)?;
+        if sampled.turntable.is_some() {
+            bail!(
+                "simulate follows the platform on a still base: a turntable's motion \
+                 (--turntable-rate, turntable_deg) is for `trislide dynamics`"
+            );
+        }
+        (sampled.samples, sampled.motion)
     } else if args.controller == "efforts" {
-        (Vec::new(), None, 0)
+        (Vec::new(), None)
     } else {
         bail!("no motion to follow: give --motion, --motion-file or --trajectory");
     };

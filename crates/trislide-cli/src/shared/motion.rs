@@ -7,6 +7,7 @@ use crate::shared::diagnostics::{Diagnostics, Verbosity};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use trislide::Pose;
+use trislide::dynamics::TurntableMotion;
 use trislide::motion::{Motion, Move, PoseSample, Profile, Sinusoid, estimate_derivatives};
 
 /// Where a motion comes from (one of three), and how it is sampled.
@@ -39,6 +40,12 @@ pub struct MotionArgs {
     /// Sampling rate, Hz (default 1000, or the motion file's `rate_hz`).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
+
+    /// A turntable under the base spinning steadily at this rate, °/s (about the z axis of
+    /// {B}); a trajectory CSV may give its motion instead (`turntable_deg`, and optionally
+    /// `turntable_deg_s`, `turntable_deg_s2`).
+    #[arg(long, value_name = "DEG_S", allow_hyphen_values = true)]
+    pub turntable_rate: Option<f64>,
 
     /// `--verbose`: every skipped trajectory row on standard error.
     #[command(flatten)]
@@ -139,8 +146,60 @@ pub const ACCELERATION_COLUMNS: [&str; 6] = [
     "ayaw_deg_s2",
 ];
 
-/// Reads a trajectory CSV into samples (SI), estimating missing rates and accelerations. Bad
-/// rows are reported through `diagnostics` with their line and left out.
+/// The turntable columns of a trajectory CSV: its angle, and optionally its rate and
+/// acceleration (°, °/s, °/s²).
+pub const TURNTABLE_COLUMNS: [&str; 3] = ["turntable_deg", "turntable_deg_s", "turntable_deg_s2"];
+
+/// The turntable's rate and acceleration at the samples' times from its angles (rad), and its
+/// rates (rad/s) where given: what is not given by the same second-order differences as the
+/// pose's ([`estimate_derivatives`]).
+///
+/// # Errors
+/// For fewer than three samples or times that do not increase.
+pub fn turntable_motion(
+    times: &[f64],
+    angles: &[f64],
+    rates: Option<&[f64]>,
+    accelerations: Option<&[f64]>,
+) -> Result<Vec<TurntableMotion>> {
+    // One pose axis carries the angle through the pose's differences.
+    let mut carrier: Vec<PoseSample> = times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| PoseSample {
+            t,
+            pose: Pose::new(angles[k], 0.0, 0.0, 0.0, 0.0, 0.0),
+            rates: [rates.map_or(0.0, |r| r[k]), 0.0, 0.0, 0.0, 0.0, 0.0],
+            accelerations: [accelerations.map_or(0.0, |a| a[k]), 0.0, 0.0, 0.0, 0.0, 0.0],
+        })
+        .collect();
+    estimate_derivatives(&mut carrier, rates.is_some(), accelerations.is_some())?;
+    Ok(carrier
+        .iter()
+        .map(|s| TurntableMotion {
+            rate: s.rates[0],
+            acceleration: s.accelerations[0],
+        })
+        .collect())
+}
+
+/// A motion sampled: the platform's samples, the motion they came from (not for a
+/// trajectory), the bad trajectory rows, and the turntable's motion at each sample when it
+/// turns.
+pub struct Sampled {
+    /// The platform's samples.
+    pub samples: Vec<PoseSample>,
+    /// The motion (for `--motion` and `--motion-file`).
+    pub motion: Option<Motion>,
+    /// Trajectory rows left out.
+    pub bad: usize,
+    /// The turntable at each sample.
+    pub turntable: Option<Vec<TurntableMotion>>,
+}
+
+/// Reads a trajectory CSV into samples (SI), estimating missing rates and accelerations, and
+/// the turntable's motion when it has a `turntable_deg` column. Bad rows are reported through
+/// `diagnostics` with their line and left out.
 ///
 /// # Errors
 /// When the file cannot be read, lacks a column, a column group is incomplete, or fewer than
@@ -148,7 +207,7 @@ pub const ACCELERATION_COLUMNS: [&str; 6] = [
 pub fn read_trajectory(
     path: &Path,
     diagnostics: &mut Diagnostics,
-) -> Result<(Vec<PoseSample>, usize)> {
+) -> Result<(Vec<PoseSample>, usize, Option<Vec<TurntableMotion>>)> {
     let origin = path.display().to_string();
     let mut reader = crate::shared::batch::csv_reader()
         .from_path(path)
@@ -183,6 +242,16 @@ pub fn read_trajectory(
     };
     let rates = group(&RATE_COLUMNS, "rate")?;
     let accelerations = group(&ACCELERATION_COLUMNS, "acceleration")?;
+    let table: [Option<usize>; 3] = TURNTABLE_COLUMNS.map(find);
+    if table[0].is_none()
+        && let Some(k) = (1..3).find(|&k| table[k].is_some())
+    {
+        bail!(
+            "{origin}: {} without turntable_deg: give the turntable's angle too",
+            TURNTABLE_COLUMNS[k]
+        );
+    }
+    let mut spin: Vec<[f64; 3]> = Vec::new();
     let mut samples = Vec::new();
     let mut bad = 0;
     for record in reader.records() {
@@ -206,7 +275,7 @@ pub fn read_trajectory(
                 Err(format!("{name}: '{text}' is not a finite number"))
             }
         };
-        let row = (|| -> Result<PoseSample, String> {
+        let row = (|| -> Result<(PoseSample, [f64; 3]), String> {
             let t = value(time, "t_s")?;
             let mut p = [0.0; 6];
             for (k, &c) in pose.iter().enumerate() {
@@ -229,10 +298,16 @@ pub fn read_trajectory(
                     sample.accelerations[k] = value(c, ACCELERATION_COLUMNS[k])? * scale(k);
                 }
             }
-            Ok(sample)
+            let mut turn = [0.0; 3];
+            for (k, column) in table.iter().enumerate() {
+                if let Some(c) = column {
+                    turn[k] = value(*c, TURNTABLE_COLUMNS[k])?.to_radians();
+                }
+            }
+            Ok((sample, turn))
         })();
         match row {
-            Ok(s) => {
+            Ok((s, turn)) => {
                 if let Some(last) = samples.last().map(|l: &PoseSample| l.t)
                     && (s.t.is_nan() || s.t <= last)
                 {
@@ -244,6 +319,7 @@ pub fn read_trajectory(
                     continue;
                 }
                 samples.push(s);
+                spin.push(turn);
             }
             Err(message) => {
                 bad += 1;
@@ -253,20 +329,64 @@ pub fn read_trajectory(
     }
     estimate_derivatives(&mut samples, rates.is_some(), accelerations.is_some())
         .map_err(|e| anyhow!("{origin}: {e}"))?;
-    Ok((samples, bad))
+    let turntable = match table[0] {
+        None => None,
+        Some(_) => {
+            let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
+            let column = |k: usize| -> Vec<f64> { spin.iter().map(|v| v[k]).collect() };
+            let (rates, accelerations) = (column(1), column(2));
+            Some(
+                turntable_motion(
+                    &times,
+                    &column(0),
+                    table[1].map(|_| rates.as_slice()),
+                    table[2].map(|_| accelerations.as_slice()),
+                )
+                .map_err(|e| anyhow!("{origin}: {e}"))?,
+            )
+        }
+    };
+    Ok((samples, bad, turntable))
 }
 
-/// The samples of the motion the arguments describe, and the bad trajectory rows.
+/// The samples of the motion the arguments describe, the bad trajectory rows, and the
+/// turntable's motion (a trajectory's columns, or `--turntable-rate`).
 ///
 /// # Errors
-/// For bad terms or files, or when no motion is given.
-pub fn motion_samples(
-    args: &MotionArgs,
-    diagnostics: &mut Diagnostics,
-) -> Result<(Vec<PoseSample>, Option<Motion>, usize)> {
+/// For bad terms or files, when no motion is given, or for a turntable given twice.
+pub fn motion_samples(args: &MotionArgs, diagnostics: &mut Diagnostics) -> Result<Sampled> {
+    let steady = match args.turntable_rate {
+        Some(r) if !r.is_finite() => {
+            bail!("--turntable-rate: must be a finite number of °/s, got {r}")
+        }
+        r => r.map(f64::to_radians),
+    };
+    let steady_at = |samples: &[PoseSample]| {
+        steady.map(|rate| {
+            vec![
+                TurntableMotion {
+                    rate,
+                    acceleration: 0.0
+                };
+                samples.len()
+            ]
+        })
+    };
     if let Some(path) = &args.trajectory {
-        let (samples, bad) = read_trajectory(path, diagnostics)?;
-        return Ok((samples, None, bad));
+        let (samples, bad, turntable) = read_trajectory(path, diagnostics)?;
+        if turntable.is_some() && steady.is_some() {
+            bail!(
+                "{}: the trajectory gives the turntable's motion; leave out --turntable-rate",
+                path.display()
+            );
+        }
+        let turntable = turntable.or_else(|| steady_at(&samples));
+        return Ok(Sampled {
+            samples,
+            motion: None,
+            bad,
+            turntable,
+        });
     }
     let (motion, file_duration, file_rate) = match &args.motion_file {
         Some(path) => {
@@ -303,5 +423,11 @@ pub fn motion_samples(
         bail!("--rate: must be a positive number of Hz, got {rate}");
     }
     let samples = motion.samples(duration, rate)?;
-    Ok((samples, Some(motion), 0))
+    let turntable = steady_at(&samples);
+    Ok(Sampled {
+        samples,
+        motion: Some(motion),
+        bad: 0,
+        turntable,
+    })
 }

@@ -346,6 +346,7 @@ fn turntable(t: &TurntableTable, origin: &str) -> Result<Turntable> {
         t.max_acceleration_deg_s2,
         per_deg,
     )?;
+    let max_torque = positive(origin, "turntable.max_torque_Nm", t.max_torque_nm, 1.0)?;
     let pick = |v: f64, d: f64| if v.is_finite() { v } else { d };
     Ok(Turntable {
         inertia,
@@ -353,6 +354,7 @@ fn turntable(t: &TurntableTable, origin: &str) -> Result<Turntable> {
             pick(rate, Turntable::DEFAULT_LIMITS[0]),
             pick(accel, Turntable::DEFAULT_LIMITS[1]),
         ],
+        max_torque,
     })
 }
 

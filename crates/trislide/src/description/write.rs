@@ -216,6 +216,7 @@ fn turntable(t: &Turntable) -> TurntableTable {
         inertia_kgm2: t.inertia,
         max_rate_deg_s: Some(scaled(t.limits[0], per_deg)),
         max_acceleration_deg_s2: Some(scaled(t.limits[1], per_deg)),
+        max_torque_nm: t.max_torque.is_finite().then_some(t.max_torque),
     }
 }
 

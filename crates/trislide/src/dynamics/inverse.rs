@@ -26,9 +26,17 @@
 //! `τ · J δν`, to that of every body's inertia and weight for the six unit twists `δν`, with
 //! each body's velocity map written on its own and its accelerations obtained by forward-mode
 //! automatic differentiation (dual numbers) of that map along the motion.
+//!
+//! A turntable may carry the whole mechanism about the z axis of `{B}` through its origin
+//! ([`TurntableMotion`]; the `_on_turntable` forms): the pose and the twist stay in `{B}`, and
+//! both formulations take each body's acceleration as seen from the ground, `a + 2Ω × v + Ω̇
+//! × r + Ω × (Ω × r)`, and its angular velocity `ω + Ω`, acceleration `α + Ω̇ + Ω × ω`. The
+//! torque about the axis the mechanism needs is the rate of change of its angular momentum
+//! about the axis (Newton-Euler) or the virtual power of a unit turn of the whole mechanism
+//! (virtual power).
 
 use super::model::{DynamicModel, MassProperties};
-use super::state::{MotionState, leg_motions};
+use super::state::{MotionState, TurntableMotion, leg_motions};
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
 use crate::math::{Matrix3, Matrix6, Real, Vector3, Vector6};
@@ -54,6 +62,10 @@ pub struct InverseDynamics {
     /// Moment of carriage `i` on its leg about `b_i`, N·m, `{B}` (normal to `u_i`: the joint
     /// carries no moment about its axis).
     pub revolute_moment: [Vector3; 3],
+    /// The torque about the vertical axis through the origin of `{B}` that the base must give
+    /// the mechanism, N·m: the rate of change of its bodies' angular momentum about that axis
+    /// seen from the ground (a turntable's drive gives this plus its own `I Ω̇`).
+    pub turntable: Real,
 }
 
 impl InverseDynamics {
@@ -82,7 +94,8 @@ fn gravity_vector(mass: &MassProperties) -> Vector3 {
     Vector3::new(0.0, 0.0, -mass.gravity)
 }
 
-/// Inverse dynamics by Newton-Euler (see the module docs; paper eqs. 24-45 generalised).
+/// Inverse dynamics by Newton-Euler (see the module docs; paper eqs. 24-45 generalised), on a
+/// base that does not turn.
 ///
 /// # Errors
 /// [`Error::InvalidInput`] for a non-finite state; [`Error::Singular`] at a parallel
@@ -92,6 +105,51 @@ pub fn inverse_dynamics(
     model: &DynamicModel,
     state: &MotionState,
 ) -> Result<InverseDynamics> {
+    inverse_dynamics_on_turntable(platform, model, state, &TurntableMotion::default())
+}
+
+/// The inertial ("seen from the ground") acceleration of a point at `r` moving at `v` with
+/// acceleration `a` relative to a base turning about its z axis: `a + 2Ω × v + Ω̇ × r + Ω × (Ω
+/// × r)` (all in `{B}`).
+fn inertial(a: &Vector3, v: &Vector3, r: &Vector3, spin: &TurntableMotion) -> Vector3 {
+    let (omega, omega_rate) = (Vector3::z() * spin.rate, Vector3::z() * spin.acceleration);
+    a + 2.0 * omega.cross(v) + omega_rate.cross(r) + omega.cross(&omega.cross(r))
+}
+
+/// A rigid body's `I α + ω × I ω` with its inertial angular velocity `ω_rel + Ω` and
+/// acceleration `α_rel + Ω̇ + Ω × ω_rel` (in `{B}`).
+fn euler_torque(
+    inertia: &Matrix3,
+    omega: &Vector3,
+    alpha: &Vector3,
+    spin: &TurntableMotion,
+) -> Vector3 {
+    let turn = Vector3::z() * spin.rate;
+    let w = omega + turn;
+    let a = alpha + Vector3::z() * spin.acceleration + turn.cross(omega);
+    inertia * a + w.cross(&(inertia * w))
+}
+
+/// Inverse dynamics by Newton-Euler on a base carried by a turntable that turns at `spin`
+/// about the z axis of `{B}` through its origin (the pose and the twist stay in `{B}`):
+/// every body's inertial acceleration gains its Coriolis, Euler and centripetal terms, its
+/// angular velocity the turntable's, and [`InverseDynamics::turntable`] is the torque about
+/// the axis the mechanism needs. With `spin` zero this is [`inverse_dynamics`].
+///
+/// # Errors
+/// As [`inverse_dynamics`].
+pub fn inverse_dynamics_on_turntable(
+    platform: &Platform,
+    model: &DynamicModel,
+    state: &MotionState,
+    spin: &TurntableMotion,
+) -> Result<InverseDynamics> {
+    if !(spin.rate.is_finite() && spin.acceleration.is_finite()) {
+        return Err(Error::InvalidInput {
+            what: "turntable motion".into(),
+            reason: "its rate and acceleration must be finite".into(),
+        });
+    }
     let legs = leg_motions(platform, state)?;
     let m = &model.mass;
     let g = gravity_vector(m);
@@ -100,38 +158,81 @@ pub fn inverse_dynamics(
     let com = origin + rotation * m.platform_com;
     let (omega, alpha) = (state.twist.angular, state.acceleration.angular);
     let inertia = rotation * m.platform_inertia * rotation.transpose();
-    // Platform centre-of-mass acceleration: a + α × r + ω × (ω × r), r = R c_p.
+    // Platform centre-of-mass acceleration: a + α × r + ω × (ω × r), r = R c_p; then as seen
+    // from the ground.
     let r = com - origin;
-    let com_accel = state.acceleration.linear + alpha.cross(&r) + omega.cross(&omega.cross(&r));
+    let com_velocity = state.twist.linear + omega.cross(&r);
+    let com_accel = inertial(
+        &(state.acceleration.linear + alpha.cross(&r) + omega.cross(&omega.cross(&r))),
+        &com_velocity,
+        &com,
+        spin,
+    );
+    let platform_torque = euler_torque(&inertia, &omega, &alpha, spin);
+    let leg_inertia = |w: &Vector3, [axial, transverse]: [Real; 2]| {
+        Matrix3::identity() * transverse + w * w.transpose() * (axial - transverse)
+    };
+    // The turntable's torque: the rate of change of every body's angular momentum about the
+    // vertical axis, seen from the ground (gravity has no moment about it).
+    let mut turntable = (com.cross(&(com_accel * m.platform_mass)) + platform_torque).z;
 
-    // Each leg (housing + rod): bodies at distances c from b along w.
+    // Each leg (housing + rod): bodies at distances c from b along w, their accelerations as
+    // seen from the ground, and each one's I α + ω × I ω.
     let mut tangential = [0.0; 3];
-    let mut body_accel = [[Vector3::zeros(); 2]; 3];
+    let mut body_accel = [[Vector3::zeros(); 3]; 3];
+    let mut body_torque = [[Vector3::zeros(); 2]; 3];
     for (i, leg) in legs.iter().enumerate() {
-        let [_, _, d_accel] = leg.slide;
+        let [_, d_rate, d_accel] = leg.slide;
         let [l, l_rate, l_accel] = leg.length;
         let [tilt_rate, tilt_accel] = leg.tilt_rate;
         let (u, w, t) = (leg.u, leg.w, leg.t);
         let s = l - m.rod_com;
-        let housing = u * d_accel + (t * tilt_accel - w * (tilt_rate * tilt_rate)) * m.housing_com;
-        let rod = u * d_accel
-            + w * l_accel
-            + t * (2.0 * l_rate * tilt_rate)
-            + (t * tilt_accel - w * (tilt_rate * tilt_rate)) * s;
-        body_accel[i] = [housing, rod];
+        let carriage = inertial(&(u * d_accel), &(u * d_rate), &leg.b, spin);
+        let housing = inertial(
+            &(u * d_accel + (t * tilt_accel - w * (tilt_rate * tilt_rate)) * m.housing_com),
+            &(u * d_rate + t * (tilt_rate * m.housing_com)),
+            &(leg.b + w * m.housing_com),
+            spin,
+        );
+        let rod = inertial(
+            &(u * d_accel
+                + w * l_accel
+                + t * (2.0 * l_rate * tilt_rate)
+                + (t * tilt_accel - w * (tilt_rate * tilt_rate)) * s),
+            &(u * d_rate + w * l_rate + t * (tilt_rate * s)),
+            &(leg.b + w * s),
+            spin,
+        );
+        body_accel[i] = [carriage, housing, rod];
+        let (leg_omega, leg_alpha) = (u * tilt_rate, u * tilt_accel);
+        body_torque[i] = [
+            euler_torque(
+                &leg_inertia(&w, m.housing_inertia),
+                &leg_omega,
+                &leg_alpha,
+                spin,
+            ),
+            euler_torque(
+                &leg_inertia(&w, m.rod_inertia),
+                &leg_omega,
+                &leg_alpha,
+                spin,
+            ),
+        ];
         // Moment about the revolute axis u through b (eq. 30): the joint carries none.
-        // u · [l w × (−F_p) + Σ c w × m g] = u · Σ [I α + ω × I ω + c w × m a], with
-        // ω = θ̇ u, α = θ̈ u and I ω ∥ u (u is a transverse principal axis).
+        // u · [l w × (−F_p) + Σ c w × m g] = u · Σ [I α + ω × I ω + c w × m a].
         let bodies = [
-            (m.housing_mass, m.housing_com, m.housing_inertia[1], housing),
-            (m.rod_mass, s, m.rod_inertia[1], rod),
+            (m.housing_mass, m.housing_com, housing, body_torque[i][0]),
+            (m.rod_mass, s, rod, body_torque[i][1]),
         ];
         let mut moment = 0.0;
-        for (mass, c, transverse, accel) in bodies {
+        for (mass, c, accel, rotational) in bodies {
             let arm = w * c;
-            moment += transverse * tilt_accel + u.dot(&arm.cross(&(accel * mass)))
+            moment += u.dot(&rotational) + u.dot(&arm.cross(&(accel * mass)))
                 - u.dot(&arm.cross(&(g * mass)));
+            turntable += ((leg.b + arm).cross(&(accel * mass)) + rotational).z;
         }
+        turntable += leg.b.cross(&(carriage * m.carriage_mass)).z;
         // u · (l w × (−F)) = −l t · F.
         tangential[i] = -moment / l;
     }
@@ -139,7 +240,7 @@ pub fn inverse_dynamics(
     // The platform (eqs. 40-43): F_p,i = f_t t + α_i u + β_i w; six equations in (α_i, β_i).
     let mut matrix = Matrix6::zeros();
     let mut force = (com_accel - g) * m.platform_mass;
-    let mut torque = inertia * alpha + omega.cross(&(inertia * omega));
+    let mut torque = platform_torque;
     for (i, leg) in legs.iter().enumerate() {
         let lever = leg.joint - com;
         let known = leg.t * tangential[i];
@@ -172,17 +273,26 @@ pub fn inverse_dynamics(
         spherical: [Vector3::zeros(); 3],
         revolute_force: [Vector3::zeros(); 3],
         revolute_moment: [Vector3::zeros(); 3],
+        turntable,
     };
     let (mut q, mut q_rate, mut q_accel) = ([0.0; 6], [0.0; 6], [0.0; 6]);
-    let legs_mass = m.carriage_mass + m.housing_mass + m.rod_mass;
     for (i, leg) in legs.iter().enumerate() {
         let (along_u, along_w) = (x[2 * i], x[2 * i + 1]);
         let spherical = leg.t * tangential[i] + leg.u * along_u + leg.w * along_w;
-        let [housing, rod] = body_accel[i];
+        let [carriage, housing, rod] = body_accel[i];
         let [d, d_rate, d_accel] = leg.slide;
         let [l, l_rate, l_accel] = leg.length;
-        // Carriage and leg along u (eq. 44): F_slide = (m_c + m_h + m_r)(d̈ − g·u) + F_p·u.
-        let slide = legs_mass * (d_accel - g.dot(&leg.u)) + along_u;
+        // Carriage and leg along u (eq. 44): F_slide = Σ m (a − g)·u + F_p·u over the
+        // carriage, the housing and the rod.
+        let slide = [
+            (m.carriage_mass, carriage),
+            (m.housing_mass, housing),
+            (m.rod_mass, rod),
+        ]
+        .iter()
+        .map(|(mass, a)| mass * (a - g).dot(&leg.u))
+        .sum::<Real>()
+            + along_u;
         // Rod along w (eq. 45): F_leg = m_r (a_r − g)·w + F_p·w.
         let leg_force = m.rod_mass * (rod - g).dot(&leg.w) + along_w;
         result.slide[i] = slide + model.friction.slide.force(d_rate);
@@ -192,11 +302,8 @@ pub fn inverse_dynamics(
         let masses = [m.housing_mass, m.rod_mass];
         let reaction =
             (housing * masses[0] + rod * masses[1]) - g * (masses[0] + masses[1]) + spherical;
-        let [tilt_rate, tilt_accel] = leg.tilt_rate;
-        let _ = tilt_rate;
         let arms = [leg.w * m.housing_com, leg.w * (l - m.rod_com)];
-        let mut moment = leg.u * ((m.housing_inertia[1] + m.rod_inertia[1]) * tilt_accel)
-            - (leg.w * l).cross(&(-spherical));
+        let mut moment = body_torque[i][0] + body_torque[i][1] - (leg.w * l).cross(&(-spherical));
         for k in 0..2 {
             let accel = if k == 0 { housing } else { rod };
             moment += arms[k].cross(&(accel * masses[k])) - arms[k].cross(&(g * masses[k]));
@@ -315,8 +422,12 @@ struct BodyVelocities {
     leg_omega: [D3; 3],
     /// Unit leg axis per leg (real part), for the inertia tensors.
     axes: [Vector3; 3],
+    /// Where each carriage, housing and rod centre of mass is (real part), per leg.
+    centres: [[Vector3; 3]; 3],
     platform: D3,
     platform_omega: D3,
+    /// Where the platform's centre of mass is (real part).
+    platform_centre: Vector3,
 }
 
 fn body_velocities(
@@ -344,8 +455,10 @@ fn body_velocities(
         rod: [[Dual::constant(0.0); 3]; 3],
         leg_omega: [[Dual::constant(0.0); 3]; 3],
         axes: [Vector3::zeros(); 3],
+        centres: [[Vector3::zeros(); 3]; 3],
         platform: [Dual::constant(0.0); 3],
         platform_omega: angular,
+        platform_centre: Vector3::zeros(),
     };
     for (i, s) in platform.slideways().iter().enumerate() {
         let u = d3c(&s.direction);
@@ -376,14 +489,17 @@ fn body_velocities(
         );
         out.leg_omega[i] = scale(u, tilt_rate);
         out.axes[i] = value(w);
+        let (b, w) = (value(b), value(w));
+        out.centres[i] = [b, b + w * mass.housing_com, b + w * s_rod.v];
     }
     let com_arm = rotate(&mass.platform_com);
     out.platform = add(linear, cross(angular, com_arm));
+    out.platform_centre = value(add(origin, com_arm));
     out
 }
 
 /// Inverse dynamics by virtual power (the second, independent formulation; see the module
-/// docs). Friction is added as in [`inverse_dynamics`].
+/// docs), on a base that does not turn. Friction is added as in [`inverse_dynamics`].
 ///
 /// # Errors
 /// As [`inverse_dynamics`].
@@ -392,7 +508,31 @@ pub fn inverse_dynamics_virtual_work(
     model: &DynamicModel,
     state: &MotionState,
 ) -> Result<[Real; 6]> {
+    inverse_dynamics_virtual_work_on_turntable(platform, model, state, &TurntableMotion::default())
+        .map(|(efforts, _)| efforts)
+}
+
+/// Inverse dynamics by virtual power on a turning base (as
+/// [`inverse_dynamics_on_turntable`]): every body's inertia force from its acceleration seen
+/// from the ground; the efforts from the six unit twists, and the turntable's torque from a
+/// unit virtual turn of the whole mechanism about the axis (the actuators do no work in it).
+/// Returns the efforts (N) and that torque (N·m).
+///
+/// # Errors
+/// As [`inverse_dynamics`].
+pub fn inverse_dynamics_virtual_work_on_turntable(
+    platform: &Platform,
+    model: &DynamicModel,
+    state: &MotionState,
+    spin: &TurntableMotion,
+) -> Result<([Real; 6], Real)> {
     let m = &model.mass;
+    if !(spin.rate.is_finite() && spin.acceleration.is_finite()) {
+        return Err(Error::InvalidInput {
+            what: "turntable motion".into(),
+            reason: "its rate and acceleration must be finite".into(),
+        });
+    }
     state.ensure_finite()?;
     let g = gravity_vector(m);
     let rotation = state.pose.rotation();
@@ -421,10 +561,35 @@ pub fn inverse_dynamics_virtual_work(
         Matrix3::identity() * transverse + w * w.transpose() * (axial - transverse)
     };
     let platform_inertia = rotation * m.platform_inertia * rotation.transpose();
-    let torque = |inertia: &Matrix3, w: D3| {
-        let (omega, alpha) = (value(w), derivative(w));
-        inertia * alpha + omega.cross(&(inertia * omega))
+    let torque = |inertia: &Matrix3, w: D3| euler_torque(inertia, &value(w), &derivative(w), spin);
+    // Each body's inertia and weight force m (a − g), a seen from the ground.
+    let pull = |mass: Real, velocity: D3, at: &Vector3| {
+        (inertial(&derivative(velocity), &value(velocity), at, spin) - g) * mass
     };
+    let platform_pull = pull(m.platform_mass, actual.platform, &actual.platform_centre);
+    let platform_torque = torque(&platform_inertia, actual.platform_omega);
+    let leg_inertias: [Matrix3; 3] = std::array::from_fn(|i| {
+        let w = actual.axes[i];
+        leg_inertia(&w, m.housing_inertia) + leg_inertia(&w, m.rod_inertia)
+    });
+    let leg_torques: [Vector3; 3] =
+        std::array::from_fn(|i| torque(&leg_inertias[i], actual.leg_omega[i]));
+    let leg_pulls: [[Vector3; 3]; 3] = std::array::from_fn(|i| {
+        [
+            pull(m.carriage_mass, actual.carriage[i], &actual.centres[i][0]),
+            pull(m.housing_mass, actual.housing[i], &actual.centres[i][1]),
+            pull(m.rod_mass, actual.rod[i], &actual.centres[i][2]),
+        ]
+    });
+    // A unit virtual turn about the axis: each body moves at z × r and turns at z.
+    let z = Vector3::z();
+    let mut turntable = platform_pull.dot(&z.cross(&actual.platform_centre)) + platform_torque.z;
+    for i in 0..3 {
+        for (k, pull) in leg_pulls[i].iter().enumerate() {
+            turntable += pull.dot(&z.cross(&actual.centres[i][k]));
+        }
+        turntable += leg_torques[i].z;
+    }
     let mut j_transpose = Matrix6::zeros();
     let mut rhs = Vector6::zeros();
     for k in 0..6 {
@@ -441,31 +606,18 @@ pub fn inverse_dynamics_virtual_work(
         for j in 0..6 {
             j_transpose[(k, j)] = virtual_velocity.joint_rates[j].v;
         }
-        let mut power = (derivative(actual.platform) - g).dot(&value(virtual_velocity.platform))
-            * m.platform_mass
-            + torque(&platform_inertia, actual.platform_omega)
-                .dot(&value(virtual_velocity.platform_omega));
+        let mut power = platform_pull.dot(&value(virtual_velocity.platform))
+            + platform_torque.dot(&value(virtual_velocity.platform_omega));
         for i in 0..3 {
-            let bodies = [
-                (
-                    m.carriage_mass,
-                    actual.carriage[i],
-                    virtual_velocity.carriage[i],
-                ),
-                (
-                    m.housing_mass,
-                    actual.housing[i],
-                    virtual_velocity.housing[i],
-                ),
-                (m.rod_mass, actual.rod[i], virtual_velocity.rod[i]),
+            let virtual_v = [
+                virtual_velocity.carriage[i],
+                virtual_velocity.housing[i],
+                virtual_velocity.rod[i],
             ];
-            for (mass, velocity, virtual_v) in bodies {
-                power += (derivative(velocity) - g).dot(&value(virtual_v)) * mass;
+            for (pull, v) in leg_pulls[i].iter().zip(virtual_v) {
+                power += pull.dot(&value(v));
             }
-            let w = actual.axes[i];
-            let inertia = leg_inertia(&w, m.housing_inertia) + leg_inertia(&w, m.rod_inertia);
-            power +=
-                torque(&inertia, actual.leg_omega[i]).dot(&value(virtual_velocity.leg_omega[i]));
+            power += leg_torques[i].dot(&value(virtual_velocity.leg_omega[i]));
         }
         rhs[k] = power;
     }
@@ -477,14 +629,15 @@ pub fn inverse_dynamics_virtual_work(
             condition: Real::INFINITY,
         })?;
     let rates: [Real; 6] = std::array::from_fn(|j| actual.joint_rates[j].v);
-    Ok(std::array::from_fn(|j| {
+    let efforts = std::array::from_fn(|j| {
         let friction = if j < 3 {
             model.friction.slide
         } else {
             model.friction.leg
         };
         tau[j] + friction.force(rates[j])
-    }))
+    });
+    Ok((efforts, turntable))
 }
 
 /// One moving body at an instant (SI, `{B}`): mass, centre of mass, its velocity, angular
@@ -562,9 +715,26 @@ pub fn energy(
     mass: &MassProperties,
     state: &MotionState,
 ) -> Result<(Real, Real)> {
+    energy_on_turntable(platform, mass, state, 0.0)
+}
+
+/// The same on a base turning at `turntable_rate` (rad/s) about the z axis of `{B}`, seen from
+/// the ground: each body's velocity `v + Ω z × r` and angular velocity `ω + Ω z` (the
+/// turntable's own `½ I Ω²` not included).
+///
+/// # Errors
+/// As [`leg_motions`].
+pub fn energy_on_turntable(
+    platform: &Platform,
+    mass: &MassProperties,
+    state: &MotionState,
+    turntable_rate: Real,
+) -> Result<(Real, Real)> {
+    let spin = Vector3::z() * turntable_rate;
     let (mut kinetic, mut potential) = (0.0, 0.0);
     for b in body_states(platform, mass, state)? {
-        kinetic += 0.5 * (b.mass * b.velocity.norm_squared() + b.omega.dot(&(b.inertia * b.omega)));
+        let (v, w) = (b.velocity + spin.cross(&b.centre), b.omega + spin);
+        kinetic += 0.5 * (b.mass * v.norm_squared() + w.dot(&(b.inertia * w)));
         potential += b.mass * mass.gravity * b.centre.z;
     }
     Ok((kinetic, potential))

@@ -13,11 +13,12 @@ pub mod simulation;
 pub mod state;
 
 pub use inverse::{
-    InverseDynamics, energy, inverse_dynamics, inverse_dynamics_virtual_work,
+    InverseDynamics, energy, energy_on_turntable, inverse_dynamics, inverse_dynamics_on_turntable,
+    inverse_dynamics_virtual_work, inverse_dynamics_virtual_work_on_turntable,
     vertical_angular_momentum,
 };
 pub use model::{
     ActuatorFriction, ActuatorRatings, COULOMB_SMOOTHING_SPEED, DynamicModel, Friction,
     MassProperties, Rating, STANDARD_GRAVITY,
 };
-pub use state::{LegMotion, MotionState, euler_rates, leg_motions};
+pub use state::{LegMotion, MotionState, TurntableMotion, euler_rates, leg_motions};

@@ -103,6 +103,17 @@ pub fn euler_rates(pose: &Pose, omega: &Vector3) -> Option<Vector3> {
         .map(|inverse| inverse * (pose.rotation().transpose() * omega))
 }
 
+/// The motion of a turntable that carries the whole mechanism about the z axis of `{B}`
+/// through its origin: its rate Ω (rad/s) and acceleration Ω̇ (rad/s²), positive
+/// anticlockwise seen from above.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TurntableMotion {
+    /// Rate Ω, rad/s.
+    pub rate: Real,
+    /// Acceleration Ω̇, rad/s².
+    pub acceleration: Real,
+}
+
 /// The state of one leg in a motion (SI, `{B}`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegMotion {
