@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::commands::{
-    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, perceive, serve, simulate,
-    singularity, synthesize, workspace,
+    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, perceive, profile, serve,
+    simulate, singularity, synthesize, workspace,
 };
 
 /// trislide: design, analyse, see and drive the 3-leg 6-DOF linear-motor parallel platform
@@ -87,6 +87,10 @@ pub enum Command {
     /// the simulator's set-points (the rider's motion at the head), and their difference.
     #[command(after_help = perceive::EXAMPLES)]
     Perceive(perceive::PerceiveArgs),
+    /// A spatial-disorientation training profile played offline through the set-point
+    /// generator of `drive`, with what the rider feels, phase by phase.
+    #[command(after_help = profile::EXAMPLES)]
+    Profile(profile::ProfileArgs),
     /// Design synthesis: the Pareto front of machines that meet a spec's requirements
     /// (NSGA-II, the requirements as constraints).
     #[command(after_help = synthesize::EXAMPLES)]

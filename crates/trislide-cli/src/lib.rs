@@ -12,8 +12,8 @@ pub mod shared;
 use clap::Parser;
 
 use crate::commands::{
-    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, perceive, serve, simulate,
-    singularity, synthesize, workspace,
+    calibrate, cue, describe, design, drive, dynamics, export, fk, ik, perceive, profile, serve,
+    simulate, singularity, synthesize, workspace,
 };
 
 /// Parses `args` (the first being the program name) and runs the command.
@@ -39,6 +39,7 @@ where
         cli::Command::Design(a) => design::run(a),
         cli::Command::Synthesize(a) => synthesize::run(a),
         cli::Command::Perceive(a) => perceive::run(&machine, a),
+        cli::Command::Profile(a) => profile::run(&machine, a),
         cli::Command::Singularity(a) => singularity::run(platform, a),
         cli::Command::Dynamics(a) => dynamics::run(&machine, a),
         cli::Command::Simulate(a) => simulate::run(&machine, a),

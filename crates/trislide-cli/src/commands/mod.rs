@@ -11,6 +11,7 @@ pub mod export;
 pub mod fk;
 pub mod ik;
 pub mod perceive;
+pub mod profile;
 pub mod serve;
 pub mod simulate;
 pub mod singularity;

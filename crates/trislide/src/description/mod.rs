@@ -15,6 +15,7 @@
 
 pub mod motion_file;
 pub mod plan_file;
+pub mod profile_file;
 pub mod synthesis_spec;
 mod tables;
 mod write;

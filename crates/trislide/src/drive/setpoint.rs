@@ -154,6 +154,14 @@ pub enum Input {
     },
     /// A platform pose to go to directly (home-relative).
     Pose(Pose),
+    /// A platform pose (home-relative) and a turntable angle (rad, continuous) and rate
+    /// (rad/s) to follow: a training profile's references.
+    Motion {
+        /// The pose.
+        pose: Pose,
+        /// The turntable's angle and rate.
+        turntable: [Real; 2],
+    },
     /// Ramp back to home and stay there.
     Park,
 }
@@ -336,6 +344,11 @@ impl<'a> Driver<'a> {
                     .chain(&angular_velocity)
                     .all(|v| v.is_finite()),
                 Input::Pose(p) => p.to_array().iter().all(|v| v.is_finite()),
+                Input::Motion { pose, turntable } => pose
+                    .to_array()
+                    .iter()
+                    .chain(&turntable)
+                    .all(|v| v.is_finite()),
                 Input::Park => true,
             };
             if finite {
@@ -380,6 +393,12 @@ impl<'a> Driver<'a> {
                 c.pose
             }
             Some(Input::Pose(p)) => p,
+            Some(Input::Motion { pose, turntable }) => {
+                if self.options.turntable {
+                    cue_turntable = turntable;
+                }
+                pose
+            }
             _ => Pose::HOME,
         };
         let target = match self.phase {
