@@ -90,3 +90,67 @@ fn the_leans_are_played_and_reported() {
     assert_eq!(done.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `drive --profile` plays a profile in real time: the set-points follow it, the turntable
+/// turns, and the machine parks at its end.
+#[test]
+fn drive_plays_a_profile_in_real_time_and_parks() {
+    let dir = std::env::temp_dir().join(format!("trislide-drive-profile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a folder");
+    let profile = dir.join("short.toml");
+    std::fs::write(
+        &profile,
+        "name = \"short\"\n[[phase]]\nname = \"wait\"\nduration_s = 0.4\n\
+         [[phase]]\nname = \"roll and turn\"\nduration_s = 1.0\nto = [0, 0, 0, 2, 0, 0]\n\
+         rate_deg_s = 8\nturntable_deg_s = 10\nturntable_deg_s2 = 40\n",
+    )
+    .expect("written");
+    let log = dir.join("log.csv");
+    let done = trislide(&[
+        "drive",
+        "--profile",
+        profile.to_str().unwrap(),
+        "--listen",
+        "127.0.0.1:0",
+        "--send",
+        "127.0.0.1:9",
+        "--rate",
+        "200",
+        "--ramp",
+        "0.2",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(String::from_utf8_lossy(&done.stderr).contains("playing profile short"));
+    let text = std::fs::read_to_string(&log).expect("the log");
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (roll, spin, state) = (
+        column("roll_deg"),
+        column("turntable_deg_s"),
+        column("status"),
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    let peak = |c: usize| {
+        rows.iter()
+            .map(|r| r[c].parse::<f64>().unwrap())
+            .fold(0.0f64, f64::max)
+    };
+    assert!((peak(roll) - 2.0).abs() < 0.05, "{}", peak(roll));
+    assert!((peak(spin) - 10.0).abs() < 0.1, "{}", peak(spin));
+    let last = rows.last().unwrap();
+    assert!(last[state].contains("parked"), "{:?}", last);
+    assert_eq!(last[spin].parse::<f64>().unwrap(), 0.0);
+    std::fs::remove_dir_all(&dir).ok();
+}

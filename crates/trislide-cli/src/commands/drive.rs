@@ -19,6 +19,7 @@ use crate::shared::vehicle::{CUE_HEADER, DriveSettings, set_point_row};
 pub const EXAMPLES: &str = "Examples:
   trislide drive --listen 127.0.0.1:9000 --send 127.0.0.1:9001 --log drive.csv
   trislide drive --duration 60 --watchdog 0.2 --json
+  trislide drive --profile graveyard-spin --send 192.168.1.20:9001 --log run.csv
 
 Packets (version 1, little-endian) are documented byte by byte in the module docs of
 crates/trislide-cli/src/shared/packets.rs and in README.md: 68-byte input (TSIN, kind 1 vehicle
@@ -44,6 +45,12 @@ pub struct DriveArgs {
     /// Print the end-of-run summary as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Play a training profile (a built-in name, see `trislide profile --list`, or a file)
+    /// instead of following input packets: it starts at once, the turntable on; a park
+    /// packet, Ctrl-C or --duration parks the machine (turntable too) smoothly, and it parks
+    /// at the profile's end.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub profile: Option<String>,
     /// Tick rate, ramps, watchdog, turntable.
     #[command(flatten)]
     pub settings: DriveSettings,
@@ -78,7 +85,22 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 /// # Errors
 /// When the sockets cannot be opened or the log written.
 pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
-    let options = args.settings.options(machine)?;
+    let mut options = args.settings.options(machine)?;
+    let references = match &args.profile {
+        Some(name) => {
+            let profile = trislide::description::profile_file::load_profile(name)?;
+            options.turntable = true;
+            let references = profile.references(options.period);
+            eprintln!(
+                "trislide drive: playing profile {} ({:.1} s, {} phases); Ctrl-C parks",
+                profile.name,
+                profile.duration(),
+                profile.phases.len()
+            );
+            Some(references)
+        }
+        None => None,
+    };
     let socket = UdpSocket::bind(args.listen)
         .with_context(|| format!("cannot listen on {}", args.listen))?;
     socket.set_nonblocking(true)?;
@@ -92,7 +114,15 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
     let mut log = match &args.log {
         Some(path) => {
             let mut w = crate::shared::report::open_output(Some(path))?;
-            writeln!(w, "{CUE_HEADER},received,in_kind,in_sequence,in_values")?;
+            let turntable = if options.turntable {
+                ",turntable_deg,turntable_deg_s"
+            } else {
+                ""
+            };
+            writeln!(
+                w,
+                "{CUE_HEADER}{turntable},received,in_kind,in_sequence,in_values"
+            )?;
             Some(w)
         }
         None => None,
@@ -147,12 +177,24 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             eprintln!("trislide drive: interrupted: parking");
             stop_at = Some(t);
         }
+        // A profile: its references, one per tick, until a park packet or its end.
+        if let Some(r) = &references {
+            let parked_by_packet = newest.is_some_and(|p| matches!(p.to_input(), Input::Park));
+            if stop_at.is_none() && (parked_by_packet || sequence as usize >= r.len()) {
+                stop_at = Some(t);
+            }
+        }
         let finishing = stop_at.is_some_and(|d| t >= d);
         let input = if finishing && !parking_requested {
             parking_requested = true;
             Some(Input::Park)
         } else if finishing {
             None
+        } else if let Some(r) = &references {
+            r.get(sequence as usize).map(|r| Input::Motion {
+                pose: r.pose,
+                turntable: r.turntable,
+            })
         } else {
             newest.map(|p| p.to_input())
         };
@@ -162,7 +204,7 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             sent += 1;
         }
         if let Some(w) = &mut log {
-            let mut line = set_point_row(&point, false, &mut ryu_buffer);
+            let mut line = set_point_row(&point, options.turntable, &mut ryu_buffer);
             match newest {
                 Some(p) => {
                     line.push_str(&format!(",{count},{},{},", p.kind, p.sequence));
@@ -179,7 +221,7 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             writeln!(w, "{line}")?;
         }
         sequence = sequence.wrapping_add(1);
-        if finishing && point.status & status::PARKED != 0 {
+        if finishing && point.status & status::PARKED != 0 && point.turntable[1] == 0.0 {
             break;
         }
         if let Some(d) = stop_at
