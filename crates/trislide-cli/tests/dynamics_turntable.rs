@@ -132,7 +132,7 @@ fn a_spin_up_needs_the_summed_inertia_and_the_rating_flags_it() {
     assert!(summary["turntable"]["peak_torque_Nm"].as_f64().unwrap() < 1e-9);
     assert!((summary["turntable"]["peak_rate_deg_s"].as_f64().unwrap() - 120.0).abs() < 1e-9);
 
-    // A rate column without the angle, the turntable twice, simulate with one: errors.
+    // A rate column without the angle, or the turntable twice: errors.
     std::fs::write(
         &trajectory,
         csv.replace("turntable_deg\n", "turntable_deg_s\n"),
@@ -158,17 +158,57 @@ fn a_spin_up_needs_the_summed_inertia_and_the_rating_flags_it() {
         "30",
     ]);
     assert_eq!(done.status.code(), Some(2));
+    // simulate on the spinning base: the feed-forward of the inverse dynamics on the
+    // turntable, integrated by the forward dynamics on the turntable, follows the motion.
     let done = trislide(&[
         "--platform",
         &m,
         "simulate",
         "--motion",
         "z:10:1",
+        "--motion",
+        "roll:3:0.7",
+        "--duration",
+        "1.5",
         "--turntable-rate",
-        "30",
+        "90",
+        "--controller",
+        "feedforward",
+        "--json",
     ]);
-    assert_eq!(done.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&done.stderr).contains("still base"));
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&done.stdout).expect("JSON");
+    let error = report["worst_tracking_error_mm"].as_f64().unwrap();
+    assert!(error < 0.01, "{error}");
+    // ... and its efforts are not those of the still base.
+    let slide = |spin: Option<&str>| -> f64 {
+        let out = dir.join("simulated.csv");
+        let mut args = vec![
+            "--platform",
+            &m,
+            "simulate",
+            "--motion",
+            "z:10:1",
+            "--duration",
+            "0.2",
+            "--controller",
+            "feedforward",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if let Some(rate) = spin {
+            args.extend(["--turntable-rate", rate]);
+        }
+        assert!(trislide(&args).status.success());
+        let text = std::fs::read_to_string(&out).expect("the rows");
+        let row: Vec<&str> = text.lines().nth(50).expect("a row").split(',').collect();
+        row[13].parse().expect("slide1_N")
+    };
+    assert!((slide(Some("90")) - slide(None)).abs() > 0.01);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -116,6 +116,7 @@ fn controllers_track_and_hold() {
         kp: omega * omega,
         kd: 2.0 * omega,
         reference: Box::new(|t| m.sample(t).state()),
+        turntable: None,
     };
     let off = Pose::new(0.01, 0.0, -0.01, 0.0, 0.035, 0.0);
     let start = State::at_rest(&machine, &off);

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use serde_json::json;
-use trislide::dynamics::{MotionState, inverse_dynamics};
+use trislide::dynamics::MotionState;
 use trislide::{Machine, Pose};
 
 use crate::shared::motion::{MotionArgs, motion_samples};
@@ -215,7 +215,33 @@ pub fn simulate_machine(
     efforts: Option<&[(f64, [f64; 6])]>,
     settings: &Settings,
 ) -> Result<Simulated> {
-    use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate};
+    simulate_machine_on_turntable(machine, reference, efforts, settings, None)
+}
+
+/// [`simulate_machine`] on a base turning as `turntable` says (prescribed): the dynamics, the
+/// feed-forward and the computed torque all on the turning base.
+///
+/// # Errors
+/// As [`simulate_machine`].
+pub fn simulate_machine_on_turntable(
+    machine: &Machine,
+    reference: &Reference<'_>,
+    efforts: Option<&[(f64, [f64; 6])]>,
+    settings: &Settings,
+    turntable: Option<&trislide::simulation::TurntableProfile<'_>>,
+) -> Result<Simulated> {
+    use trislide::dynamics::{TurntableMotion, inverse_dynamics_on_turntable};
+    use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate_on_turntable};
+    let still = |_: f64| TurntableMotion::default();
+    let spin: &trislide::simulation::TurntableProfile<'_> = turntable.unwrap_or(&still);
+    let simulate = |platform: &trislide::Platform,
+                    model: &trislide::dynamics::DynamicModel,
+                    controller: &mut dyn trislide::simulation::Controller,
+                    start: State,
+                    duration: f64,
+                    step: f64| {
+        simulate_on_turntable(platform, model, controller, start, duration, step, spin)
+    };
     let model = *machine.dynamics()?;
     let platform = &machine.platform;
     let given = reference.given();
@@ -247,7 +273,7 @@ pub fn simulate_machine(
     let simulated = match settings.controller.as_str() {
         "feedforward" => {
             let mut c = OpenLoop(|t: f64| {
-                inverse_dynamics(platform, &model, &reference.at(t))
+                inverse_dynamics_on_turntable(platform, &model, &reference.at(t), &spin(t))
                     .map(|id| id.efforts())
                     .unwrap_or([f64::NAN; 6])
             });
@@ -282,6 +308,7 @@ pub fn simulate_machine(
                 kp: w * w,
                 kd: 2.0 * w,
                 reference: Box::new(|t| reference.at(t)),
+                turntable: Some(spin),
             };
             simulate(platform, &model, &mut c, start, duration, settings.step)
         }
@@ -319,17 +346,14 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
     let given = !args.motion.motion.is_empty()
         || args.motion.motion_file.is_some()
         || args.motion.trajectory.is_some();
-    let (samples, motion) = if given {
+    let (samples, motion, turntable) = if given {
         let sampled = motion_samples(&args.motion, &mut diagnostics)?;
-        if sampled.turntable.is_some() {
-            bail!(
-                "simulate follows the platform on a still base: a turntable's motion \
-                 (--turntable-rate, turntable_deg) is for `trislide dynamics`"
-            );
-        }
-        (sampled.samples, sampled.motion)
+        (sampled.samples, sampled.motion, sampled.turntable)
     } else if args.controller == "efforts" {
-        (Vec::new(), None)
+        if args.motion.turntable_rate.is_some() {
+            bail!("--turntable-rate with --controller efforts needs a motion for its times");
+        }
+        (Vec::new(), None, None)
     } else {
         bail!("no motion to follow: give --motion, --motion-file or --trajectory");
     };
@@ -363,7 +387,35 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
         samples: simulated,
         duration,
         tracking,
-    } = simulate_machine(machine, &reference, table.as_deref(), &settings)?;
+    } = match &turntable {
+        None => simulate_machine(machine, &reference, table.as_deref(), &settings)?,
+        Some(spin) => {
+            // The turntable's motion at the samples' times, linear between them.
+            let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
+            let at = move |t: f64| {
+                let k = times.partition_point(|&x| x <= t);
+                if k == 0 {
+                    return spin[0];
+                }
+                if k >= times.len() {
+                    return spin[times.len() - 1];
+                }
+                let s = (t - times[k - 1]) / (times[k] - times[k - 1]);
+                trislide::dynamics::TurntableMotion {
+                    rate: spin[k - 1].rate + (spin[k].rate - spin[k - 1].rate) * s,
+                    acceleration: spin[k - 1].acceleration
+                        + (spin[k].acceleration - spin[k - 1].acceleration) * s,
+                }
+            };
+            simulate_machine_on_turntable(
+                machine,
+                &reference,
+                table.as_deref(),
+                &settings,
+                Some(&at),
+            )?
+        }
+    };
     let given = reference.given();
     let destination = rows_destination(args.output.as_deref(), args.json);
     if let Some(path) = &destination {

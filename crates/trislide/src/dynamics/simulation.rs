@@ -11,8 +11,15 @@
 //! `(T, R, v, ω)` (`Ṫ = v`, `Ṙ = [ω]× R`, `(v̇, ω̇) = ν̇`), with `R` re-orthonormalised
 //! (polar decomposition by the SVD) after each step; a fixed step, 1 ms by default. Its
 //! global error falls as `h⁴`.
+//!
+//! On a turning base (`_on_turntable`; the turntable's motion prescribed as a function of
+//! time, [`TurntableProfile`]) the same holds with the inverse dynamics on the turntable: the
+//! pose and the twist stay in `{B}`.
 
-use crate::dynamics::{DynamicModel, InverseDynamics, MotionState, inverse_dynamics};
+use crate::dynamics::{
+    DynamicModel, InverseDynamics, MotionState, TurntableMotion, inverse_dynamics,
+    inverse_dynamics_on_turntable,
+};
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
 use crate::kinematics::Placement;
@@ -60,6 +67,9 @@ impl State {
     }
 }
 
+/// A turntable's prescribed motion: its rate and acceleration at a time.
+pub type TurntableProfile<'a> = dyn Fn(Real) -> TurntableMotion + Sync + 'a;
+
 /// `τ₀` and `A` of the module docs at a state, and the inverse dynamics at `ν̇ = 0` (for the
 /// joint values and rates).
 ///
@@ -70,13 +80,32 @@ pub fn effort_map(
     model: &DynamicModel,
     state: &State,
 ) -> Result<(Vector6, Matrix6, InverseDynamics)> {
-    let base = inverse_dynamics(platform, model, &state.motion(platform, &Vector6::zeros()))?;
+    effort_map_on_turntable(platform, model, state, &TurntableMotion::default())
+}
+
+/// [`effort_map`] on a base turning as `spin` says.
+///
+/// # Errors
+/// As [`inverse_dynamics_on_turntable`].
+pub fn effort_map_on_turntable(
+    platform: &Platform,
+    model: &DynamicModel,
+    state: &State,
+    spin: &TurntableMotion,
+) -> Result<(Vector6, Matrix6, InverseDynamics)> {
+    let base = inverse_dynamics_on_turntable(
+        platform,
+        model,
+        &state.motion(platform, &Vector6::zeros()),
+        spin,
+    )?;
     let tau0 = Vector6::from(base.efforts());
     let mut a = Matrix6::zeros();
     for k in 0..6 {
         let mut unit = Vector6::zeros();
         unit[k] = 1.0;
-        let id = inverse_dynamics(platform, model, &state.motion(platform, &unit))?;
+        let id =
+            inverse_dynamics_on_turntable(platform, model, &state.motion(platform, &unit), spin)?;
         let column = Vector6::from(id.efforts()) - tau0;
         a.set_column(k, &column);
     }
@@ -95,7 +124,21 @@ pub fn forward_dynamics(
     state: &State,
     efforts: &[Real; 6],
 ) -> Result<Vector6> {
-    let (tau0, a, _) = effort_map(platform, model, state)?;
+    forward_dynamics_on_turntable(platform, model, state, efforts, &TurntableMotion::default())
+}
+
+/// [`forward_dynamics`] on a base turning as `spin` says.
+///
+/// # Errors
+/// As [`forward_dynamics`].
+pub fn forward_dynamics_on_turntable(
+    platform: &Platform,
+    model: &DynamicModel,
+    state: &State,
+    efforts: &[Real; 6],
+    spin: &TurntableMotion,
+) -> Result<Vector6> {
+    let (tau0, a, _) = effort_map_on_turntable(platform, model, state, spin)?;
     a.lu()
         .solve(&(Vector6::from(*efforts) - tau0))
         .filter(|x| x.iter().all(|v| v.is_finite()))
@@ -155,6 +198,8 @@ pub struct ComputedTorque<'a> {
     pub kd: Real,
     /// The motion to track.
     pub reference: Box<Reference<'a>>,
+    /// The turntable's motion, when the base turns (its model then includes it).
+    pub turntable: Option<&'a TurntableProfile<'a>>,
 }
 
 fn desired_joints(
@@ -199,8 +244,11 @@ impl Controller for Pd<'_> {
 
 impl Controller for ComputedTorque<'_> {
     fn efforts(&mut self, t: Real, state: &State) -> Result<[Real; 6]> {
+        let spin = self
+            .turntable
+            .map_or_else(TurntableMotion::default, |f| f(t));
         let desired = desired_joints(self.platform, self.model, &(self.reference)(t))?;
-        let (tau0, a, actual) = effort_map(self.platform, self.model, state)?;
+        let (tau0, a, actual) = effort_map_on_turntable(self.platform, self.model, state, &spin)?;
         let (q, qd) = (actual.joints.to_vector(), actual.rates.to_vector());
         let command = desired.accelerations.to_vector()
             + (desired.rates.to_vector() - qd) * self.kd
@@ -245,9 +293,10 @@ fn derivative(
     controller: &mut dyn Controller,
     t: Real,
     state: &State,
+    spin: &TurntableProfile,
 ) -> Result<(State, [Real; 6])> {
     let efforts = controller.efforts(t, state)?;
-    let accel = forward_dynamics(platform, model, state, &efforts)?;
+    let accel = forward_dynamics_on_turntable(platform, model, state, &efforts, &spin(t))?;
     Ok((
         State {
             placement: Placement {
@@ -291,6 +340,24 @@ pub fn simulate(
     duration: Real,
     step: Real,
 ) -> Result<Vec<SimulatedSample>> {
+    simulate_on_turntable(platform, model, controller, start, duration, step, &|_| {
+        TurntableMotion::default()
+    })
+}
+
+/// [`simulate`] on a base turning as `spin` says (prescribed).
+///
+/// # Errors
+/// As [`simulate`].
+pub fn simulate_on_turntable(
+    platform: &Platform,
+    model: &DynamicModel,
+    controller: &mut dyn Controller,
+    start: State,
+    duration: Real,
+    step: Real,
+    spin: &TurntableProfile,
+) -> Result<Vec<SimulatedSample>> {
     if !(step.is_finite() && step > 0.0 && duration.is_finite() && duration >= 0.0) {
         return Err(Error::InvalidInput {
             what: "simulation".into(),
@@ -313,7 +380,7 @@ pub fn simulate(
     for k in 0..=steps {
         let t = k as Real * step;
         let (k1, efforts) =
-            derivative(platform, model, controller, t, &state).map_err(|e| at(e, t))?;
+            derivative(platform, model, controller, t, &state, spin).map_err(|e| at(e, t))?;
         let pose = state.pose(platform);
         out.push(SimulatedSample {
             t,
@@ -332,6 +399,7 @@ pub fn simulate(
             controller,
             t + h / 2.0,
             &advance(&state, &k1, h / 2.0),
+            spin,
         )
         .map_err(|e| at(e, t + h / 2.0))?;
         let (k3, _) = derivative(
@@ -340,10 +408,18 @@ pub fn simulate(
             controller,
             t + h / 2.0,
             &advance(&state, &k2, h / 2.0),
+            spin,
         )
         .map_err(|e| at(e, t + h / 2.0))?;
-        let (k4, _) = derivative(platform, model, controller, t + h, &advance(&state, &k3, h))
-            .map_err(|e| at(e, t + h))?;
+        let (k4, _) = derivative(
+            platform,
+            model,
+            controller,
+            t + h,
+            &advance(&state, &k3, h),
+            spin,
+        )
+        .map_err(|e| at(e, t + h))?;
         let combine = |f: &dyn Fn(&State) -> Vector3| {
             (f(&k1) + f(&k2) * 2.0 + f(&k3) * 2.0 + f(&k4)) * (h / 6.0)
         };
