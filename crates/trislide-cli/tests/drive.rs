@@ -303,3 +303,54 @@ fn turntable_takes_the_heading_and_its_torque_is_reported() {
         }
     }
 }
+
+/// `drive --game lfs`: Live for Speed's OutSim packets drive the machine; a packet of another
+/// size is counted by its reason and ignored.
+#[test]
+fn drive_reads_live_for_speed_outsim_packets() {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let listen = format!("127.0.0.1:{port}");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args([
+            "drive",
+            "--game",
+            "lfs",
+            "--listen",
+            &listen,
+            "--send",
+            "127.0.0.1:9",
+            "--duration",
+            "1.5",
+            "--ramp",
+            "0.2",
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let sender = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    // Braking at 4 m/s² facing north (heading 0: forward is +Y of LFS's world).
+    let mut packet = vec![0u8; 64];
+    packet[28..32].copy_from_slice(&0f32.to_le_bytes());
+    packet[32..36].copy_from_slice(&(-4f32).to_le_bytes());
+    for _ in 0..80 {
+        sender.send_to(&packet, &listen).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    sender.send_to(&[1u8, 2, 3], &listen).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(report["accepted"].as_u64().unwrap() >= 40, "{report}");
+    assert_eq!(report["rejected_by_reason"]["size"], 1, "{report}");
+}

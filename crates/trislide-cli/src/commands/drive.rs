@@ -20,6 +20,7 @@ pub const EXAMPLES: &str = "Examples:
   trislide drive --listen 127.0.0.1:9000 --send 127.0.0.1:9001 --log drive.csv
   trislide drive --duration 60 --watchdog 0.2 --json
   trislide drive --profile graveyard-spin --send 192.168.1.20:9001 --log run.csv
+  trislide drive --game lfs --listen 127.0.0.1:30000 --send 192.168.1.20:9001
 
 Packets (version 1, little-endian) are documented byte by byte in the module docs of
 crates/trislide-cli/src/shared/packets.rs and in README.md: 68-byte input (TSIN, kind 1 vehicle
@@ -49,8 +50,12 @@ pub struct DriveArgs {
     /// instead of following input packets: it starts at once, the turntable on; a park
     /// packet, Ctrl-C or --duration parks the machine (turntable too) smoothly, and it parks
     /// at the profile's end.
-    #[arg(long, value_name = "NAME|FILE")]
+    #[arg(long, value_name = "NAME|FILE", conflicts_with = "game")]
     pub profile: Option<String>,
+    /// Read a game's own telemetry packets instead of trislide's: `lfs` (Live for Speed
+    /// OutSim) or `forza` (Forza Data Out); see the README for the game-side settings.
+    #[arg(long, value_name = "NAME")]
+    pub game: Option<String>,
     /// Tick rate, ramps, watchdog, turntable.
     #[command(flatten)]
     pub settings: DriveSettings,
@@ -86,6 +91,18 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 /// When the sockets cannot be opened or the log written.
 pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
     let mut options = args.settings.options(machine)?;
+    let game = match &args.game {
+        Some(name) => Some(
+            trislide::drive::telemetry::Game::parse(name).ok_or_else(|| {
+                anyhow!(
+                    "--game: '{name}' is not one of {}",
+                    trislide::drive::telemetry::Game::NAMES.join(", ")
+                )
+            })?,
+        ),
+        None => None,
+    };
+    let mut rejected_by: std::collections::BTreeMap<&'static str, usize> = Default::default();
     let references = match &args.profile {
         Some(name) => {
             let profile = trislide::description::profile_file::load_profile(name)?;
@@ -158,16 +175,37 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         let t = (now - start).as_secs_f64();
         // The newest valid packet since the last tick.
         let mut newest: Option<InputPacket> = None;
+        let mut from_game: Option<Input> = None;
         let mut count = 0;
         loop {
             match socket.recv_from(&mut buffer) {
-                Ok((n, _)) => match InputPacket::decode(&buffer[..n]) {
-                    Some(p) => {
-                        received += 1;
-                        count += 1;
-                        newest = Some(p);
-                    }
-                    None => rejected += 1,
+                Ok((n, _)) => match game {
+                    Some(g) => match trislide::drive::telemetry::decode(
+                        g,
+                        &buffer[..n],
+                        machine.cueing.gravity,
+                    ) {
+                        Ok(input) => {
+                            received += 1;
+                            count += 1;
+                            from_game = Some(input);
+                        }
+                        Err(why) => {
+                            rejected += 1;
+                            *rejected_by.entry(why.name()).or_default() += 1;
+                        }
+                    },
+                    None => match InputPacket::decode(&buffer[..n]) {
+                        Some(p) => {
+                            received += 1;
+                            count += 1;
+                            newest = Some(p);
+                        }
+                        None => {
+                            rejected += 1;
+                            *rejected_by.entry("not_trislide_v1").or_default() += 1;
+                        }
+                    },
                 },
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
                 Err(_) => break,
@@ -195,6 +233,8 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                 pose: r.pose,
                 turntable: r.turntable,
             })
+        } else if game.is_some() {
+            from_game
         } else {
             newest.map(|p| p.to_input())
         };
@@ -216,7 +256,7 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                             .join(" "),
                     );
                 }
-                None => line.push_str(",0,,,"),
+                None => line.push_str(&format!(",{count},,,")),
             }
             writeln!(w, "{line}")?;
         }
@@ -249,6 +289,8 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                 "received": received,
                 "rejected": rejected,
                 "sent": sent,
+                "accepted": received,
+                "rejected_by_reason": rejected_by,
                 "period_jitter_us": {"median": median, "p99": p99, "max": worst},
             })
         )?;

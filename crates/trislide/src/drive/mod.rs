@@ -1,6 +1,7 @@
 //! Driving the machine: motion cueing from a vehicle's motion to a platform pose ([`cueing`]),
 //! the safe set-point generator of the real-time loop ([`setpoint`]), what the rider feels
-//! ([`perception`]), and the disorientation trainer's profiles ([`profile`]).
+//! ([`perception`]), the disorientation trainer's profiles ([`profile`]), and games'
+//! telemetry packets read as vehicle motion ([`telemetry`]).
 //!
 //! The items of [`setpoint`] are re-exported here (`trislide::drive::Driver`,
 //! `trislide::drive::status`, ...).
@@ -9,5 +10,6 @@ pub mod cueing;
 pub mod perception;
 pub mod profile;
 pub mod setpoint;
+pub mod telemetry;
 
 pub use setpoint::{DriveOptions, Driver, Input, SetPoint, status};
