@@ -7,34 +7,14 @@
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use trislide::dynamics::{
-    ActuatorFriction, DynamicModel, Friction, MassProperties, MotionState, STANDARD_GRAVITY,
-    energy, inverse_dynamics, inverse_dynamics_virtual_work, leg_motions,
+    ActuatorFriction, Friction, MotionState, STANDARD_GRAVITY, energy, inverse_dynamics,
+    inverse_dynamics_virtual_work, leg_motions,
 };
 use trislide::motion::{Motion, Sinusoid};
+
+mod common;
+use common::{mass, model};
 use trislide::{Platform, Pose, Twist, joint_vector};
-
-fn mass() -> MassProperties {
-    MassProperties {
-        platform_mass: 150.0,
-        platform_com: Vector3::new(0.012, -0.021, 0.05),
-        platform_inertia: Matrix3::new(8.0, 0.3, -0.2, 0.3, 9.0, 0.1, -0.2, 0.1, 14.0),
-        carriage_mass: 12.0,
-        housing_mass: 6.0,
-        housing_com: 0.15,
-        housing_inertia: [0.01, 0.12],
-        rod_mass: 3.0,
-        rod_com: 0.2,
-        rod_inertia: [0.002, 0.05],
-        gravity: STANDARD_GRAVITY,
-    }
-}
-
-fn model(mass: MassProperties) -> DynamicModel {
-    DynamicModel {
-        mass,
-        friction: Friction::default(),
-    }
-}
 
 /// A smooth motion on all six axes (two sinusoids each, 0.3-2.1 Hz).
 fn busy_motion(seed: f64) -> Motion {

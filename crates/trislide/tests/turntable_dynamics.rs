@@ -8,35 +8,15 @@
 use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 use trislide::dynamics::{
-    DynamicModel, Friction, MassProperties, MotionState, STANDARD_GRAVITY, TurntableMotion,
-    energy_on_turntable, inverse_dynamics, inverse_dynamics_on_turntable,
-    inverse_dynamics_virtual_work_on_turntable, vertical_angular_momentum,
+    MassProperties, MotionState, STANDARD_GRAVITY, TurntableMotion, energy_on_turntable,
+    inverse_dynamics, inverse_dynamics_on_turntable, inverse_dynamics_virtual_work_on_turntable,
+    vertical_angular_momentum,
 };
 use trislide::motion::{Motion, Sinusoid};
 use trislide::{Platform, Pose, Twist};
 
-fn mass() -> MassProperties {
-    MassProperties {
-        platform_mass: 150.0,
-        platform_com: Vector3::new(0.012, -0.021, 0.05),
-        platform_inertia: Matrix3::new(8.0, 0.3, -0.2, 0.3, 9.0, 0.1, -0.2, 0.1, 14.0),
-        carriage_mass: 12.0,
-        housing_mass: 6.0,
-        housing_com: 0.15,
-        housing_inertia: [0.01, 0.12],
-        rod_mass: 3.0,
-        rod_com: 0.2,
-        rod_inertia: [0.002, 0.05],
-        gravity: STANDARD_GRAVITY,
-    }
-}
-
-fn model(mass: MassProperties) -> DynamicModel {
-    DynamicModel {
-        mass,
-        friction: Friction::default(),
-    }
-}
+mod common;
+use common::{mass, model};
 
 fn random_state(rng: &mut StdRng) -> MotionState {
     let mut v = |s: f64| rng.random_range(-s..s);
@@ -227,4 +207,38 @@ fn a_steady_spin_loads_the_legs_with_the_centripetal_force() {
     }
     // Steady, so the angular momentum about the axis does not change: no torque.
     assert!(id.turntable.abs() < 1e-9, "{}", id.turntable);
+}
+
+/// The forward dynamics on the turntable undoes the inverse dynamics on it: the efforts of a
+/// state's acceleration give that acceleration back.
+#[test]
+fn forward_dynamics_on_a_turning_base_inverts_the_inverse_dynamics() {
+    use trislide::simulation::{State, forward_dynamics_on_turntable};
+    let machine = Platform::paper_optimum();
+    let m = model(mass());
+    let mut rng = StdRng::seed_from_u64(15);
+    for _ in 0..50 {
+        let s = random_state(&mut rng);
+        let spin = TurntableMotion {
+            rate: rng.random_range(-2.0..2.0),
+            acceleration: rng.random_range(-2.0..2.0),
+        };
+        let efforts = inverse_dynamics_on_turntable(&machine, &m, &s, &spin)
+            .unwrap()
+            .efforts();
+        let state = State {
+            placement: trislide::Placement::from_pose(&s.pose, machine.home_height()),
+            twist: s.twist,
+        };
+        let accel = forward_dynamics_on_turntable(&machine, &m, &state, &efforts, &spin).unwrap();
+        let want = [s.acceleration.linear, s.acceleration.angular];
+        for k in 0..6 {
+            let w = want[k / 3][k % 3];
+            assert!(
+                (accel[k] - w).abs() < 1e-6 * (1.0 + w.abs()),
+                "{k}: {} vs {w}",
+                accel[k]
+            );
+        }
+    }
 }

@@ -5,16 +5,15 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use serde_json::{Value, json};
 use trislide::Machine;
+use trislide::Real;
 use trislide::drive::perception::{CHANNELS, Perceived, head_motion, perceive};
-use trislide::motion::{PoseSample, estimate_derivatives};
-use trislide::{Pose, Real};
 
-use crate::shared::batch::{csv_reader, header_columns};
 use crate::shared::diagnostics::Verbosity;
+use crate::shared::motion::read_trajectory;
 use crate::shared::report::open_output;
 use crate::shared::vehicle::{VehicleSample, read_vehicle, scenario, vehicle_at};
 
@@ -251,109 +250,33 @@ fn print_summary(v: &Value) {
     }
 }
 
-/// The rider's motion at the head from a set-points CSV: the pose rates and accelerations by
-/// finite differences (second order), the turntable's rate from `turntable_deg_s` (or the
-/// angle's differences) and its acceleration from the rate's.
+/// The rider's motion at the head from a set-points CSV, read as a trajectory (the pose's
+/// rates and accelerations and the turntable's by second-order differences where the file
+/// does not give them).
 fn rider_motion(
     machine: &Machine,
     path: &Path,
     bad: &mut usize,
     diagnostics: &mut crate::shared::diagnostics::Diagnostics,
 ) -> Result<Vec<VehicleSample>> {
-    let origin = path.display().to_string();
-    let mut reader = csv_reader()
-        .from_path(path)
-        .with_context(|| format!("cannot read set-points {origin}"))?;
-    let headers = reader.headers()?.clone();
-    let names = [
-        "t_s",
-        "x_mm",
-        "y_mm",
-        "z_mm",
-        "roll_deg",
-        "pitch_deg",
-        "yaw_deg",
-    ];
-    let columns = header_columns(&headers, &names).map_err(|e| anyhow!("{origin}: {e}"))?;
-    let turntable = headers.iter().position(|h| h == "turntable_deg");
-    let turntable_rate = headers.iter().position(|h| h == "turntable_deg_s");
-    let mut samples: Vec<PoseSample> = Vec::new();
-    let mut spin: Vec<(f64, Option<f64>)> = Vec::new();
-    for record in reader.records() {
-        let Ok(record) = record else {
-            *bad += 1;
-            diagnostics.report(format_args!("{origin}: an unreadable row"));
-            continue;
-        };
-        let line = record.position().map_or(0, |p| p.line());
-        let number = |c: usize| -> Option<f64> {
-            record
-                .get(c)
-                .and_then(|t| t.trim().parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-        };
-        let values: Option<Vec<f64>> = columns.iter().map(|&c| number(c)).collect();
-        let angle = turntable.map(number);
-        let (Some(v), Some(true) | None) = (values, angle.map(|a| a.is_some())) else {
-            *bad += 1;
-            diagnostics.report(format_args!(
-                "{origin} line {line}: a pose or turntable cell is not a finite number; row skipped"
-            ));
-            continue;
-        };
-        if samples.last().is_some_and(|s| v[0] <= s.t) {
-            *bad += 1;
-            diagnostics.report(format_args!(
-                "{origin} line {line}: t_s {} does not increase; row skipped",
-                v[0]
-            ));
-            continue;
-        }
-        samples.push(PoseSample {
-            t: v[0],
-            pose: Pose::from_mm_deg([v[1], v[2], v[3], v[4], v[5], v[6]]),
-            rates: [0.0; 6],
-            accelerations: [0.0; 6],
-        });
-        spin.push((
-            angle.flatten().map_or(0.0, f64::to_radians),
-            turntable_rate.and_then(number).map(f64::to_radians),
-        ));
-    }
-    if samples.len() < 3 {
-        bail!(
-            "{origin}: {} usable rows; the rider's motion needs at least 3",
-            samples.len()
-        );
-    }
-    estimate_derivatives(&mut samples, false, false).map_err(|e| anyhow!("{origin}: {e}"))?;
-    // The turntable's rate (given, or the angle's derivative) and acceleration, by the same
-    // differences: one pose axis carries them.
-    let mut table: Vec<PoseSample> = samples
-        .iter()
-        .zip(&spin)
-        .map(|(s, (angle, rate))| PoseSample {
-            t: s.t,
-            pose: Pose::new(*angle, 0.0, 0.0, 0.0, 0.0, 0.0),
-            rates: [rate.unwrap_or(0.0), 0.0, 0.0, 0.0, 0.0, 0.0],
-            accelerations: [0.0; 6],
-        })
-        .collect();
-    let rates_given = spin.iter().all(|(_, r)| r.is_some());
-    estimate_derivatives(&mut table, rates_given, false).map_err(|e| anyhow!("{origin}: {e}"))?;
+    let (samples, skipped, turntable) = read_trajectory(path, diagnostics)?;
+    *bad += skipped;
     let g = machine
         .dynamics
         .as_ref()
         .map_or(machine.cueing.gravity, |d| d.mass.gravity);
     Ok(samples
         .iter()
-        .zip(&table)
-        .map(|(s, t)| {
+        .enumerate()
+        .map(|(k, s)| {
+            let spin = turntable
+                .as_ref()
+                .map_or([0.0; 2], |t| [t[k].rate, t[k].acceleration]);
             let (f, w) = head_motion(
                 &s.state(),
                 machine.platform.home_height(),
                 &machine.perception.head,
-                [t.rates[0], t.accelerations[0]],
+                spin,
                 g,
             );
             (s.t, f, w.map(Real::to_degrees))
