@@ -10,9 +10,10 @@ use crate::commands::{
     simulate, singularity, synthesize, workspace,
 };
 
-/// trislide: design, analyse, see and drive the 3-leg 6-DOF linear-motor parallel platform
-/// (3-PRPS): kinematics, workspace and optimal design, singularities, dynamics, motion
-/// cueing and a real-time loop, and a 3D view in the browser.
+/// trislide: design, analyse, calibrate, see and drive the 3-leg 6-DOF linear-motor parallel
+/// platform (3-PRPS): kinematics, workspace, optimal design and design synthesis,
+/// singularities, dynamics (on a turntable too), calibration, motion cueing and a real-time
+/// loop, what the rider feels and training profiles, and a 3D view in the browser.
 ///
 /// Poses are home-relative: x, y, z in millimetres (surge, sway, heave of the platform origin
 /// from its home position, in the base frame) and roll, pitch, yaw in degrees
@@ -72,8 +73,8 @@ pub enum Command {
     /// The machine in 3D in the browser: a web page and a JSON API over the IK, on
     /// 127.0.0.1:8080 by default.
     Serve(serve::ServeArgs),
-    /// Calibration: identify the machine as built from joint readings at measured poses, or
-    /// plan the poses to measure.
+    /// Calibration: identify the machine as built from joint readings at measured poses or
+    /// targets, or plan the poses to measure.
     #[command(after_help = calibrate::EXAMPLES)]
     Calibrate(calibrate::CalibrateArgs),
     /// Model files for other tools: MJCF (MuJoCo, Pinocchio), URDF with its loops (ROS), and

@@ -308,3 +308,13 @@ fn bad_specs_are_errors_that_name_the_key() {
     let e = error(&format!("base = \"no-such-machine.toml\"\n{base}"));
     assert!(e.contains("key base"), "{e}");
 }
+
+#[test]
+fn the_variables_keep_the_spec_files_order() {
+    let (spec, _) = spec(
+        "[variables]\nslide_range_mm = [200, 300]\nbase_height_mm = [900, 1200]\n\
+         [objectives]\nminimise = [\"slide_range_mm\", \"base_height_mm\"]\n",
+    );
+    let keys: Vec<&str> = spec.variables.iter().map(|v| v.key.as_str()).collect();
+    assert_eq!(keys, ["slide_range_mm", "base_height_mm"]);
+}

@@ -17,7 +17,6 @@
 //! maximise = ["min_inverse_condition"]
 //! ```
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
@@ -60,7 +59,7 @@ struct SpecTable {
     seed: Option<u64>,
     population: Option<usize>,
     generations: Option<usize>,
-    variables: BTreeMap<String, [f64; 2]>,
+    variables: toml::Table,
     #[serde(default)]
     requirements: RequirementsTable,
     objectives: ObjectivesTable,
@@ -188,7 +187,14 @@ pub fn read_spec(
         )
     })?;
     let mut variables = Vec::new();
-    for (key, [lo, hi]) in &file.variables {
+    for (key, bounds) in &file.variables {
+        let [lo, hi]: [f64; 2] = bounds.clone().try_into().map_err(|_| {
+            invalid(
+                origin,
+                format!("key variables.{key}: expected [lower, upper] in mm"),
+            )
+        })?;
+        let (lo, hi) = (&lo, &hi);
         if !SymmetricGeometry::KEYS.contains(&key.as_str()) {
             return Err(invalid(
                 origin,
@@ -210,8 +216,6 @@ pub fn read_spec(
             upper: hi / 1000.0,
         });
     }
-    // In the geometry's key order, whatever the file's.
-    variables.sort_by_key(|v| SymmetricGeometry::KEYS.iter().position(|k| *k == v.key));
     let r = file.requirements;
     let mut poses = match &r.grid {
         Some(b) => grid(b, origin)?,
