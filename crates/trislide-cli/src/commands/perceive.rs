@@ -224,9 +224,10 @@ fn felt_summary(samples: &[VehicleSample], felt: &[Perceived]) -> Value {
 }
 
 fn print_summary(v: &Value) {
+    let rows = v["rows"].as_u64().unwrap_or(0);
     eprintln!(
-        "trislide: {} rows of {} ({:.2} s; {} bad rows)",
-        v["rows"],
+        "trislide: {rows} row{} of {} ({:.2} s; {} bad rows)",
+        if rows == 1 { "" } else { "s" },
         v["machine"].as_str().unwrap_or(""),
         v["duration_s"].as_f64().unwrap_or(0.0),
         v["bad_rows"]
