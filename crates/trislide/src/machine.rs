@@ -71,6 +71,14 @@ impl Machine {
         }
     }
 
+    /// Gravity, m/s²: the dynamic model's where there is one, else the cueing's.
+    #[must_use]
+    pub fn gravity(&self) -> Real {
+        self.dynamics
+            .as_ref()
+            .map_or(self.cueing.gravity, |d| d.mass.gravity)
+    }
+
     /// The machine's name.
     #[must_use]
     pub fn name(&self) -> &str {

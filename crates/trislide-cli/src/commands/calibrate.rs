@@ -16,7 +16,7 @@ use trislide::{JointVector, Machine, Pose};
 
 use crate::shared::batch::{POSE_COLUMNS, csv_reader, header_columns};
 use crate::shared::diagnostics::{Diagnostics, Verbosity};
-use crate::shared::{report, six_fields};
+use crate::shared::{fields, report, six_fields};
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -389,17 +389,7 @@ fn read_measurements(path: &Path, diagnostics: &mut Diagnostics) -> Result<Measu
                 if target.is_empty() {
                     return Err("target: empty (name the target)".to_owned());
                 }
-                let mut p = [0.0; 3];
-                for (a, v) in p.iter_mut().enumerate() {
-                    let text = record.get(columns[1 + a]).unwrap_or("").trim();
-                    *v = text
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| {
-                            format!("{}: '{text}' is not a finite number", TARGET_COLUMNS[1 + a])
-                        })?;
-                }
+                let p = fields::<3>(&record, &columns[1..], &TARGET_COLUMNS[1..])?;
                 data.push(TargetMeasurement {
                     readings,
                     target: target.to_owned(),

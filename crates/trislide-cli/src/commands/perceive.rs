@@ -262,10 +262,7 @@ fn rider_motion(
 ) -> Result<Vec<VehicleSample>> {
     let (samples, skipped, turntable) = read_trajectory(path, diagnostics)?;
     *bad += skipped;
-    let g = machine
-        .dynamics
-        .as_ref()
-        .map_or(machine.cueing.gravity, |d| d.mass.gravity);
+    let g = machine.gravity();
     Ok(samples
         .iter()
         .enumerate()

@@ -111,8 +111,20 @@ pub fn six_fields(
     columns: &[usize],
     names: &[&str],
 ) -> Result<[f64; 6], String> {
-    let mut v = [0.0; 6];
-    for (k, &c) in columns.iter().enumerate().take(6) {
+    fields::<6>(record, columns, names)
+}
+
+/// `N` finite numbers from the `columns` of a CSV record, as [`six_fields`].
+///
+/// # Errors
+/// The first cell that is not a finite number, named.
+pub fn fields<const N: usize>(
+    record: &csv::StringRecord,
+    columns: &[usize],
+    names: &[&str],
+) -> Result<[f64; N], String> {
+    let mut v = [0.0; N];
+    for (k, &c) in columns.iter().enumerate().take(N) {
         let text = record.get(c).unwrap_or("").trim();
         v[k] = text
             .parse::<f64>()

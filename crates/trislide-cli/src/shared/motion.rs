@@ -150,39 +150,6 @@ pub const ACCELERATION_COLUMNS: [&str; 6] = [
 /// acceleration (°, °/s, °/s²).
 pub const TURNTABLE_COLUMNS: [&str; 3] = ["turntable_deg", "turntable_deg_s", "turntable_deg_s2"];
 
-/// The turntable's rate and acceleration at the samples' times from its angles (rad), and its
-/// rates (rad/s) where given: what is not given by the same second-order differences as the
-/// pose's ([`estimate_derivatives`]).
-///
-/// # Errors
-/// For fewer than three samples or times that do not increase.
-pub fn turntable_motion(
-    times: &[f64],
-    angles: &[f64],
-    rates: Option<&[f64]>,
-    accelerations: Option<&[f64]>,
-) -> Result<Vec<TurntableMotion>> {
-    // One pose axis carries the angle through the pose's differences.
-    let mut carrier: Vec<PoseSample> = times
-        .iter()
-        .enumerate()
-        .map(|(k, &t)| PoseSample {
-            t,
-            pose: Pose::new(angles[k], 0.0, 0.0, 0.0, 0.0, 0.0),
-            rates: [rates.map_or(0.0, |r| r[k]), 0.0, 0.0, 0.0, 0.0, 0.0],
-            accelerations: [accelerations.map_or(0.0, |a| a[k]), 0.0, 0.0, 0.0, 0.0, 0.0],
-        })
-        .collect();
-    estimate_derivatives(&mut carrier, rates.is_some(), accelerations.is_some())?;
-    Ok(carrier
-        .iter()
-        .map(|s| TurntableMotion {
-            rate: s.rates[0],
-            acceleration: s.accelerations[0],
-        })
-        .collect())
-}
-
 /// A motion sampled: the platform's samples, the motion they came from (not for a
 /// trajectory), the bad trajectory rows, and the turntable's motion at each sample when it
 /// turns.
@@ -336,7 +303,7 @@ pub fn read_trajectory(
             let column = |k: usize| -> Vec<f64> { spin.iter().map(|v| v[k]).collect() };
             let (rates, accelerations) = (column(1), column(2));
             Some(
-                turntable_motion(
+                trislide::motion::turntable_derivatives(
                     &times,
                     &column(0),
                     table[1].map(|_| rates.as_slice()),

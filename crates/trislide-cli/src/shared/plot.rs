@@ -423,12 +423,8 @@ pub struct FrontPlot {
     pub marked: Vec<Marked>,
 }
 
-/// The colours of the marked designs.
-const MARK_COLOURS: [RGBColor; 3] = [
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-];
+/// The colours of the marked designs: the series' red, green and purple.
+const MARK_COLOURS: [RGBColor; 3] = [SERIES_COLOURS[3], SERIES_COLOURS[2], SERIES_COLOURS[4]];
 
 impl Figure for FrontPlot {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>

@@ -312,26 +312,27 @@ fn setup(
         }
     };
     // Readings beyond their travel, and rows the nominal machine is far from at the first
-    // estimates.
+    // estimates; `known` marks the rows already found.
+    let mut known = vec![false; measurements.len()];
+    for f in &far {
+        known[f.index] = true;
+    }
     let mut index = 0;
     for group in &problem.groups {
         let rows = group.input_rows();
         if let Some(reason) = beyond_travel(nominal, group.readings(), options.max_build_error) {
-            for k in index..index + rows {
-                if !far.iter().any(|f| f.index == k) {
-                    far.push(FarMeasurement {
-                        index: k,
-                        deviation: Real::INFINITY,
-                        reason: reason.clone(),
-                    });
+            for (k, seen) in known.iter_mut().enumerate().skip(index).take(rows) {
+                if std::mem::replace(seen, true) {
+                    continue;
                 }
+                far.push(FarMeasurement {
+                    index: k,
+                    deviation: Real::INFINITY,
+                    reason: reason.clone(),
+                });
             }
         }
         index += rows;
-    }
-    let mut known = vec![false; measurements.len()];
-    for f in &far {
-        known[f.index] = true;
     }
     // The frame and the targets fitted to the measurements on the nominal machine, without
     // the poses already known to be bad; the rows are judged at the nominal FK's poses, which

@@ -341,26 +341,29 @@ fn round(v: Real) -> Real {
 #[must_use]
 pub fn evaluate(spec: &Spec, values: &[Real]) -> Design {
     let n = spec.objectives.len();
-    let platform = match Platform::from_geometry(
-        spec.base.name(),
-        spec.geometry_of(values),
-        *spec.base.platform.limits(),
-    ) {
-        Ok(p) => p,
-        Err(e) => {
-            return Design {
-                values: values.to_vec(),
-                objectives: vec![Real::NAN; n],
-                violation: 1e3,
-                binding: String::new(),
-                misses: vec![format!("not a machine: {e}")],
-            };
-        }
-    };
+    let geometry = spec.geometry_of(values);
+    let platform =
+        match Platform::from_geometry(spec.base.name(), geometry, *spec.base.platform.limits()) {
+            Ok(p) => p,
+            Err(e) => {
+                return Design {
+                    values: values.to_vec(),
+                    objectives: vec![Real::NAN; n],
+                    violation: 1e3,
+                    binding: String::new(),
+                    misses: vec![format!("not a machine: {e}")],
+                };
+            }
+        };
     let mut violation = 0.0;
     let mut misses = Vec::new();
     // The tightest requirement: (relative slack, description).
     let mut binding = (Real::INFINITY, String::new());
+    let mut tighten = |slack: Real, describe: &dyn Fn() -> String| {
+        if slack < binding.0 {
+            binding = (slack, describe());
+        }
+    };
 
     // Reach, with every limit.
     let required = &spec.requirements.poses;
@@ -376,16 +379,13 @@ pub fn evaluate(spec: &Spec, values: &[Real]) -> Design {
         let (margin, relative, joint) = joint_slack(&platform, &q);
         let reachable = is_reachable(&platform, pose);
         if reachable {
-            if relative < binding.0 {
-                binding = (
-                    relative,
-                    format!(
-                        "{}: {joint}, {:.2} mm left",
-                        pose_text(pose),
-                        margin * 1000.0
-                    ),
-                );
-            }
+            tighten(relative, &|| {
+                format!(
+                    "{}: {joint}, {:.2} mm left",
+                    pose_text(pose),
+                    margin * 1000.0
+                )
+            });
         } else {
             unreachable += 1;
             excess += (-margin).max(0.0);
@@ -431,11 +431,10 @@ pub fn evaluate(spec: &Spec, values: &[Real]) -> Design {
             misses.push(format!(
                 "dexterity: least inverse condition {ic:.4} < {floor} (at {at})"
             ));
-        } else if (ic - floor) / floor < binding.0 {
-            binding = (
-                (ic - floor) / floor,
-                format!("min_inverse_condition {ic:.4} of at least {floor} (at {at})"),
-            );
+        } else {
+            tighten((ic - floor) / floor, &|| {
+                format!("min_inverse_condition {ic:.4} of at least {floor} (at {at})")
+            });
         }
     }
 
@@ -515,11 +514,10 @@ pub fn evaluate(spec: &Spec, values: &[Real]) -> Design {
                 misses.push(format!(
                     "motion: {what} {shown:.0} {unit} over the {limit:.0} {unit} rating"
                 ));
-            } else if (rating - value) / rating < binding.0 {
-                binding = (
-                    (rating - value) / rating,
-                    format!("{what} {shown:.0} {unit} of {limit:.0} {unit}"),
-                );
+            } else {
+                tighten((rating - value) / rating, &|| {
+                    format!("{what} {shown:.0} {unit} of {limit:.0} {unit}")
+                });
             }
         }
     }
@@ -528,9 +526,7 @@ pub fn evaluate(spec: &Spec, values: &[Real]) -> Design {
         .objectives
         .iter()
         .map(|o| match &o.quantity {
-            Quantity::Variable(key) => {
-                spec.geometry_of(values).get(key).unwrap_or(Real::NAN) * 1000.0
-            }
+            Quantity::Variable(key) => geometry.get(key).unwrap_or(Real::NAN) * 1000.0,
             Quantity::Footprint => footprint(&platform) * 1000.0,
             Quantity::PeakSlideForce => forces[0],
             Quantity::PeakLegForce => forces[1],

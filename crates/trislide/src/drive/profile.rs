@@ -7,11 +7,11 @@
 
 use crate::drive::perception::{Perceived, head_motion, perceive};
 use crate::drive::{DriveOptions, Driver, Input, SetPoint, status};
-use crate::dynamics::{TurntableMotion, inverse_dynamics_on_turntable};
+use crate::dynamics::inverse_dynamics_on_turntable;
 use crate::error::{Error, Result};
 use crate::machine::{Machine, Turntable};
 use crate::math::Real;
-use crate::motion::{PoseSample, estimate_derivatives};
+use crate::motion::{PoseSample, estimate_derivatives, turntable_derivatives};
 use crate::pose::Pose;
 
 /// Where a phase takes the turntable: to `rate` (rad/s) at `acceleration` (rad/s², positive).
@@ -307,23 +307,11 @@ pub fn play(machine: &Machine, profile: &Profile, period: Real) -> Result<Played
         })
         .collect();
     estimate_derivatives(&mut samples, false, false)?;
-    let spin: Vec<TurntableMotion> = (0..sent.len())
-        .map(|i| {
-            let rate = sent[i].1.turntable[1];
-            let (a, b) = (i.saturating_sub(1), (i + 1).min(sent.len() - 1));
-            let span = sent[b].1.t - sent[a].1.t;
-            let acceleration = if span > 0.0 {
-                (sent[b].1.turntable[1] - sent[a].1.turntable[1]) / span
-            } else {
-                0.0
-            };
-            TurntableMotion { rate, acceleration }
-        })
-        .collect();
-    let gravity = machine
-        .dynamics
-        .as_ref()
-        .map_or(machine.cueing.gravity, |d| d.mass.gravity);
+    let times: Vec<Real> = sent.iter().map(|(_, sp)| sp.t).collect();
+    let angles: Vec<Real> = sent.iter().map(|(_, sp)| sp.turntable[0]).collect();
+    let rates: Vec<Real> = sent.iter().map(|(_, sp)| sp.turntable[1]).collect();
+    let spin = turntable_derivatives(&times, &angles, Some(&rates), None)?;
+    let gravity = machine.gravity();
     let heads: Vec<([Real; 3], [Real; 3])> = samples
         .iter()
         .zip(&spin)

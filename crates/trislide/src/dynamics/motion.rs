@@ -5,6 +5,7 @@
 //! (`x, y, z` in m, `roll, pitch, yaw` in rad): [`PoseSample`]. [`crate::dynamics::MotionState`]
 //! turns that into the platform's twist and its derivative.
 
+use crate::dynamics::TurntableMotion;
 use crate::error::{Error, Result};
 use crate::math::Real;
 use crate::pose::Pose;
@@ -368,4 +369,37 @@ pub fn estimate_derivatives(
         }
     }
     Ok(())
+}
+
+/// A turntable's rate and acceleration at sampled times (s) from its angles (rad), and its
+/// rates (rad/s) and accelerations (rad/s²) where given: what is not given by the same
+/// second-order differences as the pose's ([`estimate_derivatives`]).
+///
+/// # Errors
+/// For fewer than three samples or times that do not increase.
+pub fn turntable_derivatives(
+    times: &[f64],
+    angles: &[f64],
+    rates: Option<&[f64]>,
+    accelerations: Option<&[f64]>,
+) -> Result<Vec<TurntableMotion>> {
+    // One pose axis carries the angle through the pose's differences.
+    let mut carrier: Vec<PoseSample> = times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| PoseSample {
+            t,
+            pose: Pose::new(angles[k], 0.0, 0.0, 0.0, 0.0, 0.0),
+            rates: [rates.map_or(0.0, |r| r[k]), 0.0, 0.0, 0.0, 0.0, 0.0],
+            accelerations: [accelerations.map_or(0.0, |a| a[k]), 0.0, 0.0, 0.0, 0.0, 0.0],
+        })
+        .collect();
+    estimate_derivatives(&mut carrier, rates.is_some(), accelerations.is_some())?;
+    Ok(carrier
+        .iter()
+        .map(|s| TurntableMotion {
+            rate: s.rates[0],
+            acceleration: s.accelerations[0],
+        })
+        .collect())
 }
