@@ -9,7 +9,7 @@
 
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
@@ -17,11 +17,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 use rayon::prelude::*;
+use trislide::kinematics::rows::{IkRowsOut, RowProblem, inverse_kinematics_rows};
 use trislide::kinematics::tracking::{TrackOptions, Tracker};
 use trislide::motion::{PoseSample, estimate_derivatives};
 use trislide::{
-    FkOptions, JointVector, Machine, Placement, Platform, Pose, SymmetricGeometry,
-    inverse_kinematics, inverse_kinematics_reusing,
+    FkOptions, JointVector, Machine, Platform, Pose, SymmetricGeometry, inverse_kinematics,
 };
 use trislide_cli::shared::batch::continues;
 use trislide_cli::shared::report::violations_cell;
@@ -118,6 +118,64 @@ fn array2(py: Python<'_>, values: Vec<f64>, width: usize) -> PyResult<Bound<'_, 
 
 fn array1<T: numpy::Element>(py: Python<'_>, values: Vec<T>) -> Bound<'_, PyArray1<T>> {
     Array1::from_vec(values).into_pyarray(py)
+}
+
+/// The rows' outputs of [`PyMachine::ik`]: joints, tilt, cone, margins, reachable.
+type IkBuffers<'a> = (
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [bool],
+);
+
+/// [`inverse_kinematics_rows`] on both cores, in parts of [`ROWS_PER_TASK`] rows; the rows
+/// that are not reachable, in order.
+fn solve_ik_rows(
+    platform: &Platform,
+    values: &[f64],
+    (joints, tilt, cone, margin, reachable): IkBuffers<'_>,
+) -> Vec<(usize, Problem)> {
+    let parts = joints
+        .par_chunks_mut(6 * ROWS_PER_TASK)
+        .zip(tilt.par_chunks_mut(3 * ROWS_PER_TASK))
+        .zip(cone.par_chunks_mut(3 * ROWS_PER_TASK))
+        .zip(margin.par_chunks_mut(6 * ROWS_PER_TASK))
+        .zip(reachable.par_chunks_mut(ROWS_PER_TASK))
+        .zip(values.par_chunks(6 * ROWS_PER_TASK))
+        .enumerate()
+        .map(
+            |(task, (((((joints, tilt), cone), margin), reachable), input))| {
+                let first = task * ROWS_PER_TASK;
+                let out = IkRowsOut {
+                    joints_mm: joints,
+                    tilt_deg: tilt,
+                    cone_deg: cone,
+                    margin_mm: margin,
+                    reachable,
+                };
+                // The buffers are cut to the input's rows: the call cannot refuse them.
+                let problems = inverse_kinematics_rows(platform, input, out).unwrap_or_default();
+                let mut rows = Vec::with_capacity(problems.len());
+                rows.extend(problems.into_iter().map(|(k, problem)| {
+                    let problem = match problem {
+                        // The cell is written from the pose again when asked for.
+                        RowProblem::Unreachable => {
+                            Problem::Unreachable(six(&input[6 * k..6 * k + 6]))
+                        }
+                        RowProblem::Invalid(e) => Problem::Error(e.to_string()),
+                    };
+                    (first + k, problem)
+                }));
+                rows
+            },
+        )
+        .collect::<Vec<_>>();
+    let mut all = Vec::with_capacity(parts.iter().map(Vec::len).sum());
+    for part in parts {
+        all.extend(part);
+    }
+    all
 }
 
 /// A machine: the kinematic platform and everything its description says (the Rust
@@ -233,72 +291,39 @@ impl PyMachine {
         poses: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let values = rows(&poses, 6, "poses")?;
-        check_finite(values, 6, "poses", &POSE_NAMES)?;
         let platform = self.platform();
         let n = values.len() / 6;
-        let (joints, tilt, cone, margin, reachable, problems) = py.detach(|| {
-            // Zeroed buffers come from the allocator as fresh pages: no pass to clear them.
-            let mut joints = vec![0.0; 6 * n];
-            let mut tilt = vec![0.0; 3 * n];
-            let mut cone = vec![0.0; 3 * n];
-            let mut margin = vec![0.0; 6 * n];
-            let mut reachable = vec![false; n];
-            let problems: Vec<(usize, Problem)> = joints
-                .par_chunks_mut(6 * ROWS_PER_TASK)
-                .zip(tilt.par_chunks_mut(3 * ROWS_PER_TASK))
-                .zip(cone.par_chunks_mut(3 * ROWS_PER_TASK))
-                .zip(margin.par_chunks_mut(6 * ROWS_PER_TASK))
-                .zip(reachable.par_chunks_mut(ROWS_PER_TASK))
-                .zip(values.par_chunks(6 * ROWS_PER_TASK))
-                .enumerate()
-                .flat_map_iter(
-                    |(task, (((((joints, tilt), cone), margin), reachable), input))| {
-                        let mut problems = Vec::new();
-                        let mut list = Vec::new();
-                        let first = task * ROWS_PER_TASK;
-                        for (k, pose) in input.chunks_exact(6).enumerate() {
-                            let mm_deg = six(pose);
-                            let placement = Placement::from_pose(
-                                &Pose::from_mm_deg(mm_deg),
-                                platform.home_height(),
-                            );
-                            // Read in place: moving the answer out would copy it.
-                            let answer = inverse_kinematics_reusing(
-                                platform,
-                                &placement,
-                                std::mem::take(&mut list),
-                            );
-                            let ik = match &answer {
-                                Ok(ik) => ik,
-                                Err(e) => {
-                                    joints[6 * k..6 * k + 6].fill(f64::NAN);
-                                    problems.push((first + k, Problem::Error(e.to_string())));
-                                    continue;
-                                }
-                            };
-                            joints[6 * k..6 * k + 6].copy_from_slice(&ik.joints.to_mm());
-                            for i in 0..3 {
-                                let leg = &ik.legs[i];
-                                tilt[3 * k + i] = leg.tilt().to_degrees();
-                                cone[3 * k + i] = leg.cone_angle().to_degrees();
-                                margin[6 * k + i] = ik.slide_margin[i] * 1e3;
-                                margin[6 * k + 3 + i] = ik.leg_margin[i] * 1e3;
-                            }
-                            reachable[k] = ik.violations.is_empty();
-                            if !ik.violations.is_empty() {
-                                // The cell is written from the pose again when asked for.
-                                problems.push((first + k, Problem::Unreachable(mm_deg)));
-                            }
-                            if let Ok(ik) = answer {
-                                list = ik.violations;
-                            }
-                        }
-                        problems
-                    },
-                )
-                .collect();
-            (joints, tilt, cone, margin, reachable, problems)
-        });
+        // numpy's own allocator gives the outputs: it asks the kernel for huge pages for large
+        // arrays, which makes the first touch of fresh memory several times cheaper than 4 KiB
+        // pages (the larger part of the time on a million poses).
+        let joints = PyArray2::<f64>::zeros(py, [n, 6], false);
+        let tilt = PyArray2::<f64>::zeros(py, [n, 3], false);
+        let cone = PyArray2::<f64>::zeros(py, [n, 3], false);
+        let margin = PyArray2::<f64>::zeros(py, [n, 6], false);
+        let reachable = PyArray1::<bool>::zeros(py, n, false);
+        let problems = {
+            let mut guards = (
+                joints.readwrite(),
+                tilt.readwrite(),
+                cone.readwrite(),
+                margin.readwrite(),
+                reachable.readwrite(),
+            );
+            let contiguous = |e: numpy::AsSliceError| invalid_input(format!("internal: {e}"));
+            let out = (
+                guards.0.as_slice_mut().map_err(contiguous)?,
+                guards.1.as_slice_mut().map_err(contiguous)?,
+                guards.2.as_slice_mut().map_err(contiguous)?,
+                guards.3.as_slice_mut().map_err(contiguous)?,
+                guards.4.as_slice_mut().map_err(contiguous)?,
+            );
+            py.detach(|| solve_ik_rows(platform, values, out))
+        };
+        // A pose that is not finite is an error of the call, named as the other batches name
+        // it; the rows are scanned for it only when some row could not be solved.
+        if problems.iter().any(|(_, p)| matches!(p, Problem::Error(_))) {
+            check_finite(values, 6, "poses", &POSE_NAMES)?;
+        }
         let violations = Bound::new(
             py,
             Violations {
@@ -310,12 +335,12 @@ impl PyMachine {
         PyTuple::new(
             py,
             [
-                array2(py, joints, 6)?.into_any(),
-                array1(py, reachable).into_any(),
+                joints.into_any(),
+                reachable.into_any(),
                 violations.into_any(),
-                array2(py, tilt, 3)?.into_any(),
-                array2(py, cone, 3)?.into_any(),
-                array2(py, margin, 6)?.into_any(),
+                tilt.into_any(),
+                cone.into_any(),
+                margin.into_any(),
             ],
         )
     }

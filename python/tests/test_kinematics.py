@@ -166,7 +166,11 @@ def test_ik_matches_the_command_on_an_explicit_machine(cli, explicit_file, tmp_p
     r = m.ik(poses)
     assert len(rows) == 1000
     for k, row in enumerate(rows):
-        np.testing.assert_array_equal(r.joints[k], [float(row[c]) for c in ("d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm")])
+        # The batch runs in SIMD lanes with polynomial sines and cosines: the same numbers as the
+        # command's libm path to rounding (a few units in the last place of a length in mm).
+        np.testing.assert_allclose(
+            r.joints[k], [float(row[c]) for c in ("d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm")], rtol=0, atol=1e-10
+        )
         assert (row["reachable"] == "true") == bool(r.reachable[k])
         assert row["violations"] == r.violations[k]
     assert 0 < r.reachable.sum() < 1000

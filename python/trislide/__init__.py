@@ -414,7 +414,10 @@ class Machine:
 
     def ik(self, poses: Any) -> IkResult:
         """Inverse kinematics of a pose (6,) or of poses (N, 6): x, y, z mm, roll, pitch,
-        yaw degrees, home-relative. See :class:`IkResult`."""
+        yaw degrees, home-relative. See :class:`IkResult`.
+
+        The poses are solved four at a time in SIMD lanes on every core; the numbers agree
+        with ``trislide ik`` to rounding (about 1e-12 mm), not bit for bit."""
         rows, single = _rows(poses, "poses")
         joints, reachable, violations, tilt, cone, margin = _call(self._core.ik, single, "poses", "pose", rows)
         if single:

@@ -11,6 +11,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use trislide::kinematics::rows::{IkRowsOut, inverse_kinematics_rows};
 use trislide::{
     JointVector, Platform, Pose, forward_kinematics, forward_kinematics_from_home,
     inverse_kinematics, jacobian, joint_vector,
@@ -71,6 +72,23 @@ fn bench_ik(c: &mut Criterion) {
             for pose in &poses {
                 black_box(inverse_kinematics(&machine, black_box(pose)).ok());
             }
+        });
+    });
+    // The same poses as rows of mm and degrees, every output written, four poses a lane group.
+    let rows: Vec<f64> = poses.iter().flat_map(Pose::to_mm_deg).collect();
+    let (mut joints, mut margin) = (vec![0.0; 6 * 1024], vec![0.0; 6 * 1024]);
+    let (mut tilt, mut cone) = (vec![0.0; 3 * 1024], vec![0.0; 3 * 1024]);
+    let mut reachable = vec![false; 1024];
+    group.bench_function("rows_1024_poses", |b| {
+        b.iter(|| {
+            let out = IkRowsOut {
+                joints_mm: &mut joints,
+                tilt_deg: &mut tilt,
+                cone_deg: &mut cone,
+                margin_mm: &mut margin,
+                reachable: &mut reachable,
+            };
+            black_box(inverse_kinematics_rows(&machine, black_box(&rows), out).unwrap());
         });
     });
     group.bench_function("jacobian_1024_poses", |b| {

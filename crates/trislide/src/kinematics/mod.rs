@@ -1,4 +1,5 @@
-//! Kinematics: where the joints are for a pose ([`inverse`]), where the platform is for the
+//! Kinematics: where the joints are for a pose ([`inverse`]; for arrays of poses, four at a
+//! time in SIMD lanes, [`rows`]), where the platform is for the
 //! joints ([`forward`], every assembly mode in [`assembly_modes`], along a trajectory in
 //! [`tracking`]), how velocities map between them ([`jacobian`]), where that map fails
 //! ([`singularity`]), and the constructors of [`Platform`](crate::Platform) that check that a
@@ -12,6 +13,7 @@ pub mod forward;
 pub mod home;
 pub mod inverse;
 pub mod jacobian;
+pub mod rows;
 pub mod singularity;
 pub mod tracking;
 
