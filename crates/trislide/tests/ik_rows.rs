@@ -233,34 +233,25 @@ fn rows_the_lanes_cannot_take_are_the_scalar_paths() {
 #[test]
 fn buffers_of_the_wrong_size_are_refused() {
     let machine = Platform::paper_optimum();
-    let mut joints = vec![0.0; 12];
-    let (mut tilt, mut cone) = (vec![0.0; 6], vec![0.0; 6]);
-    let mut margin = vec![0.0; 11];
-    let mut reachable = vec![false; 2];
-    let error = inverse_kinematics_rows(
-        &machine,
-        &[0.0; 12],
-        IkRowsOut {
+    // Two rows' buffers, the margins' `margins` long; the rows' reachability when taken.
+    let call = |poses: &[f64], margins: usize| {
+        let (mut joints, mut margin) = (vec![0.0; 12], vec![0.0; margins]);
+        let (mut tilt, mut cone) = (vec![0.0; 6], vec![0.0; 6]);
+        let mut reachable = vec![false; 2];
+        let out = IkRowsOut {
             joints_mm: &mut joints,
             tilt_deg: &mut tilt,
             cone_deg: &mut cone,
             margin_mm: &mut margin,
             reachable: &mut reachable,
-        },
-    )
-    .unwrap_err();
-    assert!(error.to_string().contains("margin_mm"), "{error}");
-    let error = inverse_kinematics_rows(
-        &machine,
-        &[0.0; 13],
-        IkRowsOut {
-            joints_mm: &mut joints,
-            tilt_deg: &mut tilt,
-            cone_deg: &mut cone,
-            margin_mm: &mut margin,
-            reachable: &mut reachable,
-        },
-    )
-    .unwrap_err();
-    assert!(error.to_string().contains("rows of 6"), "{error}");
+        };
+        inverse_kinematics_rows(&machine, poses, out).map(|problems| (problems, reachable))
+    };
+    let error = call(&[0.0; 12], 11).unwrap_err().to_string();
+    assert!(error.contains("margin_mm"), "{error}");
+    let error = call(&[0.0; 13], 12).unwrap_err().to_string();
+    assert!(error.contains("rows of 6"), "{error}");
+    let (problems, reachable) = call(&[0.0; 12], 12).unwrap();
+    assert!(problems.is_empty());
+    assert_eq!(reachable, [true, true]);
 }
