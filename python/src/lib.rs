@@ -130,13 +130,13 @@ type IkBuffers<'a> = (
 );
 
 /// [`inverse_kinematics_rows`] on both cores, in parts of [`ROWS_PER_TASK`] rows; the rows
-/// that are not reachable, in order.
+/// that are not reachable, in order, part by part (kept so: no copy into one list).
 fn solve_ik_rows(
     platform: &Platform,
     values: &[f64],
     (joints, tilt, cone, margin, reachable): IkBuffers<'_>,
-) -> Vec<(usize, Problem)> {
-    let parts = joints
+) -> Vec<Vec<(usize, Problem)>> {
+    joints
         .par_chunks_mut(6 * ROWS_PER_TASK)
         .zip(tilt.par_chunks_mut(3 * ROWS_PER_TASK))
         .zip(cone.par_chunks_mut(3 * ROWS_PER_TASK))
@@ -170,12 +170,7 @@ fn solve_ik_rows(
                 rows
             },
         )
-        .collect::<Vec<_>>();
-    let mut all = Vec::with_capacity(parts.iter().map(Vec::len).sum());
-    for part in parts {
-        all.extend(part);
-    }
-    all
+        .collect()
 }
 
 /// A machine: the kinematic platform and everything its description says (the Rust
@@ -321,7 +316,11 @@ impl PyMachine {
         };
         // A pose that is not finite is an error of the call, named as the other batches name
         // it; the rows are scanned for it only when some row could not be solved.
-        if problems.iter().any(|(_, p)| matches!(p, Problem::Error(_))) {
+        if problems
+            .iter()
+            .flatten()
+            .any(|(_, p)| matches!(p, Problem::Error(_)))
+        {
             check_finite(values, 6, "poses", &POSE_NAMES)?;
         }
         let violations = Bound::new(
@@ -949,8 +948,9 @@ enum Problem {
 pub struct Violations {
     platform: Platform,
     rows: usize,
-    /// Rows with a problem, in increasing order.
-    problems: Vec<(usize, Problem)>,
+    /// Rows with a problem, in increasing order, in parts: part `t` holds those among rows
+    /// `t * ROWS_PER_TASK` to `(t + 1) * ROWS_PER_TASK - 1` (the parts the batch was solved in).
+    problems: Vec<Vec<(usize, Problem)>>,
 }
 
 impl Violations {
@@ -984,10 +984,13 @@ impl Violations {
             )));
         }
         let index = index as usize;
-        Ok(self
+        let part = self
             .problems
+            .get(index / ROWS_PER_TASK)
+            .map_or(&[][..], Vec::as_slice);
+        Ok(part
             .binary_search_by_key(&index, |(row, _)| *row)
-            .map_or_else(|_| String::new(), |at| self.cell(&self.problems[at].1)))
+            .map_or_else(|_| String::new(), |at| self.cell(&part[at].1)))
     }
 
     /// One string per row.
@@ -995,7 +998,7 @@ impl Violations {
         let cells: Vec<(usize, String)> = py.detach(|| {
             self.problems
                 .par_iter()
-                .map(|(row, p)| (*row, self.cell(p)))
+                .flat_map_iter(|part| part.iter().map(|(row, p)| (*row, self.cell(p))))
                 .collect()
         });
         let empty = PyString::intern(py, "");
@@ -1015,7 +1018,7 @@ impl Violations {
     /// How many rows have a problem.
     #[getter]
     fn count(&self) -> usize {
-        self.problems.len()
+        self.problems.iter().map(Vec::len).sum()
     }
 }
 
