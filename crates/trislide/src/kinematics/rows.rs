@@ -13,7 +13,8 @@
 //! `l_i = |(r·v_i, r·n_i)|` and the tilt is `atan2(r·n_i, r·v_i)` without a unit vector.
 //!
 //! The sines and cosines of the Euler angles (Cody-Waite reduction by π/2, Cephes'
-//! polynomials), the tilt's `atan2` and the cone's `acos` (Cephes' rational `atan`) are
+//! polynomials), the tilt's `atan2` (Cephes' rational `atan`) and the cone's `acos` (Cephes'
+//! rational `asin`, by the half angle near ±1) are
 //! written here in floating-point lane operations; they agree with libm to a few units in
 //! the last place (tested). Joint values therefore agree with
 //! [`inverse_kinematics`] to about 1e-12 mm, not bit for bit, and
@@ -525,13 +526,77 @@ const ATAN_Q: [Real; 5] = [
     2.485_846_490_142_306_4e1,
 ];
 
-/// `acos c` (radians) for c in [-1, 1], as `atan2(√((1 - c)(1 + c)), c)`: the factors keep
-/// 1 - c² exact to rounding near ±1, where the angle is small or near π.
+/// `acos c` (radians) for c in [-1, 1], by Cephes' `asin.c` rational forms: for |c| ≥ 0.625,
+/// `acos |c| = 2 asin √((1 - |c|)/2)` with `1 - |c|` exact (the small angles of the cone,
+/// where `1 - c²` would lose digits); below, `π/2 - asin c`. Both forms share one division,
+/// and the square root runs beside it.
 #[inline(always)]
 fn acos(c: f64x4) -> f64x4 {
-    let one = f64x4::ONE;
-    atan2(((one - c) * (one + c)).sqrt(), c)
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let abs = c.abs();
+    let big = abs.simd_ge(f64x4::splat(0.625));
+    let x = big.select(f64x4::ONE - abs, abs * abs);
+    // c[0] + c[1] x + ..., with a leading 1 above the last coefficient when `monic`.
+    let horner = |coefficients: &[Real], monic: bool| {
+        let (mut p, rest) = if monic {
+            (f64x4::ONE, coefficients)
+        } else {
+            let (last, rest) = coefficients.split_last().unwrap_or((&0.0, &[]));
+            (f64x4::splat(*last), rest)
+        };
+        for &k in rest.iter().rev() {
+            p = p.mul_add(x, f64x4::splat(k));
+        }
+        p
+    };
+    let numerator = big.select(horner(&ASIN_R, false), horner(&ASIN_P, false));
+    let denominator = big.select(horner(&ASIN_S, true), horner(&ASIN_Q, true));
+    let y = numerator / denominator * x;
+    let root = (x + x).sqrt();
+    let near_one = root.mul_add(y, root);
+    let small = abs.mul_add(y, abs);
+    let near_one = c
+        .simd_lt(f64x4::ZERO)
+        .select(f64x4::splat(PI) - near_one, near_one);
+    let small = f64x4::splat(FRAC_PI_2) - c.simd_lt(f64x4::ZERO).select(-small, small);
+    big.select(near_one, small)
 }
+
+/// Cephes' `asin.c` numerator for |c| ≥ 0.625, in `1 - |c|`, lowest power first.
+const ASIN_R: [Real; 5] = [
+    2.853_665_548_261_061_5e1,
+    -2.556_901_049_652_824_6e1,
+    6.968_710_824_104_713,
+    -5.634_242_780_008_963e-1,
+    2.967_721_961_301_243e-3,
+];
+
+/// Cephes' `asin.c` denominator for |c| ≥ 0.625 without its leading 1, lowest power first.
+const ASIN_S: [Real; 4] = [
+    3.424_398_657_913_078_6e2,
+    -3.838_770_957_603_691e2,
+    1.470_656_354_026_815e2,
+    -2.194_779_531_642_920_6e1,
+];
+
+/// Cephes' `asin.c` numerator for |c| < 0.625, in `c²`, lowest power first.
+const ASIN_P: [Real; 6] = [
+    -8.198_089_802_484_825,
+    1.956_261_983_317_594_7e1,
+    -1.626_247_967_210_700_2e1,
+    5.444_622_390_564_711,
+    -6.019_598_008_014_124e-1,
+    4.253_011_369_004_428e-3,
+];
+
+/// Cephes' `asin.c` denominator for |c| < 0.625 without its leading 1, lowest power first.
+const ASIN_Q: [Real; 5] = [
+    -4.918_853_881_490_881e1,
+    1.395_105_614_657_485_7e2,
+    -1.471_791_292_232_726e2,
+    7.049_610_280_856_842e1,
+    -1.474_091_372_988_853_8e1,
+];
 
 #[cfg(test)]
 mod tests {
