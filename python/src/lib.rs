@@ -120,28 +120,19 @@ fn array1<T: numpy::Element>(py: Python<'_>, values: Vec<T>) -> Bound<'_, PyArra
     Array1::from_vec(values).into_pyarray(py)
 }
 
-/// The rows' outputs of [`PyMachine::ik`]: joints, tilt, cone, margins, reachable.
-type IkBuffers<'a> = (
-    &'a mut [f64],
-    &'a mut [f64],
-    &'a mut [f64],
-    &'a mut [f64],
-    &'a mut [bool],
-);
-
 /// [`inverse_kinematics_rows`] on both cores, in parts of [`ROWS_PER_TASK`] rows; the rows
 /// that are not reachable, in order, part by part (kept so: no copy into one list).
 fn solve_ik_rows(
     platform: &Platform,
     values: &[f64],
-    (joints, tilt, cone, margin, reachable): IkBuffers<'_>,
+    out: IkRowsOut<'_>,
 ) -> Vec<Vec<(usize, Problem)>> {
-    joints
+    out.joints_mm
         .par_chunks_mut(6 * ROWS_PER_TASK)
-        .zip(tilt.par_chunks_mut(3 * ROWS_PER_TASK))
-        .zip(cone.par_chunks_mut(3 * ROWS_PER_TASK))
-        .zip(margin.par_chunks_mut(6 * ROWS_PER_TASK))
-        .zip(reachable.par_chunks_mut(ROWS_PER_TASK))
+        .zip(out.tilt_deg.par_chunks_mut(3 * ROWS_PER_TASK))
+        .zip(out.cone_deg.par_chunks_mut(3 * ROWS_PER_TASK))
+        .zip(out.margin_mm.par_chunks_mut(6 * ROWS_PER_TASK))
+        .zip(out.reachable.par_chunks_mut(ROWS_PER_TASK))
         .zip(values.par_chunks(6 * ROWS_PER_TASK))
         .enumerate()
         .map(
@@ -156,18 +147,19 @@ fn solve_ik_rows(
                 };
                 // The buffers are cut to the input's rows: the call cannot refuse them.
                 let problems = inverse_kinematics_rows(platform, input, out).unwrap_or_default();
-                let mut rows = Vec::with_capacity(problems.len());
-                rows.extend(problems.into_iter().map(|(k, problem)| {
-                    let problem = match problem {
-                        // The cell is written from the pose again when asked for.
-                        RowProblem::Unreachable => {
-                            Problem::Unreachable(six(&input[6 * k..6 * k + 6]))
-                        }
-                        RowProblem::Invalid(e) => Problem::Error(e.to_string()),
-                    };
-                    (first + k, problem)
-                }));
-                rows
+                problems
+                    .into_iter()
+                    .map(|(k, problem)| {
+                        let problem = match problem {
+                            // The cell is written from the pose again when asked for.
+                            RowProblem::Unreachable => {
+                                Problem::Unreachable(six(&input[6 * k..6 * k + 6]))
+                            }
+                            RowProblem::Invalid(e) => Problem::Error(e.to_string()),
+                        };
+                        (first + k, problem)
+                    })
+                    .collect()
             },
         )
         .collect()
@@ -305,13 +297,13 @@ impl PyMachine {
                 reachable.readwrite(),
             );
             let contiguous = |e: numpy::AsSliceError| invalid_input(format!("internal: {e}"));
-            let out = (
-                guards.0.as_slice_mut().map_err(contiguous)?,
-                guards.1.as_slice_mut().map_err(contiguous)?,
-                guards.2.as_slice_mut().map_err(contiguous)?,
-                guards.3.as_slice_mut().map_err(contiguous)?,
-                guards.4.as_slice_mut().map_err(contiguous)?,
-            );
+            let out = IkRowsOut {
+                joints_mm: guards.0.as_slice_mut().map_err(contiguous)?,
+                tilt_deg: guards.1.as_slice_mut().map_err(contiguous)?,
+                cone_deg: guards.2.as_slice_mut().map_err(contiguous)?,
+                margin_mm: guards.3.as_slice_mut().map_err(contiguous)?,
+                reachable: guards.4.as_slice_mut().map_err(contiguous)?,
+            };
             py.detach(|| solve_ik_rows(platform, values, out))
         };
         // A pose that is not finite is an error of the call, named as the other batches name

@@ -106,7 +106,7 @@ const MAX_LANE_ANGLE_DEG: Real = 1e6;
 pub fn inverse_kinematics_rows(
     platform: &Platform,
     poses: &[Real],
-    out: IkRowsOut<'_>,
+    mut out: IkRowsOut<'_>,
 ) -> Result<Vec<(usize, RowProblem)>> {
     if !poses.len().is_multiple_of(6) {
         return Err(Error::InvalidInput {
@@ -130,15 +130,21 @@ pub fn inverse_kinematics_rows(
         }
     }
     let lanes = Lanes::new(platform);
-    let mut out = out;
     let mut problems = Vec::new();
     let mut group = Group::default();
     for start in (0..n).step_by(LANES) {
         let rows = LANES.min(n - start);
         let input = &poses[6 * start..6 * (start + rows)];
+        // A partial group at the end is padded with home poses.
         let mut padded = [0.0; 6 * LANES];
-        padded[..input.len()].copy_from_slice(input);
-        if lanes.solve(&padded, &mut group) {
+        let whole = match input.first_chunk() {
+            Some(whole) if rows == LANES => whole,
+            _ => {
+                padded[..input.len()].copy_from_slice(input);
+                &padded
+            }
+        };
+        if lanes.solve(whole, &mut group) {
             put(&mut out.joints_mm[6 * start..], &group.joints, 6 * rows);
             put(&mut out.margin_mm[6 * start..], &group.margin, 6 * rows);
             put(&mut out.tilt_deg[3 * start..], &group.tilt, 3 * rows);
@@ -350,10 +356,10 @@ impl Lanes {
             let along_n = dot(&relative, &c.tilt_reference);
             let length = along_v.mul_add(along_v, along_n * along_n).sqrt();
             let tilt = atan2(along_n, along_v);
-            // A leg of no length takes the upright axis, as `inverse_kinematics` does.
             let cone_axis = rotate(&c.cone_axis);
             let leg_along_cone =
                 slide.mul_neg_add(dot(&c.direction, &cone_axis), dot(&relative, &cone_axis));
+            // A leg of no length takes the upright axis, as `inverse_kinematics` does.
             let cosine = length
                 .simd_gt(zero)
                 .select(leg_along_cone / length, dot(&c.upright, &cone_axis));
