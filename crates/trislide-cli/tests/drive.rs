@@ -366,6 +366,56 @@ fn drive_reads_live_for_speed_outsim_packets() {
         report["accepted"].as_u64().unwrap() + 1,
         "{report}"
     );
+    // Without --realtime and --cpu, the ordinary scheduler.
+    assert!(
+        report["realtime"]["sched_fifo_priority"].is_null(),
+        "{report}"
+    );
+    assert_eq!(report["realtime"]["memory_locked"], false, "{report}");
+    assert!(report["realtime"]["cpu"].is_null(), "{report}");
+}
+
+/// `drive --realtime 10 --cpu 0`: the loop runs under SCHED_FIFO with its memory locked, on
+/// CPU 0, and says so on stderr and in its summary; where the OS refuses (no CAP_SYS_NICE or
+/// CAP_IPC_LOCK), the run stops before the loop with exit status 2 and the reason. A CPU the
+/// machine lacks and a priority outside 1 to 99 are refused by name.
+#[test]
+fn drive_runs_real_time_or_says_why_not() {
+    let out = spawn_drive("127.0.0.1:0", &["--realtime", "10", "--cpu", "0"])
+        .wait_with_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    match out.status.code() {
+        Some(0) => {
+            let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            assert_eq!(report["realtime"]["sched_fifo_priority"], 10, "{report}");
+            assert_eq!(report["realtime"]["memory_locked"], true, "{report}");
+            assert_eq!(report["realtime"]["cpu"], 0, "{report}");
+            assert!(report["ticks"].as_u64().unwrap() > 1000, "{report}");
+            assert!(
+                stderr.contains("the loop runs SCHED_FIFO priority 10, memory locked, on CPU 0"),
+                "{stderr}"
+            );
+        }
+        Some(2) => assert!(
+            stderr.contains("--realtime 10: the OS refused SCHED_FIFO: ")
+                || stderr.contains("--realtime: cannot lock the process's memory (mlockall): "),
+            "{stderr}"
+        ),
+        other => panic!("exit status {other:?}: {stderr}"),
+    }
+    for (args, expected) in [
+        (["--cpu", "100000"], "--cpu 100000: there is no CPU 100000"),
+        (["--realtime", "100"], "100 is not in 1..=99"),
+        (["--realtime", "0"], "0 is not in 1..=99"),
+    ] {
+        let out = spawn_drive("127.0.0.1:0", &args)
+            .wait_with_output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
 }
 
 /// `drive --game xplane --sim ADDR`: trislide subscribes to X-Plane's datarefs itself (six

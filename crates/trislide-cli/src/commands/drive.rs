@@ -16,6 +16,7 @@ use trislide::drive::{Driver, Input, status};
 use crate::shared::Sender;
 use crate::shared::controllers::{OutputArgs, SetPointFormat};
 use crate::shared::packets::{INPUT_SIZE, InputPacket, OUTPUT_SIZE, OutputPacket, VERSION};
+use crate::shared::realtime::Realtime;
 use crate::shared::timing::Jitter;
 use crate::shared::vehicle::{CUE_HEADER, DriveSettings, set_point_row};
 
@@ -26,6 +27,7 @@ pub const EXAMPLES: &str = "Examples:
   trislide drive --profile graveyard-spin --send 192.168.1.20:9001 --log run.csv
   trislide drive --game lfs --listen 127.0.0.1:30000 --send 192.168.1.20:9001
   trislide drive --game beamng --listen 127.0.0.1:4444 --view 127.0.0.1:8080
+  sudo trislide drive --realtime 80 --cpu 1 --send 192.168.1.20:9001
   trislide drive --game f1 --listen 0.0.0.0:20777 --allow-remote --from 192.168.1.10 --format smc3 \
       --output serial:/dev/ttyUSB0 --output serial:/dev/ttyUSB1 --output-rate 200
   trislide drive --game xplane --sim 127.0.0.1:49000 --format template \
@@ -85,6 +87,17 @@ pub struct DriveArgs {
     /// live over a WebSocket, with the incoming cues, the status bits and the packet counters.
     #[arg(long, value_name = "ADDR")]
     pub view: Option<SocketAddr>,
+    /// Run the loop under the real-time scheduler (SCHED_FIFO) at this priority, 1 to 99, with
+    /// the process's memory locked in RAM, so that other work on the machine does not preempt
+    /// a tick (Linux; needs root, CAP_SYS_NICE and CAP_IPC_LOCK, or rtprio and memlock limits;
+    /// refused with the reason otherwise). The log and view threads keep the ordinary
+    /// scheduler.
+    #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub realtime: Option<u8>,
+    /// Run the loop on this CPU only (from 0; Linux), e.g. one kept free of other work with
+    /// the kernel's `isolcpus`.
+    #[arg(long, value_name = "CPU")]
+    pub cpu: Option<usize>,
     /// Tick rate, ramps, watchdog, turntable.
     #[command(flatten)]
     pub settings: DriveSettings,
@@ -295,6 +308,15 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         {
             eprintln!("trislide drive: cannot catch Ctrl-C; it will stop the loop without parking");
         }
+    }
+    // Last, so that the log and view threads started above keep the ordinary scheduler.
+    let realtime = Realtime {
+        priority: args.realtime,
+        cpu: args.cpu,
+    };
+    realtime.apply()?;
+    if let Some(words) = realtime.describe() {
+        eprintln!("trislide drive: the loop runs {words}");
     }
     let period = Duration::from_secs_f64(options.period);
     let start = Instant::now();
@@ -545,6 +567,11 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                 "deadline_misses": deadline_misses,
                 "latest_tick_us": worst_late_us,
                 "log_lines_dropped": log_dropped,
+                "realtime": {
+                    "sched_fifo_priority": realtime.priority,
+                    "memory_locked": realtime.priority.is_some(),
+                    "cpu": realtime.cpu,
+                },
             })
         )?;
     } else {

@@ -18,6 +18,7 @@ pub mod machine;
 pub mod motion;
 pub mod packets;
 pub mod plot;
+pub mod realtime;
 pub mod report;
 pub mod timing;
 pub mod vehicle;
