@@ -5,7 +5,8 @@
 # over every set-point in the log.
 #
 # Usage: tests/soak/run.sh [SECONDS] (3600 by default), from the repository's root, after
-# `cargo build --release`. Writes target/soak/{drive.json,feed.json,rss.txt,check.json};
+# `cargo build --release`; DRIVE_ARGS adds options to `drive` (for example
+# DRIVE_ARGS="--realtime 80 --cpu 1"). Writes target/soak/{drive.json,feed.json,rss.txt,check.json};
 # the log (about 1 GB an hour) is deleted once checked.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -16,7 +17,7 @@ bin=target/release/trislide
 port=$(python3 -c 'import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 "$bin" describe --json > "$out/describe.json"
 "$bin" drive --rate 1000 --listen "127.0.0.1:$port" --send 127.0.0.1:9 --duration "$seconds" \
-    --log "$out/drive.csv" --json > "$out/drive.json" 2> "$out/drive.err" &
+    --log "$out/drive.csv" --json ${DRIVE_ARGS:-} > "$out/drive.json" 2> "$out/drive.err" &
 drive=$!
 sleep 1
 python3 tests/soak/feed.py "127.0.0.1:$port" "$seconds" > "$out/feed.json" &
