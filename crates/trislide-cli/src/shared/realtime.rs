@@ -18,12 +18,6 @@ pub struct Realtime {
 }
 
 impl Realtime {
-    /// Whether anything is asked for.
-    #[must_use]
-    pub fn is_requested(&self) -> bool {
-        self.priority.is_some() || self.cpu.is_some()
-    }
-
     /// Applies it to the calling thread (and, for the memory lock, to the process). Threads
     /// the calling thread starts afterwards inherit the policy and the CPU: call it after
     /// starting the helper threads that should stay ordinary.
@@ -132,7 +126,6 @@ mod tests {
     #[test]
     fn nothing_asked_is_nothing_done() {
         let none = Realtime::default();
-        assert!(!none.is_requested());
         assert_eq!(none.describe(), None);
         none.apply().unwrap();
         let both = Realtime {

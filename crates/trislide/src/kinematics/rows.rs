@@ -136,10 +136,11 @@ pub fn inverse_kinematics_rows(
         let rows = LANES.min(n - start);
         let input = &poses[6 * start..6 * (start + rows)];
         // A partial group at the end is padded with home poses.
-        let mut padded = [0.0; 6 * LANES];
+        let mut padded;
         let whole = match input.first_chunk() {
             Some(whole) if rows == LANES => whole,
             _ => {
+                padded = [0.0; 6 * LANES];
                 padded[..input.len()].copy_from_slice(input);
                 &padded
             }
