@@ -120,48 +120,59 @@ fn array1<T: numpy::Element>(py: Python<'_>, values: Vec<T>) -> Bound<'_, PyArra
     Array1::from_vec(values).into_pyarray(py)
 }
 
-/// [`inverse_kinematics_rows`] on both cores, in parts of [`ROWS_PER_TASK`] rows; the rows
-/// that are not reachable, in order, part by part (kept so: no copy into one list).
+/// `buffer` (rows `width` wide) cut into `tasks` parts of [`ROWS_PER_TASK`] rows, or `tasks`
+/// absences when the output is not asked for.
+fn parts<T>(buffer: Option<&mut [T]>, width: usize, tasks: usize) -> Vec<Option<&mut [T]>> {
+    match buffer {
+        Some(b) => b.chunks_mut(width * ROWS_PER_TASK).map(Some).collect(),
+        None => (0..tasks).map(|_| None).collect(),
+    }
+}
+
+/// [`inverse_kinematics_rows`] on both cores, in parts of [`ROWS_PER_TASK`] rows, writing the
+/// outputs `out` holds (only those); the rows that are not reachable, in order, part by part
+/// (kept so: no copy into one list).
 fn solve_ik_rows(
     platform: &Platform,
     values: &[f64],
     out: IkRowsOut<'_>,
 ) -> Vec<Vec<(usize, Problem)>> {
-    out.joints_mm
-        .par_chunks_mut(6 * ROWS_PER_TASK)
-        .zip(out.tilt_deg.par_chunks_mut(3 * ROWS_PER_TASK))
-        .zip(out.cone_deg.par_chunks_mut(3 * ROWS_PER_TASK))
-        .zip(out.margin_mm.par_chunks_mut(6 * ROWS_PER_TASK))
-        .zip(out.reachable.par_chunks_mut(ROWS_PER_TASK))
+    let tasks = (values.len() / 6).div_ceil(ROWS_PER_TASK);
+    let mut joints = parts(out.joints_mm, 6, tasks).into_iter();
+    let mut tilt = parts(out.tilt_deg, 3, tasks).into_iter();
+    let mut cone = parts(out.cone_deg, 3, tasks).into_iter();
+    let mut margin = parts(out.margin_mm, 6, tasks).into_iter();
+    let mut reachable = parts(out.reachable, 1, tasks).into_iter();
+    let outs: Vec<IkRowsOut<'_>> = (0..tasks)
+        .map(|_| IkRowsOut {
+            joints_mm: joints.next().flatten(),
+            tilt_deg: tilt.next().flatten(),
+            cone_deg: cone.next().flatten(),
+            margin_mm: margin.next().flatten(),
+            reachable: reachable.next().flatten(),
+        })
+        .collect();
+    outs.into_par_iter()
         .zip(values.par_chunks(6 * ROWS_PER_TASK))
         .enumerate()
-        .map(
-            |(task, (((((joints, tilt), cone), margin), reachable), input))| {
-                let first = task * ROWS_PER_TASK;
-                let out = IkRowsOut {
-                    joints_mm: joints,
-                    tilt_deg: tilt,
-                    cone_deg: cone,
-                    margin_mm: margin,
-                    reachable,
-                };
-                // The buffers are cut to the input's rows: the call cannot refuse them.
-                let problems = inverse_kinematics_rows(platform, input, out).unwrap_or_default();
-                problems
-                    .into_iter()
-                    .map(|(k, problem)| {
-                        let problem = match problem {
-                            // The cell is written from the pose again when asked for.
-                            RowProblem::Unreachable => {
-                                Problem::Unreachable(six(&input[6 * k..6 * k + 6]))
-                            }
-                            RowProblem::Invalid(e) => Problem::Error(e.to_string()),
-                        };
-                        (first + k, problem)
-                    })
-                    .collect()
-            },
-        )
+        .map(|(task, (out, input))| {
+            let first = task * ROWS_PER_TASK;
+            // The buffers are cut to the input's rows: the call cannot refuse them.
+            let problems = inverse_kinematics_rows(platform, input, out).unwrap_or_default();
+            problems
+                .into_iter()
+                .map(|(k, problem)| {
+                    let problem = match problem {
+                        // The cell is written from the pose again when asked for.
+                        RowProblem::Unreachable => {
+                            Problem::Unreachable(six(&input[6 * k..6 * k + 6]))
+                        }
+                        RowProblem::Invalid(e) => Problem::Error(e.to_string()),
+                    };
+                    (first + k, problem)
+                })
+                .collect()
+        })
         .collect()
 }
 
@@ -269,40 +280,73 @@ impl PyMachine {
 
     /// Inverse kinematics of (N, 6) poses (mm, degrees): joints (N, 6) mm, reachable (N,),
     /// the violations (a [`Violations`], turned into N strings when asked for), tilt and cone
-    /// angles (N, 3) degrees, margins (N, 6) mm.
+    /// angles (N, 3) degrees, margins (N, 6) mm; each `None` unless its flag (in that order)
+    /// asks for it. Only the outputs asked for are computed and written; reachability is
+    /// decided on every limit either way.
     ///
     /// Each output is written in place by the worker threads into the buffer numpy then owns.
+    #[pyo3(signature = (poses, wanted))]
     fn ik<'py>(
         &self,
         py: Python<'py>,
         poses: PyReadonlyArray2<'py, f64>,
+        wanted: [bool; 6],
     ) -> PyResult<Bound<'py, PyTuple>> {
+        let [
+            want_joints,
+            want_reachable,
+            want_violations,
+            want_tilt,
+            want_cone,
+            want_margin,
+        ] = wanted;
         let values = rows(&poses, 6, "poses")?;
         let platform = self.platform();
         let n = values.len() / 6;
         // numpy's own allocator gives the outputs: it asks the kernel for huge pages for large
         // arrays, which makes the first touch of fresh memory several times cheaper than 4 KiB
         // pages (the larger part of the time on a million poses).
-        let joints = PyArray2::<f64>::zeros(py, [n, 6], false);
-        let tilt = PyArray2::<f64>::zeros(py, [n, 3], false);
-        let cone = PyArray2::<f64>::zeros(py, [n, 3], false);
-        let margin = PyArray2::<f64>::zeros(py, [n, 6], false);
-        let reachable = PyArray1::<bool>::zeros(py, n, false);
+        let matrix = |wanted: bool, width: usize| {
+            wanted.then(|| PyArray2::<f64>::zeros(py, [n, width], false))
+        };
+        let joints = matrix(want_joints, 6);
+        let tilt = matrix(want_tilt, 3);
+        let cone = matrix(want_cone, 3);
+        let margin = matrix(want_margin, 6);
+        let reachable = want_reachable.then(|| PyArray1::<bool>::zeros(py, n, false));
         let problems = {
-            let mut guards = (
-                joints.readwrite(),
-                tilt.readwrite(),
-                cone.readwrite(),
-                margin.readwrite(),
-                reachable.readwrite(),
-            );
+            let mut joints_guard = joints.as_ref().map(|a| a.readwrite());
+            let mut tilt_guard = tilt.as_ref().map(|a| a.readwrite());
+            let mut cone_guard = cone.as_ref().map(|a| a.readwrite());
+            let mut margin_guard = margin.as_ref().map(|a| a.readwrite());
+            let mut reachable_guard = reachable.as_ref().map(|a| a.readwrite());
             let contiguous = |e: numpy::AsSliceError| invalid_input(format!("internal: {e}"));
             let out = IkRowsOut {
-                joints_mm: guards.0.as_slice_mut().map_err(contiguous)?,
-                tilt_deg: guards.1.as_slice_mut().map_err(contiguous)?,
-                cone_deg: guards.2.as_slice_mut().map_err(contiguous)?,
-                margin_mm: guards.3.as_slice_mut().map_err(contiguous)?,
-                reachable: guards.4.as_slice_mut().map_err(contiguous)?,
+                joints_mm: joints_guard
+                    .as_mut()
+                    .map(|g| g.as_slice_mut())
+                    .transpose()
+                    .map_err(contiguous)?,
+                tilt_deg: tilt_guard
+                    .as_mut()
+                    .map(|g| g.as_slice_mut())
+                    .transpose()
+                    .map_err(contiguous)?,
+                cone_deg: cone_guard
+                    .as_mut()
+                    .map(|g| g.as_slice_mut())
+                    .transpose()
+                    .map_err(contiguous)?,
+                margin_mm: margin_guard
+                    .as_mut()
+                    .map(|g| g.as_slice_mut())
+                    .transpose()
+                    .map_err(contiguous)?,
+                reachable: reachable_guard
+                    .as_mut()
+                    .map(|g| g.as_slice_mut())
+                    .transpose()
+                    .map_err(contiguous)?,
             };
             py.detach(|| solve_ik_rows(platform, values, out))
         };
@@ -315,23 +359,28 @@ impl PyMachine {
         {
             check_finite(values, 6, "poses", &POSE_NAMES)?;
         }
-        let violations = Bound::new(
-            py,
-            Violations {
-                platform: platform.clone(),
-                rows: n,
-                problems,
-            },
-        )?;
+        let violations = if want_violations {
+            Some(Bound::new(
+                py,
+                Violations {
+                    platform: platform.clone(),
+                    rows: n,
+                    problems,
+                },
+            )?)
+        } else {
+            None
+        };
+        let none = || py.None().into_bound(py);
         PyTuple::new(
             py,
             [
-                joints.into_any(),
-                reachable.into_any(),
-                violations.into_any(),
-                tilt.into_any(),
-                cone.into_any(),
-                margin.into_any(),
+                joints.map_or_else(none, Bound::into_any),
+                reachable.map_or_else(none, Bound::into_any),
+                violations.map_or_else(none, Bound::into_any),
+                tilt.map_or_else(none, Bound::into_any),
+                cone.map_or_else(none, Bound::into_any),
+                margin.map_or_else(none, Bound::into_any),
             ],
         )
     }

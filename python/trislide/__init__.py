@@ -36,6 +36,7 @@ __all__ = [
     "DynamicsResult",
     "FkAllResult",
     "FkResult",
+    "IK_OUTPUTS",
     "IkResult",
     "InvalidInput",
     "InvalidMachine",
@@ -56,6 +57,31 @@ DEFAULT_MACHINE = "paper-optimum"
 
 _POSE_NAMES = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 _JOINT_NAMES = ("d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm")
+
+
+#: The outputs :meth:`Machine.ik` can be asked for, in the order its result gives them.
+IK_OUTPUTS = ("joints", "reachable", "violations", "tilt_deg", "cone_deg", "margin_mm")
+
+
+def _ik_outputs(outputs: Any) -> List[bool]:
+    """Which of :data:`IK_OUTPUTS` ``outputs`` names (all when None), or InvalidInput."""
+    if outputs is None:
+        return [True] * len(IK_OUTPUTS)
+    if isinstance(outputs, str):
+        outputs = (outputs,)
+    try:
+        names = list(outputs)
+    except TypeError:
+        raise InvalidInput(
+            f"outputs: expected a sequence of names from {IK_OUTPUTS}, got {outputs!r}"
+        ) from None
+    for name in names:
+        if name not in IK_OUTPUTS:
+            raise InvalidInput(
+                f"outputs: {name!r} is not an output of ik; expected names from "
+                f"{', '.join(IK_OUTPUTS)}"
+            )
+    return [name in names for name in IK_OUTPUTS]
 
 
 def _float_array(value: Any, what: str) -> np.ndarray:
@@ -142,7 +168,7 @@ class IkResult(_Result):
     ``;``, empty when reachable), ``tilt_deg`` (N, 3) the leg tilts about the slideways,
     ``cone_deg`` (N, 3) each leg's angle to its spherical joint's cone axis, ``margin_mm``
     (N, 6) the distances of d1..d3, l1..l3 to the nearer end of their ranges (negative
-    outside).
+    outside). A field not among the ``outputs`` asked of :meth:`Machine.ik` is ``None``.
     """
 
     __slots__ = ("joints", "reachable", "tilt_deg", "cone_deg", "margin_mm", "_cells", "_violations")
@@ -153,7 +179,8 @@ class IkResult(_Result):
         self.tilt_deg = tilt_deg
         self.cone_deg = cone_deg
         self.margin_mm = margin_mm
-        # The cells are written from the library's violations when first asked for.
+        # The cells are written from the library's violations when first asked for (None
+        # when the violations were not among the outputs asked for).
         self._cells = violations
         self._violations = violations if isinstance(violations, (str, list)) else None
 
@@ -168,15 +195,22 @@ class IkResult(_Result):
         """The violated limits of each pose: N strings (one string for a single pose), each
         ``code=excess`` joined by ``;`` as the ``violations`` column of ``trislide ik``,
         empty for a reachable pose."""
-        if self._violations is None:
+        if self._violations is None and self._cells is not None:
             self._violations = self._cells.tolist()
         return self._violations
 
     def __repr__(self) -> str:
-        if isinstance(self.violations, str):
-            state = "reachable" if self.reachable else f"unreachable: {self.violations}"
+        fields = [name for name in IK_OUTPUTS if getattr(self, name) is not None]
+        if self.reachable is None:
+            return f"IkResult({', '.join(fields)})"
+        if isinstance(self.reachable, bool):
+            state = "reachable" if self.reachable else "unreachable"
+            if not self.reachable and self.violations is not None:
+                state += f": {self.violations}"
+            if self.joints is None:
+                return f"IkResult({state})"
             return f"IkResult(joints={np.array2string(self.joints, precision=3)}, {state})"
-        n = len(self.violations)
+        n = len(self.reachable)
         return f"IkResult({n} poses, {int(np.count_nonzero(self.reachable))} reachable)"
 
 
@@ -412,16 +446,37 @@ class Machine:
 
     # -- kinematics ---------------------------------------------------------------------
 
-    def ik(self, poses: Any) -> IkResult:
+    def ik(self, poses: Any, outputs: Optional[Sequence[str]] = None) -> IkResult:
         """Inverse kinematics of a pose (6,) or of poses (N, 6): x, y, z mm, roll, pitch,
         yaw degrees, home-relative. See :class:`IkResult`.
 
+        ``outputs`` names the fields to compute and write, from :data:`IK_OUTPUTS`
+        (``"joints"``, ``"reachable"``, ``"violations"``, ``"tilt_deg"``, ``"cone_deg"``,
+        ``"margin_mm"``); the default is all of them. The others are ``None`` in the result.
+        Reachability is decided on every limit of the machine whichever outputs are named,
+        so ``outputs=("joints", "reachable")`` gives the same joints and reachability as
+        the default, faster.
+
         The poses are solved four at a time in SIMD lanes on every core; the numbers agree
         with ``trislide ik`` to rounding (about 1e-12 mm), not bit for bit."""
+        wanted = _ik_outputs(outputs)
         rows, single = _rows(poses, "poses")
-        joints, reachable, violations, tilt, cone, margin = _call(self._core.ik, single, "poses", "pose", rows)
+        joints, reachable, violations, tilt, cone, margin = _call(
+            self._core.ik, single, "poses", "pose", rows, wanted
+        )
         if single:
-            return IkResult(joints[0], bool(reachable[0]), violations[0], tilt[0], cone[0], margin[0])
+
+            def first(values: Any) -> Any:
+                return None if values is None else values[0]
+
+            return IkResult(
+                first(joints),
+                None if reachable is None else bool(reachable[0]),
+                first(violations),
+                first(tilt),
+                first(cone),
+                first(margin),
+            )
         return IkResult(joints, reachable, violations, tilt, cone, margin)
 
     def fk(self, joints: Any, guess: Any = None, max_iterations: int = 50) -> FkResult:

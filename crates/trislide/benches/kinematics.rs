@@ -81,12 +81,23 @@ fn bench_ik(c: &mut Criterion) {
     let mut reachable = vec![false; 1024];
     group.bench_function("rows_1024_poses", |b| {
         b.iter(|| {
+            let out = IkRowsOut::all(
+                &mut joints,
+                &mut tilt,
+                &mut cone,
+                &mut margin,
+                &mut reachable,
+            );
+            black_box(inverse_kinematics_rows(&machine, black_box(&rows), out).unwrap());
+        });
+    });
+    // Only the joints and reachability (every limit still checked).
+    group.bench_function("rows_joints_reachable_1024_poses", |b| {
+        b.iter(|| {
             let out = IkRowsOut {
-                joints_mm: &mut joints,
-                tilt_deg: &mut tilt,
-                cone_deg: &mut cone,
-                margin_mm: &mut margin,
-                reachable: &mut reachable,
+                joints_mm: Some(&mut joints),
+                reachable: Some(&mut reachable),
+                ..IkRowsOut::default()
             };
             black_box(inverse_kinematics_rows(&machine, black_box(&rows), out).unwrap());
         });

@@ -36,13 +36,13 @@ fn solve(machine: &Platform, poses: &[f64]) -> Rows {
     rows.problems = inverse_kinematics_rows(
         machine,
         poses,
-        IkRowsOut {
-            joints_mm: &mut rows.joints,
-            tilt_deg: &mut rows.tilt,
-            cone_deg: &mut rows.cone,
-            margin_mm: &mut rows.margin,
-            reachable: &mut rows.reachable,
-        },
+        IkRowsOut::all(
+            &mut rows.joints,
+            &mut rows.tilt,
+            &mut rows.cone,
+            &mut rows.margin,
+            &mut rows.reachable,
+        ),
     )
     .unwrap();
     rows
@@ -238,13 +238,13 @@ fn buffers_of_the_wrong_size_are_refused() {
         let (mut joints, mut margin) = (vec![0.0; 12], vec![0.0; margins]);
         let (mut tilt, mut cone) = (vec![0.0; 6], vec![0.0; 6]);
         let mut reachable = vec![false; 2];
-        let out = IkRowsOut {
-            joints_mm: &mut joints,
-            tilt_deg: &mut tilt,
-            cone_deg: &mut cone,
-            margin_mm: &mut margin,
-            reachable: &mut reachable,
-        };
+        let out = IkRowsOut::all(
+            &mut joints,
+            &mut tilt,
+            &mut cone,
+            &mut margin,
+            &mut reachable,
+        );
         inverse_kinematics_rows(&machine, poses, out).map(|problems| (problems, reachable))
     };
     let error = call(&[0.0; 12], 11).unwrap_err().to_string();
@@ -254,4 +254,230 @@ fn buffers_of_the_wrong_size_are_refused() {
     let (problems, reachable) = call(&[0.0; 12], 12).unwrap();
     assert!(problems.is_empty());
     assert_eq!(reachable, [true, true]);
+}
+
+/// A machine as built: the default machine's slideways moved, tilted and made uneven (each
+/// end up to `spread` metres away, in z too), its joints moved, reading offsets of a few
+/// millimetres; with the optional limits set when `limited`.
+fn as_built(seed: u64, spread: f64, limited: bool) -> Option<Platform> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let base = Platform::paper_optimum();
+    let mut moved = |v: Vector3<f64>, by: f64| {
+        v + Vector3::new(
+            rng.random_range(-by..by),
+            rng.random_range(-by..by),
+            rng.random_range(-by..by),
+        )
+    };
+    let s = base.slideways();
+    let j = base.platform_joints();
+    let geometry = ExplicitGeometry {
+        slideway_starts: std::array::from_fn(|i| moved(s[i].start, spread)),
+        slideway_ends: std::array::from_fn(|i| moved(s[i].point_at(s[i].length), spread)),
+        platform_joints: std::array::from_fn(|i| moved(j[i], spread / 2.0)),
+        home_height: base.home_height(),
+        leg_min_length: base.leg_length_range()[0],
+        leg_stroke: base.leg_length_range()[1] - base.leg_length_range()[0],
+    };
+    let limits = if limited {
+        Limits {
+            spherical_joint_cone: Some(20f64.to_radians()),
+            leg_tilt_range: Some([-40f64.to_radians(), 10f64.to_radians()]),
+            leg_clearance: None,
+        }
+    } else {
+        Limits::default()
+    };
+    let offsets = JointVector {
+        slide: std::array::from_fn(|_| rng.random_range(-0.005..0.005)),
+        leg: std::array::from_fn(|_| rng.random_range(-0.005..0.005)),
+    };
+    Platform::from_explicit("as built", geometry, limits)
+        .ok()?
+        .with_reading_offsets(offsets)
+        .ok()
+}
+
+/// Poses on the edge of the workspace: along random directions of pose space from home,
+/// the scale where the scalar IK's reachability flips (bisected to 1e-12), and just inside
+/// and outside it.
+fn edge_rows(machine: &Platform, n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let reach = [150.0, 150.0, 120.0, 30.0, 30.0, 45.0];
+    let reachable = |pose: [f64; 6]| {
+        inverse_kinematics(machine, &Pose::from_mm_deg(pose)).is_ok_and(|ik| ik.is_reachable())
+    };
+    let mut rows = Vec::with_capacity(6 * n);
+    while rows.len() < 6 * n {
+        let direction: [f64; 6] = std::array::from_fn(|k| reach[k] * rng.random_range(-1.0..1.0));
+        let at = |s: f64| -> [f64; 6] { std::array::from_fn(|k| s * direction[k]) };
+        if !reachable(at(0.0)) || reachable(at(1.0)) {
+            continue;
+        }
+        let (mut inside, mut outside) = (0.0, 1.0);
+        while outside - inside > 1e-12 {
+            let mid = 0.5 * (inside + outside);
+            if reachable(at(mid)) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        for s in [
+            inside,
+            outside,
+            inside * (1.0 - 1e-6),
+            outside * (1.0 + 1e-6),
+        ] {
+            rows.extend(at(s));
+        }
+    }
+    rows.truncate(6 * n);
+    rows
+}
+
+/// The lanes' lengths (joints and margins, mm) within 1e-10 mm of the scalar path's and its
+/// angles within 1e-9 degrees (the cone angle's cosine where the angle is so small that
+/// `acos` magnifies rounding), row by row.
+fn check_lengths_against_scalar(machine: &Platform, poses: &[f64], rows: &Rows) {
+    for (k, pose) in poses.chunks_exact(6).enumerate() {
+        let ik = inverse_kinematics(machine, &Pose::from_mm_deg(pose.try_into().unwrap())).unwrap();
+        let mut lengths: Vec<(f64, f64)> = ik
+            .joints
+            .to_mm()
+            .into_iter()
+            .zip(rows.joints[6 * k..6 * k + 6].iter().copied())
+            .collect();
+        for i in 0..3 {
+            lengths.push((ik.slide_margin[i] * 1e3, rows.margin[6 * k + i]));
+            lengths.push((ik.leg_margin[i] * 1e3, rows.margin[6 * k + 3 + i]));
+            let tilt = ik.legs[i].tilt().to_degrees();
+            assert!(
+                (rows.tilt[3 * k + i] - tilt).abs() <= 1e-9,
+                "row {k} tilt {i}: lanes {}, scalar {tilt}",
+                rows.tilt[3 * k + i]
+            );
+            let cone = ik.legs[i].cone_angle().to_degrees();
+            let got = rows.cone[3 * k + i];
+            let close = if cone > 1e-2 {
+                (got - cone).abs() <= 1e-9
+            } else {
+                (got.to_radians().cos() - cone.to_radians().cos()).abs() <= 1e-15
+            };
+            assert!(close, "row {k} cone {i}: lanes {got}, scalar {cone}");
+        }
+        for (c, (want, got)) in lengths.iter().enumerate() {
+            assert!(
+                (got - want).abs() <= 1e-10,
+                "row {k} value {c}: lanes {got} mm, scalar {want} mm (pose {pose:?})"
+            );
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// On any machine as built (tilted and uneven slideways, moved joints, reading offsets,
+    /// with and without the optional limits), the lanes' joint values and margins are the
+    /// scalar path's to 1e-10 mm, in the workspace and on its edge.
+    #[test]
+    fn the_lanes_are_the_scalar_path_on_any_machine(
+        seed in 0u64..1_000_000,
+        spread in 0.0f64..0.08,
+        limited: bool,
+    ) {
+        let Some(machine) = as_built(seed, spread, limited) else {
+            return Ok(());
+        };
+        let mut poses = random_rows(203, seed ^ 0x5eed);
+        poses.extend(edge_rows(&machine, 101, seed));
+        let rows = solve(&machine, &poses);
+        check_lengths_against_scalar(&machine, &poses, &rows);
+    }
+}
+
+#[test]
+fn only_the_outputs_asked_for_are_written_and_every_limit_still_decides() {
+    // A machine whose tilt and cone limits make rows unreachable: reachability asked for
+    // alone must still see them.
+    let machine = as_built(11, 0.03, true).unwrap();
+    let mut poses = random_rows(1001, 13);
+    poses.extend(edge_rows(&machine, 64, 17));
+    let all = solve(&machine, &poses);
+    let n = poses.len() / 6;
+    let limited_rows = all
+        .problems
+        .iter()
+        .filter(|(k, _)| {
+            let ik = inverse_kinematics(
+                &machine,
+                &Pose::from_mm_deg(poses[6 * k..6 * k + 6].try_into().unwrap()),
+            )
+            .unwrap();
+            ik.violations.iter().all(|v| {
+                matches!(
+                    v.limit,
+                    trislide::LimitKind::SphericalCone
+                        | trislide::LimitKind::TiltMin
+                        | trislide::LimitKind::TiltMax
+                )
+            })
+        })
+        .count();
+    assert!(
+        limited_rows > 10,
+        "{limited_rows} rows out only by tilt or cone"
+    );
+    let (mut joints, mut reachable) = (vec![-7.0; 6 * n], vec![true; n]);
+    let problems = inverse_kinematics_rows(
+        &machine,
+        &poses,
+        IkRowsOut {
+            joints_mm: Some(&mut joints),
+            reachable: Some(&mut reachable),
+            ..IkRowsOut::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(joints, all.joints);
+    assert_eq!(reachable, all.reachable);
+    assert_eq!(problems, all.problems);
+    // Reachability alone, and the tilt alone, each as with every output.
+    let mut reachable = vec![true; n];
+    let problems = inverse_kinematics_rows(
+        &machine,
+        &poses,
+        IkRowsOut {
+            reachable: Some(&mut reachable),
+            ..IkRowsOut::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(reachable, all.reachable);
+    assert_eq!(problems, all.problems);
+    let mut tilt = vec![-7.0; 3 * n];
+    let problems = inverse_kinematics_rows(
+        &machine,
+        &poses,
+        IkRowsOut {
+            tilt_deg: Some(&mut tilt),
+            ..IkRowsOut::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(tilt, all.tilt);
+    assert_eq!(problems, all.problems);
+    // A buffer of the wrong size is refused by name even when it is the only one.
+    let mut short = vec![0.0; 5];
+    let error = inverse_kinematics_rows(
+        &machine,
+        &poses,
+        IkRowsOut {
+            cone_deg: Some(&mut short),
+            ..IkRowsOut::default()
+        },
+    )
+    .unwrap_err();
+    assert!(error.to_string().contains("cone_deg"), "{error}");
 }

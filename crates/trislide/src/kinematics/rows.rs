@@ -4,7 +4,10 @@
 //! (home-relative, as in the description files and the CSV) and writes, for every row, what
 //! [`inverse_kinematics`] gives one pose: the joint vector (mm,
 //! reading offsets added), each leg's tilt and cone angle (degrees), each joint's margin to
-//! the nearer end of its range (mm) and whether every limit holds. It is the same closed form
+//! the nearer end of its range (mm) and whether every limit holds; each output is optional
+//! ([`IkRowsOut`]), and only what the outputs asked for and the machine's limits need is
+//! computed (the tilt's `atan2` and the cone's `acos` only where asked for or limited), so
+//! joints and reachability alone cost about half of every output. It is the same closed form
 //! (SPEC.md "Inverse kinematics"; paper eqs. 3-6) evaluated on four poses at once in
 //! `wide::f64x4` (two SSE2 registers in a baseline x86-64 build, one AVX register with FMA
 //! where the build targets them), with no per-pose allocation. Each leg is taken in its
@@ -35,26 +38,68 @@ use crate::geometry::Platform;
 use crate::math::{Real, Vector3};
 use crate::pose::Pose;
 
-/// Where [`inverse_kinematics_rows`] writes its answers: row-major buffers of `n` rows.
+/// Where [`inverse_kinematics_rows`] writes its answers: row-major buffers of `n` rows, each
+/// optional. Only the outputs given are written, and only what they need is computed (a
+/// leg's tilt and cone angle are computed when asked for or when the machine limits them);
+/// reachability is decided on every limit whether or not it is written.
 ///
 /// A row that cannot be solved has every value NaN and is not reachable.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub struct IkRowsOut<'a> {
     /// `n × 6`: `d1, d2, d3, l1, l2, l3` in mm (reading offsets added); NaN for a row that
     /// could not be solved.
-    pub joints_mm: &'a mut [Real],
+    pub joints_mm: Option<&'a mut [Real]>,
     /// `n × 3`: each leg's tilt θ_i about its slideway (degrees; see
     /// [`LegState::tilt`](super::LegState::tilt)).
-    pub tilt_deg: &'a mut [Real],
+    pub tilt_deg: Option<&'a mut [Real]>,
     /// `n × 3`: each leg's angle to its spherical joint's cone axis (degrees; see
     /// [`LegState::cone_angle`](super::LegState::cone_angle)).
-    pub cone_deg: &'a mut [Real],
+    pub cone_deg: Option<&'a mut [Real]>,
     /// `n × 6`: each carriage's, then each leg's distance to the nearer end of its range
     /// (mm, negative outside), on the geometric values as
     /// [`InverseKinematics`](super::InverseKinematics)'s margins.
-    pub margin_mm: &'a mut [Real],
+    pub margin_mm: Option<&'a mut [Real]>,
     /// `n`: whether every limit holds.
-    pub reachable: &'a mut [bool],
+    pub reachable: Option<&'a mut [bool]>,
+}
+
+impl<'a> IkRowsOut<'a> {
+    /// Every output, into these buffers.
+    #[must_use]
+    pub fn all(
+        joints_mm: &'a mut [Real],
+        tilt_deg: &'a mut [Real],
+        cone_deg: &'a mut [Real],
+        margin_mm: &'a mut [Real],
+        reachable: &'a mut [bool],
+    ) -> Self {
+        Self {
+            joints_mm: Some(joints_mm),
+            tilt_deg: Some(tilt_deg),
+            cone_deg: Some(cone_deg),
+            margin_mm: Some(margin_mm),
+            reachable: Some(reachable),
+        }
+    }
+
+    /// Which outputs are given.
+    fn wanted(&self) -> Wanted {
+        Wanted {
+            joints: self.joints_mm.is_some(),
+            tilt: self.tilt_deg.is_some(),
+            cone: self.cone_deg.is_some(),
+            margin: self.margin_mm.is_some(),
+        }
+    }
+}
+
+/// What a group must compute and keep beyond reachability.
+#[derive(Debug, Clone, Copy)]
+struct Wanted {
+    joints: bool,
+    tilt: bool,
+    cone: bool,
+    margin: bool,
 }
 
 /// A row that is not reachable, as [`inverse_kinematics_rows`] reports it.
@@ -88,14 +133,12 @@ const MAX_LANE_ANGLE_DEG: Real = 1e6;
 /// use trislide::kinematics::rows::{IkRowsOut, inverse_kinematics_rows};
 /// let machine = Platform::paper_optimum();
 /// let poses = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 400.0, 0.0, 0.0, 0.0];
-/// let (mut joints, mut tilt, mut cone, mut margin) = ([0.0; 12], [0.0; 6], [0.0; 6], [0.0; 12]);
-/// let mut reachable = [false; 2];
+/// // Only the joints and reachability: nothing else is computed or written.
+/// let (mut joints, mut reachable) = ([0.0; 12], [false; 2]);
 /// let problems = inverse_kinematics_rows(&machine, &poses, IkRowsOut {
-///     joints_mm: &mut joints,
-///     tilt_deg: &mut tilt,
-///     cone_deg: &mut cone,
-///     margin_mm: &mut margin,
-///     reachable: &mut reachable,
+///     joints_mm: Some(&mut joints),
+///     reachable: Some(&mut reachable),
+///     ..IkRowsOut::default()
 /// }).unwrap();
 /// // Home: every carriage mid-travel (135 mm); 400 mm up is beyond the legs' stroke.
 /// assert!((joints[0] - 135.0).abs() < 1e-9);
@@ -116,12 +159,13 @@ pub fn inverse_kinematics_rows(
     }
     let n = poses.len() / 6;
     for (what, len, width) in [
-        ("joints_mm", out.joints_mm.len(), 6),
-        ("tilt_deg", out.tilt_deg.len(), 3),
-        ("cone_deg", out.cone_deg.len(), 3),
-        ("margin_mm", out.margin_mm.len(), 6),
-        ("reachable", out.reachable.len(), 1),
+        ("joints_mm", out.joints_mm.as_ref().map(|b| b.len()), 6),
+        ("tilt_deg", out.tilt_deg.as_ref().map(|b| b.len()), 3),
+        ("cone_deg", out.cone_deg.as_ref().map(|b| b.len()), 3),
+        ("margin_mm", out.margin_mm.as_ref().map(|b| b.len()), 6),
+        ("reachable", out.reachable.as_ref().map(|b| b.len()), 1),
     ] {
+        let Some(len) = len else { continue };
         if len != n * width {
             return Err(Error::InvalidInput {
                 what: what.into(),
@@ -130,6 +174,7 @@ pub fn inverse_kinematics_rows(
         }
     }
     let lanes = Lanes::new(platform);
+    let wanted = out.wanted();
     let mut problems = Vec::new();
     let mut group = Group::default();
     for start in (0..n).step_by(LANES) {
@@ -145,17 +190,27 @@ pub fn inverse_kinematics_rows(
                 &padded
             }
         };
-        if lanes.solve(whole, &mut group) {
-            put(&mut out.joints_mm[6 * start..], &group.joints, 6 * rows);
-            put(&mut out.margin_mm[6 * start..], &group.margin, 6 * rows);
-            put(&mut out.tilt_deg[3 * start..], &group.tilt, 3 * rows);
-            put(&mut out.cone_deg[3 * start..], &group.cone, 3 * rows);
+        if lanes.solve(whole, wanted, &mut group) {
+            if let Some(joints) = out.joints_mm.as_deref_mut() {
+                put(&mut joints[6 * start..], &group.joints, 6 * rows);
+            }
+            if let Some(margin) = out.margin_mm.as_deref_mut() {
+                put(&mut margin[6 * start..], &group.margin, 6 * rows);
+            }
+            if let Some(tilt) = out.tilt_deg.as_deref_mut() {
+                put(&mut tilt[3 * start..], &group.tilt, 3 * rows);
+            }
+            if let Some(cone) = out.cone_deg.as_deref_mut() {
+                put(&mut cone[3 * start..], &group.cone, 3 * rows);
+            }
             for k in 0..rows {
                 let reachable = group.reachable[k]
                     && lanes
                         .clearance
                         .is_none_or(|clearance| group.clear_of_each_other(k, clearance));
-                out.reachable[start + k] = reachable;
+                if let Some(out) = out.reachable.as_deref_mut() {
+                    out[start + k] = reachable;
+                }
                 if !reachable {
                     problems.push((start + k, RowProblem::Unreachable));
                 }
@@ -192,26 +247,36 @@ fn scalar_row(
     out: &mut IkRowsOut<'_>,
 ) -> Option<RowProblem> {
     let mm_deg: [Real; 6] = std::array::from_fn(|c| pose[c]);
-    match inverse_kinematics(platform, &Pose::from_mm_deg(mm_deg)) {
-        Ok(ik) => {
-            out.joints_mm[6 * r..6 * r + 6].copy_from_slice(&ik.joints.to_mm());
-            for (i, leg) in ik.legs.iter().enumerate() {
-                out.tilt_deg[3 * r + i] = leg.tilt().to_degrees();
-                out.cone_deg[3 * r + i] = leg.cone_angle().to_degrees();
-                out.margin_mm[6 * r + i] = ik.slide_margin[i] * 1000.0;
-                out.margin_mm[6 * r + 3 + i] = ik.leg_margin[i] * 1000.0;
-            }
-            out.reachable[r] = ik.is_reachable();
-            (!ik.is_reachable()).then_some(RowProblem::Unreachable)
+    let solved = inverse_kinematics(platform, &Pose::from_mm_deg(mm_deg));
+    let ik = solved.as_ref().ok();
+    let leg = |i: usize, f: fn(&super::LegState) -> Real| ik.map_or(Real::NAN, |ik| f(&ik.legs[i]));
+    if let Some(joints) = out.joints_mm.as_deref_mut() {
+        let values = ik.map_or([Real::NAN; 6], |ik| ik.joints.to_mm());
+        joints[6 * r..6 * r + 6].copy_from_slice(&values);
+    }
+    if let Some(tilt) = out.tilt_deg.as_deref_mut() {
+        for i in 0..3 {
+            tilt[3 * r + i] = leg(i, |l| l.tilt().to_degrees());
         }
-        Err(error) => {
-            out.joints_mm[6 * r..6 * r + 6].fill(Real::NAN);
-            out.margin_mm[6 * r..6 * r + 6].fill(Real::NAN);
-            out.tilt_deg[3 * r..3 * r + 3].fill(Real::NAN);
-            out.cone_deg[3 * r..3 * r + 3].fill(Real::NAN);
-            out.reachable[r] = false;
-            Some(RowProblem::Invalid(error))
+    }
+    if let Some(cone) = out.cone_deg.as_deref_mut() {
+        for i in 0..3 {
+            cone[3 * r + i] = leg(i, |l| l.cone_angle().to_degrees());
         }
+    }
+    if let Some(margin) = out.margin_mm.as_deref_mut() {
+        for i in 0..3 {
+            margin[6 * r + i] = ik.map_or(Real::NAN, |ik| ik.slide_margin[i] * 1000.0);
+            margin[6 * r + 3 + i] = ik.map_or(Real::NAN, |ik| ik.leg_margin[i] * 1000.0);
+        }
+    }
+    let reachable = ik.is_some_and(super::InverseKinematics::is_reachable);
+    if let Some(out) = out.reachable.as_deref_mut() {
+        out[r] = reachable;
+    }
+    match solved {
+        Ok(_) => (!reachable).then_some(RowProblem::Unreachable),
+        Err(error) => Some(RowProblem::Invalid(error)),
     }
 }
 
@@ -314,10 +379,10 @@ impl Lanes {
         }
     }
 
-    /// Solves four rows (padding rows are home) into `group`; false when some row needs the
-    /// scalar path.
+    /// Solves four rows (padding rows are home) into `group`, computing what `wanted` asks for
+    /// and what the limits need; false when some row needs the scalar path.
     #[inline]
-    fn solve(&self, input: &[Real; 6 * LANES], group: &mut Group) -> bool {
+    fn solve(&self, input: &[Real; 6 * LANES], wanted: Wanted, group: &mut Group) -> bool {
         let column = |c: usize| f64x4::from([input[c], input[6 + c], input[12 + c], input[18 + c]]);
         let [x, y, z, roll, pitch, yaw] = std::array::from_fn(column);
         let limit = f64x4::splat(MAX_LANE_ANGLE_DEG);
@@ -347,6 +412,8 @@ impl Lanes {
         let mut reachable = zero.simd_eq(zero);
         let mut finite = reachable;
         let to_degrees = f64x4::splat(180.0 / std::f64::consts::PI);
+        let tilt_needed = wanted.tilt || self.tilt_range.is_some();
+        let cone_needed = wanted.cone || self.cone_limit.is_some();
         for (i, c) in self.legs.iter().enumerate() {
             let arm = rotate(&c.joint);
             // P_i - a_i, and its parts along the slideway's orthonormal frame (u_i, v_i, n_i):
@@ -356,38 +423,50 @@ impl Lanes {
             let along_v = dot(&relative, &c.upright);
             let along_n = dot(&relative, &c.tilt_reference);
             let length = along_v.mul_add(along_v, along_n * along_n).sqrt();
-            let tilt = atan2(along_n, along_v);
-            let cone_axis = rotate(&c.cone_axis);
-            let leg_along_cone =
-                slide.mul_neg_add(dot(&c.direction, &cone_axis), dot(&relative, &cone_axis));
-            // A leg of no length takes the upright axis, as `inverse_kinematics` does.
-            let cosine = length
-                .simd_gt(zero)
-                .select(leg_along_cone / length, dot(&c.upright, &cone_axis));
-            let cone = acos(cosine.max(-one).min(one));
             let d = slide + c.slide_offset;
             let l = length + c.leg_offset;
             finite &= d.is_finite() & l.is_finite();
-            scatter(&mut group.joints, 6, i, d * milli);
-            scatter(&mut group.joints, 6, 3 + i, l * milli);
-            scatter(&mut group.margin, 6, i, slide.min(c.length - slide) * milli);
-            scatter(
-                &mut group.margin,
-                6,
-                3 + i,
-                (length - self.l_min).min(self.l_max - length) * milli,
-            );
-            scatter(&mut group.tilt, 3, i, tilt * to_degrees);
-            scatter(&mut group.cone, 3, i, cone * to_degrees);
+            if wanted.joints {
+                scatter(&mut group.joints, 6, i, d * milli);
+                scatter(&mut group.joints, 6, 3 + i, l * milli);
+            }
+            if wanted.margin {
+                scatter(&mut group.margin, 6, i, slide.min(c.length - slide) * milli);
+                scatter(
+                    &mut group.margin,
+                    6,
+                    3 + i,
+                    (length - self.l_min).min(self.l_max - length) * milli,
+                );
+            }
             reachable &= slide.simd_ge(zero)
                 & slide.simd_le(c.length)
                 & length.simd_ge(self.l_min)
                 & length.simd_le(self.l_max);
-            if let Some(cone_limit) = self.cone_limit {
-                reachable &= !cone.simd_gt(cone_limit);
+            if tilt_needed {
+                let tilt = atan2(along_n, along_v);
+                if wanted.tilt {
+                    scatter(&mut group.tilt, 3, i, tilt * to_degrees);
+                }
+                if let Some([lo, hi]) = self.tilt_range {
+                    reachable &= !tilt.simd_lt(lo) & !tilt.simd_gt(hi);
+                }
             }
-            if let Some([lo, hi]) = self.tilt_range {
-                reachable &= !tilt.simd_lt(lo) & !tilt.simd_gt(hi);
+            if cone_needed {
+                let cone_axis = rotate(&c.cone_axis);
+                let leg_along_cone =
+                    slide.mul_neg_add(dot(&c.direction, &cone_axis), dot(&relative, &cone_axis));
+                // A leg of no length takes the upright axis, as `inverse_kinematics` does.
+                let cosine = length
+                    .simd_gt(zero)
+                    .select(leg_along_cone / length, dot(&c.upright, &cone_axis));
+                let cone = acos(cosine.max(-one).min(one));
+                if wanted.cone {
+                    scatter(&mut group.cone, 3, i, cone * to_degrees);
+                }
+                if let Some(cone_limit) = self.cone_limit {
+                    reachable &= !cone.simd_gt(cone_limit);
+                }
             }
             if self.clearance.is_some() {
                 for a in 0..3 {
