@@ -7,8 +7,11 @@ Measures, in one process, the median of N runs (default 7) of:
   ±120 mm x, ±100 mm y, ±80 mm z, ±17° roll and pitch, ±29° yaw), and the same IK vectorised
   in numpy (the same outputs: joints, margins, tilt and cone angles, and reachability on
   every limit; checked to agree before timing);
+- `Machine.ik(poses, outputs=("joints", "reachable"))` of the same poses against a numpy IK
+  that computes only those two (joints, and reachability on every limit);
 - `Machine.fk` of 100 000 joint vectors (the IK of random poses, each solved from home);
-- `Machine.fk_all` of 1 000 joint vectors, one call each.
+- `Machine.fk_all` of 1 000 joint vectors, one call each, and of 200 joint vectors as one
+  (200, 6) array against `Machine.fk` of the same 200 (each from home).
 
 Prints the per-pose and per-call medians and the numpy ratio; BENCHMARKS.md records a run
 next to the Rust figures of the same session. `--quick` runs a tenth of each size.
@@ -67,6 +70,16 @@ def main():
     print(f"numpy ik  {n} poses: {numpy_ik * 1e3:8.1f} ms, {numpy_ik / n * 1e9:7.1f} ns a pose")
     print(f"numpy / trislide: {numpy_ik / ik:.1f}x ({np.count_nonzero(mine.reachable)} reachable)")
 
+    lean = median_time(lambda: m.ik(poses, outputs=("joints", "reachable")), args.runs)
+    lean_peer = NumpyIk(m).joints_and_reachable
+    q, ok = lean_peer(poses)
+    assert np.allclose(q, mine.joints, atol=1e-9), "the lean peer computes something else"
+    assert np.count_nonzero(ok == mine.reachable) >= len(poses) - 10
+    numpy_lean = median_time(lambda: lean_peer(poses), args.runs)
+    print(f"ik joints+reachable {n} poses: {lean * 1e3:8.1f} ms, {lean / n * 1e9:7.1f} ns a pose")
+    print(f"numpy joints+reachable {n} poses: {numpy_lean * 1e3:8.1f} ms, {numpy_lean / n * 1e9:7.1f} ns a pose")
+    print(f"numpy / trislide (joints and reachability): {numpy_lean / lean:.1f}x")
+
     reachable = random_poses(400_000 // scale, 43)
     reachable = reachable[m.ik(reachable).reachable][: 100_000 // scale]
     joints = m.ik(reachable).joints
@@ -84,6 +97,14 @@ def main():
 
     fk_all = median_time(all_modes, args.runs)
     print(f"fk_all    {len(few)} calls: {fk_all * 1e3:8.1f} ms, {fk_all / len(few) * 1e6:6.2f} us a call")
+
+    two_hundred = joints[:200]
+    batch_all = median_time(lambda: m.fk_all(two_hundred), args.runs)
+    batch_fk = median_time(lambda: m.fk(two_hundred), args.runs)
+    print(
+        f"fk_all (200, 6): {batch_all * 1e3:7.2f} ms, fk (200, 6): {batch_fk * 1e3:7.2f} ms, "
+        f"{batch_all / batch_fk:.1f}x a row"
+    )
 
 
 if __name__ == "__main__":

@@ -386,9 +386,9 @@ impl PyMachine {
     }
 
     /// Forward kinematics of (N, 6) joint vectors (mm), tracked along a trajectory as
-    /// `trislide fk --input` does: poses (N, 6), converged (N,), residual (N,) mm,
-    /// iterations (N,), reachable (N,), violations (N strings, the error for a row that did
-    /// not converge) and the sign of det J (N,).
+    /// `trislide fk --input` does: poses (N, 6), converged (N,: in the machine's own mode),
+    /// residual (N,) mm, iterations (N,), reachable (N,), violations (N strings, the error for
+    /// a row that did not converge), the sign of det J (N,) and other_mode (N,).
     #[pyo3(signature = (joints, guess, max_iterations))]
     fn fk<'py>(
         &self,
@@ -471,6 +471,7 @@ impl PyMachine {
                 array1(py, solved.iter().map(|r| r.reachable).collect()).into_any(),
                 messages.into_any(),
                 array1(py, solved.iter().map(|r| r.det_sign).collect()).into_any(),
+                array1(py, solved.iter().map(|r| r.other_mode).collect()).into_any(),
             ],
         )
     }
@@ -489,28 +490,7 @@ impl PyMachine {
         let platform = self.platform();
         let q = JointVector::from_mm(joints);
         let reference = Pose::from_mm_deg(guess);
-        let answer = py.detach(|| -> trislide::Result<_> {
-            let modes = trislide::assembly_modes::assembly_modes(platform, &q, &reference)?;
-            let mut rows = Vec::with_capacity(modes.len());
-            for m in &modes {
-                let ik = inverse_kinematics(platform, &m.pose)?;
-                rows.push((
-                    m.pose.to_mm_deg(),
-                    m.residual * 1e3,
-                    ik.is_reachable(),
-                    m.det_sign,
-                    violations_cell(&ik.violations),
-                ));
-            }
-            let reason = trislide::assembly_modes::odd_count_reason(platform, &modes)?;
-            Ok((rows, reason.map(|r| r.to_string())))
-        });
-        let (rows, reason) = match answer {
-            Ok(a) => a,
-            Err(e @ trislide::Error::InvalidInput { .. }) => return Err(library_error(&e)),
-            // No real assembly: an empty answer, with the reason.
-            Err(e) => (Vec::new(), Some(e.to_string())),
-        };
+        let (rows, reason) = py.detach(|| modes_of_row(platform, &q, &reference));
         let poses: Vec<f64> = rows.iter().flat_map(|r| r.0).collect();
         PyTuple::new(
             py,
@@ -521,6 +501,56 @@ impl PyMachine {
                 array1(py, rows.iter().map(|r| r.3).collect()).into_any(),
                 PyList::new(py, rows.iter().map(|r| r.4.as_str()))?.into_any(),
                 reason.into_pyobject(py)?.into_any(),
+            ],
+        )
+    }
+
+    /// Every assembly mode of each of (N, 6) joint vectors (mm), each row's nearest `guess`
+    /// first, on every core: row (K,) the input row of each mode, poses (K, 6), residual (K,)
+    /// mm, reachable (K,), det_sign (K,), violations (K strings), and per input row why its
+    /// count is odd or why it has no assembly (N: a string or None).
+    fn fk_all_rows<'py>(
+        &self,
+        py: Python<'py>,
+        joints: PyReadonlyArray2<'py, f64>,
+        guess: [f64; 6],
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let values = rows(&joints, 6, "joints")?;
+        check_finite(values, 6, "joints", &JOINT_NAMES)?;
+        check_finite(&guess, 6, "guess", &POSE_NAMES)?;
+        let platform = self.platform();
+        let reference = Pose::from_mm_deg(guess);
+        let solved: Vec<ModesOfRow> = py.detach(|| {
+            values
+                .par_chunks(6)
+                .map(|row| modes_of_row(platform, &JointVector::from_mm(six(row)), &reference))
+                .collect()
+        });
+        let mut index = Vec::new();
+        let mut poses = Vec::new();
+        let (mut residual, mut reachable, mut det, mut cells) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (k, (modes, _)) in solved.iter().enumerate() {
+            for m in modes {
+                index.push(k as u64);
+                poses.extend_from_slice(&m.0);
+                residual.push(m.1);
+                reachable.push(m.2);
+                det.push(m.3);
+                cells.push(m.4.as_str());
+            }
+        }
+        let reasons = PyList::new(py, solved.iter().map(|(_, reason)| reason.as_deref()))?;
+        PyTuple::new(
+            py,
+            [
+                array1(py, index).into_any(),
+                array2(py, poses, 6)?.into_any(),
+                array1(py, residual).into_any(),
+                array1(py, reachable).into_any(),
+                array1(py, det).into_any(),
+                PyList::new(py, cells)?.into_any(),
+                reasons.into_any(),
             ],
         )
     }
@@ -1063,10 +1093,42 @@ impl Violations {
     }
 }
 
+/// One assembly mode as `fk_all` gives it: pose (mm, degrees), residual (mm), reachable,
+/// det_sign, violations cell.
+type ModeRow = ([f64; 6], f64, bool, i8, String);
+
+/// Every assembly mode of one joint vector, and why their count is odd or why there is
+/// none.
+type ModesOfRow = (Vec<ModeRow>, Option<String>);
+
+fn modes_of_row(platform: &Platform, q: &JointVector, reference: &Pose) -> ModesOfRow {
+    let answer = (|| -> trislide::Result<_> {
+        let modes = trislide::assembly_modes::assembly_modes(platform, q, reference)?;
+        let mut rows = Vec::with_capacity(modes.len());
+        for m in &modes {
+            let ik = inverse_kinematics(platform, &m.pose)?;
+            rows.push((
+                m.pose.to_mm_deg(),
+                m.residual * 1e3,
+                ik.is_reachable(),
+                m.det_sign,
+                violations_cell(&ik.violations),
+            ));
+        }
+        let reason = trislide::assembly_modes::odd_count_reason(platform, &modes)?;
+        Ok((rows, reason.map(|r| r.to_string())))
+    })();
+    // The joints were checked finite: an error is no real assembly, an empty answer with the
+    // reason.
+    answer.unwrap_or_else(|e| (Vec::new(), Some(e.to_string())))
+}
+
 /// One row of `fk`'s answer.
 struct FkRow {
     pose: [f64; 6],
     converged: bool,
+    /// In another assembly mode than the machine's own (see `TrackedPose::other_mode`).
+    other_mode: bool,
     residual_mm: f64,
     iterations: u64,
     reachable: bool,
@@ -1082,7 +1144,9 @@ fn fk_row(platform: &Platform, tracker: &mut Tracker<'_>, q: &JointVector) -> Fk
     match solved {
         Ok((tracked, ik)) => FkRow {
             pose: tracked.fk.pose.to_mm_deg(),
-            converged: true,
+            // Converged in the machine's own mode only.
+            converged: !tracked.other_mode,
+            other_mode: tracked.other_mode,
             residual_mm: tracked.fk.residual * 1e3,
             iterations: tracked.fk.iterations as u64,
             reachable: ik.is_reachable(),
@@ -1100,6 +1164,7 @@ fn fk_row(platform: &Platform, tracker: &mut Tracker<'_>, q: &JointVector) -> Fk
             FkRow {
                 pose: [f64::NAN; 6],
                 converged: false,
+                other_mode: false,
                 residual_mm,
                 iterations,
                 reachable: false,

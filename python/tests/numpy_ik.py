@@ -91,6 +91,18 @@ class NumpyIk:
                 ok &= segment_distance(b[:, i], P[:, i], b[:, j], P[:, j]) >= self.clearance
         return np.hstack([d, l]), ok, margin, tilt, cone
 
+    def joints_and_reachable(self, poses):
+        """Only the joints (N, 6) mm and reachability (N,) on every limit: the tilt and cone
+        angles computed only where the machine limits them, no margins kept."""
+        d, leg, arms, R = self.legs(poses)
+        l = np.sqrt(np.einsum("nki,nki->nk", leg, leg))
+        lo, hi = self.l_range
+        ok = ((d >= 0) & (d <= self.travel) & (l >= lo) & (l <= hi)).all(axis=1)
+        if self.cone_limit is not None or self.tilt_range is not None or self.clearance is not None:
+            _, full, _, _, _ = self.ik(poses)
+            ok &= full
+        return np.hstack([d, l]), ok
+
     def jacobian(self, pose):
         """q̇ = J (v, ω), SI: a carriage moves with its joint's velocity along u_i, a leg with
         that velocity's component along the leg (the carriage moves normal to the leg)."""

@@ -150,6 +150,73 @@ def test_fk_all_matches_the_command(cli, machine, explicit_file):
         np.testing.assert_allclose(machine.ik(mine.poses).joints, np.tile(q, (len(mine), 1)), atol=1e-6)
 
 
+def test_ik_computes_only_the_outputs_asked_for(machine):
+    poses = random_poses(5001, 7)
+    everything = machine.ik(poses)
+    some = machine.ik(poses, outputs=("joints", "reachable"))
+    np.testing.assert_array_equal(some.joints, everything.joints)
+    np.testing.assert_array_equal(some.reachable, everything.reachable)
+    assert some.tilt_deg is None and some.cone_deg is None and some.margin_mm is None
+    assert some.violations is None
+    # Reachability alone still decides on every limit (the explicit machine's tilt and cone).
+    alone = machine.ik(poses, outputs=["reachable"])
+    np.testing.assert_array_equal(alone.reachable, everything.reachable)
+    assert alone.joints is None
+    tilt = machine.ik(poses, outputs="tilt_deg")
+    np.testing.assert_array_equal(tilt.tilt_deg, everything.tilt_deg)
+    violations = machine.ik(poses, outputs=("violations",))
+    assert violations.violations == everything.violations
+    one = machine.ik(poses[0], outputs=("joints", "reachable"))
+    assert one.joints.shape == (6,) and one.reachable is bool(everything.reachable[0])
+    assert trislide.IK_OUTPUTS == ("joints", "reachable", "violations", "tilt_deg", "cone_deg", "margin_mm")
+
+
+def _beyond_a_singularity_from_home(peer, pose):
+    """Whether det J changes sign on the straight path of the pose coordinates from home
+    (64 samples): the pose is in another assembly mode than the machine's own."""
+    home = np.sign(np.linalg.det(peer.jacobian(np.zeros(6))))
+    return any(
+        np.sign(np.linalg.det(peer.jacobian(pose * k / 64))) != home for k in range(1, 65)
+    )
+
+
+def test_fk_from_home_keeps_to_the_machines_own_mode_or_says_so():
+    m = trislide.Machine.default()
+    poses = np.random.default_rng(50).uniform(-50, 50, (20_000, 6))
+    ik = m.ik(poses, outputs=("joints", "reachable"))
+    fk = m.fk(ik.joints)
+    assert fk.other_mode.shape == (20_000,) and fk.other_mode.dtype == np.bool_
+    assert not (fk.converged & fk.other_mode).any()
+    back = (np.abs(fk.poses - poses) <= 1e-3).all(axis=1)
+    peer = NumpyIk(m)
+    elsewhere = np.flatnonzero(fk.converged & ~back)
+    # About 1.5 % of the box lies beyond the parallel singularity from home: those poses'
+    # joint vectors are solved in the machine's own mode, another pose.
+    assert 50 < len(elsewhere) < 800, len(elsewhere)
+    for k in elsewhere:
+        assert _beyond_a_singularity_from_home(peer, poses[k]), poses[k]
+        assert fk.det_sign[k] == -1
+
+
+def test_fk_all_of_rows_is_each_rows_fk_all(machine):
+    poses = random_poses(40, 11, scale=0.5)
+    joints = machine.ik(poses).joints
+    batch = machine.fk_all(joints)
+    assert batch.row.shape == (len(batch),) and len(batch.odd_count_reason) == 40
+    for k in range(40):
+        one = machine.fk_all(joints[k])
+        mine = batch.row == k
+        np.testing.assert_array_equal(batch.poses[mine], one.poses)
+        np.testing.assert_array_equal(batch.det_sign[mine], one.det_sign)
+        assert [v for v, r in zip(batch.violations, batch.row) if r == k] == one.violations
+        assert batch.odd_count_reason[k] == one.odd_count_reason
+        # The pose itself is among its modes.
+        assert (np.abs(one.poses - poses[k]).max(axis=1) < 1e-6).any()
+    # A (6, 6) array is six rows.
+    six = machine.fk_all(joints[:6])
+    assert set(six.row) == set(range(6))
+
+
 def test_jacobian_is_the_closed_form_rate_map(machine):
     for pose in random_poses(20, 7, 0.5):
         J = machine.jacobian(pose)

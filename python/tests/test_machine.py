@@ -94,7 +94,11 @@ def test_bad_joints_and_guesses_raise():
     with pytest.raises(trislide.InvalidInput, match="max_iterations"):
         m.fk([135, 135, 135, 570, 570, 570], max_iterations=0)
     with pytest.raises(trislide.InvalidInput, match="joints"):
-        m.fk_all([[135, 135, 135, 570, 570, 570]] * 2)
+        m.fk_all([[135, 135, 135, 570, 570]] * 2)
+    with pytest.raises(trislide.InvalidInput, match="joints row 1: d3_mm"):
+        m.fk_all([[135, 135, 135, 570, 570, 570], [135, 135, np.inf, 570, 570, 570]])
+    with pytest.raises(trislide.InvalidInput, match="outputs: 'joint' is not an output"):
+        m.ik([0, 0, 0, 0, 0, 0], outputs=("joint", "reachable"))
     with pytest.raises(trislide.InvalidInput, match="pose"):
         m.jacobian([0, 0, np.nan, 0, 0, 0])
     with pytest.raises(trislide.InvalidInput, match="resolution_mm"):

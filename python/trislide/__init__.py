@@ -217,11 +217,13 @@ class IkResult(_Result):
 class FkResult(_Result):
     """Forward kinematics of one joint vector or of N, tracked along a trajectory.
 
-    ``poses`` (N, 6) mm and degrees (NaN where not converged), ``converged`` (N,) bool,
-    ``residual_mm`` (N,) the largest joint error left, ``iterations`` (N,) Newton steps,
-    ``reachable`` (N,) bool, ``violations`` N strings (the limits violated, or the error of a
-    row that did not converge), ``det_sign`` (N,) the sign of det J (the branch; 0 where not
-    converged).
+    ``poses`` (N, 6) mm and degrees (NaN where no solution was found), ``converged`` (N,)
+    bool (a solution in the machine's own assembly mode), ``residual_mm`` (N,) the largest
+    joint error left, ``iterations`` (N,) Newton steps, ``reachable`` (N,) bool,
+    ``violations`` N strings (the limits violated, or the error of a row that did not
+    converge), ``det_sign`` (N,) the sign of det J (the branch; 0 where not converged),
+    ``other_mode`` (N,) bool: the pose found is in another assembly mode than the machine's
+    own (the one connected to home), so ``converged`` is false though ``poses`` holds it.
     """
 
     __slots__ = (
@@ -232,6 +234,7 @@ class FkResult(_Result):
         "reachable",
         "violations",
         "det_sign",
+        "other_mode",
     )
 
     def __repr__(self) -> str:
@@ -245,14 +248,17 @@ class FkResult(_Result):
 
 
 class FkAllResult(_Result):
-    """Every assembly mode of one joint vector, nearest the guess first.
+    """Every assembly mode of one joint vector, nearest the guess first; or of N joint
+    vectors, each row's modes in turn.
 
     ``poses`` (k, 6) mm and degrees, ``residual_mm`` (k,), ``reachable`` (k,) bool,
     ``det_sign`` (k,) the sign of det J, ``violations`` k strings, and
     ``odd_count_reason`` (why the count is odd, or why there is no assembly; else None).
+    For N joint vectors, ``row`` (k,) is the input row of each mode and
+    ``odd_count_reason`` a list of N (a string or None each); for one, ``row`` is None.
     """
 
-    __slots__ = ("poses", "residual_mm", "reachable", "det_sign", "violations", "odd_count_reason")
+    __slots__ = ("poses", "residual_mm", "reachable", "det_sign", "violations", "odd_count_reason", "row")
 
     def __len__(self) -> int:
         return len(self.violations)
@@ -490,7 +496,7 @@ class Machine:
         start = [0.0] * 6 if guess is None else _vector(guess, "guess")
         if not isinstance(max_iterations, int) or max_iterations < 1:
             raise InvalidInput(f"max_iterations: expected a positive integer, got {max_iterations!r}")
-        poses, converged, residual, iterations, reachable, violations, det = _call(
+        poses, converged, residual, iterations, reachable, violations, det, other = _call(
             self._core.fk, single, "joints", "joints", rows, start, max_iterations
         )
         if single:
@@ -502,15 +508,23 @@ class Machine:
                 bool(reachable[0]),
                 violations[0],
                 int(det[0]),
+                bool(other[0]),
             )
-        return FkResult(poses, converged, residual, iterations, reachable, violations, det)
+        return FkResult(poses, converged, residual, iterations, reachable, violations, det, other)
 
     def fk_all(self, joints: Any, guess: Any = None) -> FkAllResult:
         """Every assembly mode (every real solution of the forward kinematics) of one joint
-        vector (6,) mm, nearest ``guess`` (default home) first. See :class:`FkAllResult`."""
-        q = _vector(joints, "joints")
+        vector (6,) mm, nearest ``guess`` (default home) first; or of each row of (N, 6)
+        joint vectors, solved on every core with the GIL released, the modes of row 0
+        first, then row 1's, ... with ``row`` naming each mode's input row. A (6, 6) array
+        is six rows. See :class:`FkAllResult`."""
+        rows, single = _rows(joints, "joints")
         start = [0.0] * 6 if guess is None else _vector(guess, "guess")
-        return FkAllResult(*self._core.fk_all(q, start))
+        if single:
+            modes = _call(self._core.fk_all, True, "joints", "joints", [float(v) for v in rows[0]], start)
+            return FkAllResult(*modes, row=None)
+        row, poses, residual, reachable, det, violations, reasons = self._core.fk_all_rows(rows, start)
+        return FkAllResult(poses, residual, reachable, det, violations, reasons, row)
 
     def jacobian(self, pose: Any) -> np.ndarray:
         """The 6×6 Jacobian J at a pose (mm, degrees), SI: q̇ = J (v, ω) with the joint

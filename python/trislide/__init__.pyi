@@ -41,6 +41,7 @@ class FkResult(_Result):
     reachable: Union[BoolArray, bool]
     violations: Union[List[str], str]
     det_sign: Union[IntArray, int]
+    other_mode: Union[BoolArray, bool]
 
 class FkAllResult(_Result):
     poses: FloatArray
@@ -48,7 +49,8 @@ class FkAllResult(_Result):
     reachable: BoolArray
     det_sign: IntArray
     violations: List[str]
-    odd_count_reason: Optional[str]
+    odd_count_reason: Union[Optional[str], List[Optional[str]]]
+    row: Optional[IntArray]
     def __len__(self) -> int: ...
 
 class DynamicsResult(_Result):

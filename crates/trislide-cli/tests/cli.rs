@@ -313,7 +313,8 @@ fn ik_batch_then_fk_batch_returns_the_poses() {
             "iterations",
             "residual",
             "reachable",
-            "violations"
+            "violations",
+            "other_mode"
         ]
     );
     let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
@@ -335,10 +336,12 @@ fn ik_batch_then_fk_batch_returns_the_poses() {
                 }
                 let residual: f64 = row[7].parse().unwrap();
                 assert!(residual < 1e-9);
+                assert_eq!(&row[10], "false", "{row:?}: the machine's own mode");
             }
             None => {
                 assert_eq!(&row[0], "");
                 assert!(row[9].starts_with("error:"));
+                assert_eq!(&row[10], "", "{row:?}: no pose, no mode");
             }
         }
     }
@@ -558,6 +561,42 @@ fn fk_batch_of_unrelated_rows_returns_each_pose() {
             assert!((v - p[k]).abs() < 1e-6, "{row:?} vs {p:?}");
         }
     }
+}
+
+/// A joint vector whose solve from home crosses a parallel singularity and cannot be brought
+/// back along the joints' straight path: flagged in its row (`other_mode`), counted on
+/// stderr, exit status 1; the next row, in the machine's own mode, is not.
+#[test]
+fn fk_says_when_a_row_is_in_another_assembly_mode() {
+    let csv = "d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm\n\
+               228.9,108.3,149.4,605.4,453.6,722.6\n\
+               135,135,135,570.4,570.4,570.4\n";
+    let out = trislide(&["fk", "-i", "-"], Some(csv));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("line 2: the pose found is in another assembly mode"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(
+        stderr(&out).contains("1 rows in another assembly mode"),
+        "{}",
+        stderr(&out)
+    );
+    let mut reader = csv::Reader::from_reader(out.stdout.as_slice());
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(&rows[0][10], "true");
+    assert_eq!(&rows[1][10], "false");
+    let out = trislide(
+        &["fk", "228.9,108.3,149.4,605.4,453.6,722.6", "--json"],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let value: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(value["other_mode"], true);
+    let out = trislide(&["fk", "135,135,135,570.4,570.4,570.4"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", stdout(&out));
+    assert!(!stdout(&out).contains("another assembly mode"));
 }
 
 #[test]

@@ -25,8 +25,8 @@ pub use kinematics::{assembly_modes, jacobian, singularity, tracking};
 pub use error::{Error, LimitKind, Result, Violation};
 pub use geometry::{ExplicitGeometry, Limits, Platform, Slideway, SymmetricGeometry};
 pub use kinematics::forward::{
-    FkOptions, ForwardKinematics, forward_kinematics, forward_kinematics_from_home,
-    forward_kinematics_with,
+    FkOptions, ForwardKinematics, ModeSolution, forward_kinematics, forward_kinematics_from_home,
+    forward_kinematics_own_mode, forward_kinematics_with,
 };
 pub use kinematics::inverse::{
     InverseKinematics, LegState, Placement, inverse_kinematics, inverse_kinematics_at,

@@ -144,3 +144,119 @@ fn inverse_condition_agrees_with_its_definitions() {
         );
     }
 }
+
+/// Whether the straight path of the pose coordinates from home to `pose` keeps the sign of
+/// `det J` at home (sampled at 64 points): `pose` is on home's side of every parallel
+/// singularity along it.
+fn on_homes_side(machine: &Platform, pose: &Pose) -> bool {
+    let home = trislide::jacobian(machine, &Pose::HOME)
+        .unwrap()
+        .determinant()
+        .signum();
+    let v = pose.to_array();
+    (1..=64).all(|k| {
+        let s = f64::from(k) / 64.0;
+        let between = Pose::new(s * v[0], s * v[1], s * v[2], s * v[3], s * v[4], s * v[5]);
+        trislide::jacobian(machine, &between).is_ok_and(|j| j.determinant().signum() == home)
+    })
+}
+
+/// The README's ±50 mm/° box: every reachable pose's joint vector, solved from home in the
+/// machine's own mode, comes back at that pose, or the pose itself lies beyond a parallel
+/// singularity from home (its own joint vector's other solution is the machine's), or the
+/// row is flagged. The plain Newton solve from home lands elsewhere on about 1.5 % of them.
+#[test]
+fn fk_from_home_keeps_to_the_machines_own_mode_or_says_so() {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+    use trislide::{FkOptions, forward_kinematics_own_mode};
+    let machine = Platform::paper_optimum();
+    let mut rng = StdRng::seed_from_u64(50);
+    let (mut reachable, mut elsewhere, mut flagged) = (0, 0, 0);
+    for _ in 0..20_000 {
+        let mm_deg: [f64; 6] = std::array::from_fn(|_| rng.random_range(-50.0..50.0));
+        let pose = Pose::from_mm_deg(mm_deg);
+        if !trislide::is_reachable(&machine, &pose) {
+            continue;
+        }
+        reachable += 1;
+        let q = joint_vector(&machine, &pose).unwrap();
+        let solved = forward_kinematics_own_mode(&machine, &q, &FkOptions::default()).unwrap();
+        let got = solved.fk.pose.to_mm_deg();
+        if solved.other_mode {
+            flagged += 1;
+            continue;
+        }
+        assert_eq!(solved.det_sign, -1, "{mm_deg:?}: the sign of home");
+        assert!(solved.fk.residual < 1e-12);
+        if (0..6).any(|k| (got[k] - mm_deg[k]).abs() > 1e-3) {
+            elsewhere += 1;
+            assert!(
+                !on_homes_side(&machine, &pose),
+                "{mm_deg:?}, on home's side, came back as {got:?}"
+            );
+            assert!(on_homes_side(&machine, &solved.fk.pose), "{got:?}");
+        }
+    }
+    assert!(reachable > 5_000, "{reachable}");
+    assert!(elsewhere > 50, "{elsewhere} of {reachable}");
+    assert!(flagged < 10, "{flagged} of {reachable}");
+}
+
+/// Joint vectors anywhere in their ranges: the solve from home either keeps to home's side of
+/// the singularity all the way, or is retried from home and brought back, or says it is in
+/// another mode; never an unflagged answer on the other side.
+#[test]
+fn a_solve_from_home_that_crosses_a_singularity_is_retried_or_flagged() {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+    use trislide::{FkOptions, JointVector, forward_kinematics_own_mode};
+    let machine = Platform::paper_optimum();
+    let sign = |p: &Pose| {
+        if trislide::jacobian(&machine, p).unwrap().determinant() >= 0.0 {
+            1
+        } else {
+            -1
+        }
+    };
+    let mut rng = StdRng::seed_from_u64(53);
+    let (mut flagged, mut own) = (0, 0);
+    for _ in 0..3_000 {
+        let mm: [f64; 6] = std::array::from_fn(|k| {
+            if k < 3 {
+                rng.random_range(0.0..270.0)
+            } else {
+                rng.random_range(405.0..735.0)
+            }
+        });
+        let q = JointVector::from_mm(mm);
+        let Ok(solved) = forward_kinematics_own_mode(&machine, &q, &FkOptions::default()) else {
+            continue;
+        };
+        if solved.other_mode {
+            flagged += 1;
+        } else {
+            own += 1;
+            assert_eq!(
+                sign(&solved.fk.pose),
+                -1,
+                "{mm:?}: unflagged on the other side"
+            );
+        }
+    }
+    assert!(flagged > 50 && own > 1000, "{flagged} flagged, {own} own");
+    // One whose plain solve from home crosses the singularity on the way, and whose
+    // continuation from home keeps to home's side all the way.
+    let q = JointVector::from_mm([
+        248.60094318875738,
+        186.76042398672973,
+        267.76071697468495,
+        565.1603466563097,
+        408.85136607019734,
+        726.7427815860633,
+    ]);
+    let solved = forward_kinematics_own_mode(&machine, &q, &FkOptions::default()).unwrap();
+    assert!(solved.continued && !solved.other_mode, "{solved:?}");
+    assert_eq!(sign(&solved.fk.pose), -1);
+    assert!(solved.fk.residual < 1e-12);
+}

@@ -28,8 +28,11 @@ Batch input has the header d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm. A row within 10 
 joint) of the previous row is solved from the previous row's pose, so a smooth trajectory
 stays on one assembly branch; any other row is solved from --guess (default home). The
 output header is
-x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,iterations,residual,reachable,violations
-(residual in mm: the largest joint error left).";
+x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,iterations,residual,reachable,violations,other_mode
+(residual in mm: the largest joint error left). A row solved from home keeps to the machine's
+own assembly mode (the one connected to home): a solve that crossed a parallel singularity is
+retried from home along the joints' straight path, and where that fails too the row's
+other_mode is true, it counts as failed (exit status 1) and stderr says so.";
 
 /// Options of `trislide fk`.
 #[derive(Debug, Args)]
@@ -125,8 +128,19 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
     if args.all {
         return fk_all(platform, &joints, &guess, args.json);
     }
-    let fk = match forward_kinematics_with(platform, &joints, &guess, &options) {
-        Ok(fk) => fk,
+    // From home, the machine's own assembly mode; from another guess, the solution nearest it
+    // (in another mode when det J's sign is not home's).
+    let solved = if guess == Pose::HOME {
+        trislide::forward_kinematics_own_mode(platform, &joints, &options)
+            .map(|s| (s.fk, s.other_mode))
+    } else {
+        forward_kinematics_with(platform, &joints, &guess, &options).and_then(|fk| {
+            let sign = |p: &Pose| trislide::jacobian(platform, p).map(|j| j.determinant() >= 0.0);
+            Ok((fk, sign(&fk.pose)? != sign(&Pose::HOME)?))
+        })
+    };
+    let (fk, other_mode) = match solved {
+        Ok(solved) => solved,
         Err(e @ trislide::Error::InvalidInput { .. }) => return Err(e.into()),
         Err(e) => {
             if args.json {
@@ -149,7 +163,9 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
     let ik = inverse_kinematics_at(platform, &fk.placement)?;
     let mut out = io::stdout().lock();
     if args.json {
-        writeln!(out, "{:#}", report::fk_json(platform, &joints, &fk, &ik))?;
+        let mut value = report::fk_json(platform, &joints, &fk, &ik);
+        value["other_mode"] = other_mode.into();
+        writeln!(out, "{value:#}")?;
     } else {
         writeln!(out, "machine     {}", platform.name())?;
         writeln!(
@@ -163,9 +179,16 @@ pub fn run(platform: &Platform, args: &FkArgs) -> Result<u8> {
             fk.iterations,
             fk.residual * 1000.0
         )?;
+        if other_mode {
+            writeln!(
+                out,
+                "mode        another assembly mode than the machine's own (the solve crossed a \
+                 parallel singularity)"
+            )?;
+        }
         write!(out, "{}", report::reachability_text(&ik.violations))?;
     }
-    Ok(u8::from(!ik.is_reachable()))
+    Ok(u8::from(!ik.is_reachable() || other_mode))
 }
 
 /// `trislide fk --all`: every assembly mode.

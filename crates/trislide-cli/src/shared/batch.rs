@@ -33,8 +33,9 @@ pub const IK_OUTPUT_HEADER: [&str; 8] = [
     "violations",
 ];
 
-/// Header of a batch FK output (`residual` in mm).
-pub const FK_OUTPUT_HEADER: [&str; 10] = [
+/// Header of a batch FK output (`residual` in mm; `other_mode` true when the pose is in
+/// another assembly mode than the machine's own, empty when no pose was found).
+pub const FK_OUTPUT_HEADER: [&str; 11] = [
     "x_mm",
     "y_mm",
     "z_mm",
@@ -45,6 +46,7 @@ pub const FK_OUTPUT_HEADER: [&str; 10] = [
     "residual",
     "reachable",
     "violations",
+    "other_mode",
 ];
 
 /// The CSV reader the motion and trajectory inputs share: fields trimmed, `#` lines skipped,
@@ -97,6 +99,8 @@ pub struct BatchReport {
     pub bad: usize,
     /// Rows solved with a tracking warning (near a singularity, a change of branch, a jump).
     pub warnings: usize,
+    /// FK rows whose pose is in another assembly mode than the machine's own.
+    pub other_mode: usize,
     /// How many rows violate each limit, by its code (`d3_max`, `cone1`, ...), most rows
     /// first (a row over two limits counts under both).
     pub limits: Vec<(String, usize)>,
@@ -121,7 +125,7 @@ impl BatchReport {
     pub fn summarise(&self, input_name: &str, words: (&str, &str), diagnostics: &mut Diagnostics) {
         let (fine, failed) = words;
         let ok = self.rows - self.failed - self.bad;
-        if self.failed == 0 && self.bad == 0 && self.warnings == 0 {
+        if self.failed == 0 && self.bad == 0 && self.warnings == 0 && self.other_mode == 0 {
             diagnostics.summary(format_args!("{input_name}: {} rows, all fine", self.rows));
             return;
         }
@@ -134,6 +138,13 @@ impl BatchReport {
                 "{} rows with a tracking warning (near a singularity, a change of branch, or a \
                  jump)",
                 self.warnings
+            ));
+        }
+        if self.other_mode > 0 {
+            diagnostics.summary(format_args!(
+                "{} rows in another assembly mode than the machine's own (other_mode true: \
+                 the solve from home crossed a parallel singularity)",
+                self.other_mode
             ));
         }
         if !self.limits.is_empty() {
@@ -1211,7 +1222,15 @@ pub fn fk_batch(
         });
         match solved {
             Ok((tracked, ik)) => {
-                previous = Some(joints);
+                // A row in another mode is not continued: the next starts afresh.
+                previous = (!tracked.other_mode).then_some(joints);
+                if tracked.other_mode {
+                    report.other_mode += 1;
+                    diagnostics.report(format_args!(
+                        "{input_name} line {line}: the pose found is in another assembly mode \
+                         than the machine's own (the solve crossed a parallel singularity)"
+                    ));
+                }
                 let fk = tracked.fk;
                 for warning in &tracked.warnings {
                     diagnostics
@@ -1219,6 +1238,9 @@ pub fn fk_batch(
                 }
                 report.warnings += usize::from(!tracked.warnings.is_empty());
                 let cell = violations_cell(&ik.violations);
+                if tracked.other_mode && ik.is_reachable() {
+                    report.failed += 1;
+                }
                 if !ik.is_reachable() {
                     report.failed += 1;
                     limits.add(&ik.violations);
@@ -1233,11 +1255,13 @@ pub fn fk_batch(
                         fk.residual * 1000.0,
                         ik.is_reachable(),
                         cell,
+                        tracked.other_mode,
                     ))?,
                     Sink::Json(w) => {
                         let mut value = fk_json(platform, &joints, &fk, &ik);
                         value["line"] = line.into();
                         value["det_sign"] = tracked.det_sign.into();
+                        value["other_mode"] = tracked.other_mode.into();
                         value["warnings"] = tracked
                             .warnings
                             .iter()
@@ -1302,6 +1326,8 @@ impl<W: Write> Sink<W> {
                 }
                 w.write_field("false")?;
                 w.write_field(format!("error: {message}"))?;
+                // No pose: its mode is unknown.
+                w.write_field("")?;
                 w.write_record(None::<&[u8]>)?;
             }
             Self::Json(w) => {
@@ -1329,6 +1355,7 @@ impl<W: Write> Sink<W> {
                 residual_mm,
                 false,
                 format!("error: {message}"),
+                None::<bool>,
             ))?,
             (Self::Json(w), Some((iterations, residual_mm))) => {
                 let value = serde_json::json!({

@@ -11,23 +11,29 @@
 //! are found by evaluating that determinant at the 17th roots of unity (half of them, the rest
 //! by conjugate symmetry, the coefficients being real) and interpolating (a discrete Fourier
 //! transform). Its roots come from the Aberth-Ehrlich iteration (starts on circles from the
-//! Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style split); near-real
+//! Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style split whose four
+//! recurrences run in the lanes of one `f64x4`, the sum over the other roots four at a time;
+//! a root far from the real axis stops once its step is small against its distance from
+//! it, since it is only ever dropped); near-real
 //! roots are candidates, and so is the mean of each cluster of near-real roots (a multiple
 //! root smeared by rounding). Each candidate, and a tilt of 180° for leg 1 (the root at
 //! infinity of the half-angle substitution), gives `t_3` and `t_2` back from the quadratics,
 //! all held as `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly
 //! close the third side are polished by Newton in the three tilt angles (the analytic 3×3
 //! Jacobian), then, if rounding is left, on the six joint constraints; candidates that do not
-//! satisfy the joint constraints to 1 nm are dropped, and duplicates merged.
+//! satisfy the joint constraints to 1 nm are dropped, and duplicates merged. Each mode's
+//! residual and the sign of its `det J` are taken at its placement (no Euler angles on the
+//! way back).
 
 use nalgebra::Complex;
+use wide::f64x4;
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
 use crate::kinematics::forward::{FkOptions, forward_kinematics_with};
-use crate::kinematics::jacobian::jacobian;
-use crate::kinematics::{Placement, joint_vector};
-use crate::math::{Matrix3, Real, Vector3};
+use crate::kinematics::jacobian::jacobian_of_legs;
+use crate::kinematics::{Placement, legs_at};
+use crate::math::{Matrix3, Matrix6, Real, Vector3};
 use crate::pose::{JointVector, Pose};
 
 type C = Complex<Real>;
@@ -238,65 +244,56 @@ fn determinant(a: &mut [[C; 6]; 6]) -> C {
 /// `Σ |c_k| |z|^k` at complex points quickly: split into even and odd parts,
 /// `p(z) = A(z²) + z B(z²)`, so that `p' = 2z A'(z²) + B(z²) + 2z² B'(z²)`, and the four
 /// polynomials `A, B, A', B'` (and the two bound sums) are run through Clenshaw's recurrence
-/// ([`evaluate_real`]) side by side: six short independent chains instead of two long
+/// side by side: six short independent chains instead of two long
 /// ones, which is what the time of an evaluation depends on.
 struct Evaluator {
-    /// Per power `j` of `w = z²`, the coefficients of `A, B, A', B'`.
-    coefficients: Vec<[Real; 4]>,
-    /// Per power `j`, `|a_j|` and `|b_j|`.
-    magnitudes: Vec<[Real; 2]>,
+    /// Per power `j` of `w = z²`, the coefficients of `A, B, A', B'` in four lanes, and
+    /// `|a_j|`, `|b_j|` in the first two lanes of the second.
+    terms: Vec<(f64x4, f64x4)>,
 }
 
 impl Evaluator {
     fn new(c: &[Real]) -> Self {
         let m = c.len().div_ceil(2) + 1;
         let at = |k: usize| c.get(k).copied().unwrap_or(0.0);
-        let coefficients = (0..m)
+        let terms = (0..m)
             .map(|j| {
-                [
-                    at(2 * j),
-                    at(2 * j + 1),
-                    (j + 1) as Real * at(2 * j + 2),
-                    (j + 1) as Real * at(2 * j + 3),
-                ]
+                (
+                    f64x4::from([
+                        at(2 * j),
+                        at(2 * j + 1),
+                        (j + 1) as Real * at(2 * j + 2),
+                        (j + 1) as Real * at(2 * j + 3),
+                    ]),
+                    f64x4::from([at(2 * j).abs(), at(2 * j + 1).abs(), 0.0, 0.0]),
+                )
             })
             .collect();
-        let magnitudes = (0..m)
-            .map(|j| [at(2 * j).abs(), at(2 * j + 1).abs()])
-            .collect();
-        Self {
-            coefficients,
-            magnitudes,
-        }
+        Self { terms }
     }
 
     /// `(p(z), p'(z), Σ |c_k| |z|^k)`.
     fn evaluate(&self, z: C) -> (C, C, Real) {
         let w = z * z;
-        let (s, t) = (2.0 * w.re, -w.norm_sqr());
+        let (s, t) = (f64x4::splat(2.0 * w.re), f64x4::splat(-w.norm_sqr()));
         let r2 = z.norm_sqr();
-        let mut b1 = [0.0; 4];
-        let mut b2 = [0.0; 4];
-        let mut bound = [0.0; 2];
-        for (k, m) in self.coefficients[1..]
-            .iter()
-            .zip(&self.magnitudes[1..])
-            .rev()
-        {
-            for lane in 0..4 {
-                let b = k[lane] + s * b1[lane] + t * b2[lane];
-                b2[lane] = b1[lane];
-                b1[lane] = b;
-            }
-            bound[0] = bound[0] * r2 + m[0];
-            bound[1] = bound[1] * r2 + m[1];
+        let squared = f64x4::splat(r2);
+        let (mut b1, mut b2, mut bound) = (f64x4::ZERO, f64x4::ZERO, f64x4::ZERO);
+        let Some(((k0, m0), rest)) = self.terms.split_first() else {
+            return (C::new(0.0, 0.0), C::new(0.0, 0.0), 0.0);
+        };
+        for (k, m) in rest.iter().rev() {
+            let b = t.mul_add(b2, s.mul_add(b1, *k));
+            b2 = b1;
+            b1 = b;
+            bound = bound.mul_add(squared, *m);
         }
-        let k0 = self.coefficients[0];
-        let value =
-            |lane: usize| C::new(b1[lane] * w.re + k0[lane] + t * b2[lane], b1[lane] * w.im);
+        let re = (b1 * f64x4::splat(w.re) + *k0 + t * b2).to_array();
+        let im = (b1 * f64x4::splat(w.im)).to_array();
+        let value = |lane: usize| C::new(re[lane], im[lane]);
         let (a, b, da, db) = (value(0), value(1), value(2), value(3));
-        let m0 = self.magnitudes[0];
-        let bound = (bound[0] * r2 + m0[0]) + r2.sqrt() * (bound[1] * r2 + m0[1]);
+        let bound = bound.mul_add(squared, *m0).to_array();
+        let bound = bound[0] + r2.sqrt() * bound[1];
         (a + z * b, z * da * 2.0 + b + w * db * 2.0, bound)
     }
 }
@@ -346,10 +343,26 @@ fn initial_roots(c: &[Real]) -> Vec<C> {
 /// root is polished on the mechanism's own equations afterwards.
 const STEP_TOLERANCE: Real = 1e-9;
 
+/// A root whose imaginary part exceeds this times `1 + |re|` is complex for
+/// [`real_roots`] (ten times its widest test for a real root) ...
+const COMPLEX_WIDTH: Real = 0.5;
+
+/// ... and stops moving once its step is below this fraction of its imaginary part.
+const COMPLEX_STEP: Real = 1e-3;
+
 /// Every complex root of `Σ c_k z^k` (coefficients from low to high degree, the last one not
 /// zero) by the Aberth-Ehrlich iteration (Gauss-Seidel form: each approximation moves by
 /// `p / (p' - p Σ_j 1/(z_i - z_j))` using the others' newest values). A root stops moving once
 /// `|p(z)| ≤ 8 ε Σ |c_k| |z|^k` or its step is below [`STEP_TOLERANCE`].
+/// Lane `i % 4` of group `i / 4` set to `v`.
+fn set_lane(groups: &mut [f64x4], i: usize, v: Real) {
+    if let Some(group) = groups.get_mut(i / 4) {
+        let mut lanes = group.to_array();
+        lanes[i % 4] = v;
+        *group = f64x4::from(lanes);
+    }
+}
+
 fn polynomial_roots(c: &[Real]) -> Vec<C> {
     let mut low = 0;
     while low < c.len() && c[low] == 0.0 {
@@ -362,8 +375,27 @@ fn polynomial_roots(c: &[Real]) -> Vec<C> {
     }
     let z = initial_roots(c);
     let n = z.len();
-    let mut re: Vec<Real> = z.iter().map(|z| z.re).collect();
-    let mut im: Vec<Real> = z.iter().map(|z| z.im).collect();
+    // The approximations in lanes of four (padded): the sum over the others runs four at a
+    // time, the padding and the root itself masked out.
+    let groups = n.div_ceil(4);
+    let mut re: Vec<Real> = vec![0.0; 4 * groups];
+    let mut im: Vec<Real> = vec![0.0; 4 * groups];
+    for (k, z) in z.iter().enumerate() {
+        (re[k], im[k]) = (z.re, z.im);
+    }
+    let lanes = |v: &[Real]| -> Vec<f64x4> {
+        v.chunks_exact(4)
+            .map(|c| f64x4::from([c[0], c[1], c[2], c[3]]))
+            .collect()
+    };
+    let (mut re4, mut im4) = (lanes(&re), lanes(&im));
+    let index: Vec<f64x4> = (0..groups)
+        .map(|g| {
+            let k = (4 * g) as Real;
+            f64x4::from([k, k + 1.0, k + 2.0, k + 3.0])
+        })
+        .collect();
+    let count = f64x4::splat(n as Real);
     let evaluator = Evaluator::new(c);
     let mut done = vec![false; n];
     for _ in 0..500 {
@@ -380,27 +412,41 @@ fn polynomial_roots(c: &[Real]) -> Vec<C> {
             }
             moving = true;
             let ratio = p / dp;
-            let (mut sr, mut si) = (0.0, 0.0);
-            for (j, (xr, xi)) in re.iter().zip(&im).enumerate() {
-                if j != i {
-                    let (dx, dy) = (zi.re - xr, zi.im - xi);
-                    let w = (dx * dx + dy * dy).recip();
-                    sr += dx * w;
-                    si -= dy * w;
-                }
+            // Σ_{j ≠ i} 1 / (z_i - z_j), four at a time.
+            let (xr, xi, me) = (
+                f64x4::splat(zi.re),
+                f64x4::splat(zi.im),
+                f64x4::splat(i as Real),
+            );
+            let (mut sr, mut si) = (f64x4::ZERO, f64x4::ZERO);
+            for ((at, r), m) in index.iter().zip(&re4).zip(&im4) {
+                let (dx, dy) = (xr - *r, xi - *m);
+                let w = (at.simd_ne(me) & at.simd_lt(count))
+                    .select(f64x4::ONE / dx.mul_add(dx, dy * dy), f64x4::ZERO);
+                sr = dx.mul_add(w, sr);
+                si = dy.mul_add(w, si);
             }
+            let (sr, si) = (sr.reduce_add(), -si.reduce_add());
             let step = ratio / (C::new(1.0, 0.0) - ratio * C::new(sr, si));
             if step.re.is_finite() && step.im.is_finite() {
                 re[i] -= step.re;
                 im[i] -= step.im;
+                set_lane(&mut re4, i, re[i]);
+                set_lane(&mut im4, i, im[i]);
                 let size = re[i] * re[i] + im[i] * im[i];
-                if step.norm_sqr() <= STEP_TOLERANCE * STEP_TOLERANCE * size {
+                // A root far from the real axis is only ever dropped: it stops once its step
+                // is small against that distance.
+                let off_axis = im[i].abs() > COMPLEX_WIDTH * (1.0 + re[i].abs())
+                    && step.norm_sqr() <= (COMPLEX_STEP * im[i]).powi(2);
+                if off_axis || step.norm_sqr() <= STEP_TOLERANCE * STEP_TOLERANCE * size {
                     done[i] = true;
                 }
             } else {
                 // p'(z) vanished: nudge the point off the critical point.
                 let nudged = zi * C::from_polar(1.0 + 1e-7, 1e-3);
                 (re[i], im[i]) = (nudged.re, nudged.im);
+                set_lane(&mut re4, i, re[i]);
+                set_lane(&mut im4, i, im[i]);
             }
         }
         if !moving {
@@ -605,11 +651,46 @@ fn placement_from_points(platform: &Platform, pts: &[Vector3; 3]) -> Option<Plac
     Some(Placement { origin, rotation })
 }
 
-/// Largest `|q(pose) - q|`, metres.
-fn joint_residual(platform: &Platform, pose: &Pose, joints: &JointVector) -> Result<Real> {
-    let q = joint_vector(platform, pose)?.to_array();
-    let want = joints.to_array();
-    Ok((0..6).map(|k| (q[k] - want[k]).abs()).fold(0.0, Real::max))
+/// Largest `|q(placement) - q|` (the readings, with their offsets), metres.
+fn joint_residual(platform: &Platform, placement: &Placement, joints: &JointVector) -> Real {
+    let legs = legs_at(platform, placement);
+    let offsets = platform.reading_offsets();
+    (0..3)
+        .map(|i| {
+            let slide = legs[i].slide + offsets.slide[i] - joints.slide[i];
+            let leg = legs[i].length + offsets.leg[i] - joints.leg[i];
+            slide.abs().max(leg.abs())
+        })
+        .fold(0.0, Real::max)
+}
+
+/// The sign of `det m` (`+1` for a zero determinant), by Gaussian elimination with partial
+/// pivoting.
+fn determinant_sign(mut m: Matrix6) -> i8 {
+    let mut sign = 1;
+    for k in 0..6 {
+        let pivot = (k..6)
+            .max_by(|&a, &b| m[(a, k)].abs().total_cmp(&m[(b, k)].abs()))
+            .unwrap_or(k);
+        let head = m[(pivot, k)];
+        if head == 0.0 {
+            return 1;
+        }
+        if pivot != k {
+            m.swap_rows(pivot, k);
+            sign = -sign;
+        }
+        if head < 0.0 {
+            sign = -sign;
+        }
+        for row in k + 1..6 {
+            let factor = m[(row, k)] / head;
+            for c in k + 1..6 {
+                m[(row, c)] -= factor * m[(k, c)];
+            }
+        }
+    }
+    sign
 }
 
 /// The coefficients (low to high degree) of the degree-16 resultant polynomial in `t_1`, by
@@ -681,7 +762,9 @@ pub fn assembly_modes(
     let m31 = circles.biquadratic(2, 0);
     let coarse = 1e-3 * circles.size * circles.size;
     let side23 = circles.side[1][2].powi(2);
-    let mut found: Vec<(Placement, Pose, Real)> = Vec::new();
+    // Each mode: the placement from the joint points (for de-duplication), its pose, residual
+    // and the placement of that pose.
+    let mut found: Vec<(Placement, Pose, Real, Placement)> = Vec::new();
     for &h1 in &theta1 {
         let (h3, n3) = quadratic_roots(coefficient_of(&m31, false, h1));
         let (h2, n2) = quadratic_roots(coefficient_of(&m12, true, h1));
@@ -700,25 +783,26 @@ pub fn assembly_modes(
                 let Some(placement) = placement_from_points(platform, &pts) else {
                     continue;
                 };
-                if found.iter().any(|(p, _, _)| {
+                if found.iter().any(|(p, _, _, _)| {
                     (p.origin - placement.origin).amax() < 1e-7
                         && (p.rotation - placement.rotation).amax() < 1e-7
                 }) {
                     continue;
                 }
                 let mut pose = placement.to_pose(platform.home_height());
-                let mut residual = joint_residual(platform, &pose, joints)?;
+                let mut at = placement;
+                let mut residual = joint_residual(platform, &at, joints);
                 if residual > 1e-12 {
                     // Rounding in the angles: one Newton solve on the six constraints.
                     let options = FkOptions::default();
                     let Ok(fk) = forward_kinematics_with(platform, joints, &pose, &options) else {
                         continue;
                     };
-                    pose = fk.pose;
-                    residual = joint_residual(platform, &pose, joints)?;
+                    (pose, at) = (fk.pose, fk.placement);
+                    residual = joint_residual(platform, &at, joints);
                 }
                 if residual <= 1e-9 {
-                    found.push((placement, pose, residual));
+                    found.push((placement, pose, residual, at));
                 }
             }
         }
@@ -729,12 +813,12 @@ pub fn assembly_modes(
         });
     }
     let mut modes = Vec::with_capacity(found.len());
-    for (_, pose, residual) in found {
-        let j = jacobian(platform, &pose)?;
+    for (_, pose, residual, at) in found {
+        let j = jacobian_of_legs(&legs_at(platform, &at));
         modes.push(AssemblyMode {
             pose,
             residual,
-            det_sign: if j.determinant() >= 0.0 { 1 } else { -1 },
+            det_sign: determinant_sign(j),
         });
     }
     let distance = |p: &Pose| {

@@ -147,11 +147,38 @@ pub fn forward_kinematics_with(
     guess.ensure_finite("guess")?;
     // The readings less their offsets: the geometric joint values the constraints match.
     let target = joints.to_vector() - platform.reading_offsets().to_vector();
-    let mut placement = Placement::from_pose(guess, platform.home_height());
+    let placement = Placement::from_pose(guess, platform.home_height());
+    newton(platform, &target, placement, options).map(|(fk, _)| fk)
+}
+
+/// What Newton's method met on its way: the signs of `det J` (at the first iterate, the
+/// guess, and whether every later Jacobian it built had the same sign), the size of its first
+/// step and how far the solution is from where that step led (both in metres, rotations
+/// times the platform radius: the first step is the first-order prediction `J⁻¹ Δq`).
+#[derive(Debug, Clone, Copy)]
+struct Path {
+    first: i8,
+    constant: bool,
+    last: i8,
+    first_step: Real,
+    correction: Real,
+}
+
+/// Newton's method from `placement` to the geometric joint values `target` (see
+/// [`forward_kinematics_with`]), with the signs of `det J` it met on the way.
+fn newton(
+    platform: &Platform,
+    target: &Vector6,
+    mut placement: Placement,
+    options: &FkOptions,
+) -> Result<(ForwardKinematics, Path)> {
     let mut previous = Real::INFINITY;
     let mut iterations = 0;
     let mut factor: Option<Lu6> = None;
     let mut fresh_jacobian = true;
+    let mut signs: Option<(i8, bool, i8)> = None;
+    let start = placement;
+    let mut predicted: Option<Placement> = None;
     loop {
         let state = constraint_state(platform, &placement);
         let error = state.joints - target;
@@ -161,12 +188,30 @@ pub fn forward_kinematics_with(
         let stagnated =
             fresh_jacobian && residual <= options.roundoff_floor && residual > 0.5 * previous;
         if residual <= options.tolerance || stagnated {
-            return Ok(ForwardKinematics {
-                pose: placement.to_pose(platform.home_height()),
-                placement,
-                iterations,
-                residual,
+            let (first, constant, last) = signs.unwrap_or_else(|| {
+                let sign = determinant_sign(
+                    &jacobian_from_axes(&state.arms, &state.slideways, &state.axes).lu(),
+                );
+                (sign, true, sign)
             });
+            let r_p = platform.platform_radius();
+            let predicted = predicted.unwrap_or(start);
+            let path = Path {
+                first,
+                constant,
+                last,
+                first_step: placement_distance(&start, &predicted, r_p),
+                correction: placement_distance(&predicted, &placement, r_p),
+            };
+            return Ok((
+                ForwardKinematics {
+                    pose: placement.to_pose(platform.home_height()),
+                    placement,
+                    iterations,
+                    residual,
+                },
+                path,
+            ));
         }
         if iterations >= options.max_iterations || !residual.is_finite() || residual > 1e3 {
             return Err(Error::NotConverged {
@@ -187,6 +232,11 @@ pub fn forward_kinematics_with(
                     condition: condition_number(&j),
                 });
             }
+            let sign = determinant_sign(&lu);
+            signs = Some(match signs {
+                None => (sign, true, sign),
+                Some((first, constant, _)) => (first, constant && sign == first, sign),
+            });
             factor = Some(lu);
         }
         let step = factor
@@ -200,5 +250,135 @@ pub fn forward_kinematics_with(
             rotation_from_vector(&Vector3::new(step[3], step[4], step[5])) * placement.rotation;
         previous = residual;
         iterations += 1;
+        if iterations == 1 {
+            predicted = Some(placement);
+        }
     }
+}
+
+/// How far apart two placements are: the origins' distance plus the angle between the
+/// rotations times `r_p` (metres).
+fn placement_distance(a: &Placement, b: &Placement, r_p: Real) -> Real {
+    let relative = b.rotation * a.rotation.transpose();
+    let cos = ((relative.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+    (b.origin - a.origin).norm() + r_p * cos.acos()
+}
+
+/// The sign of the determinant of a factorised matrix: `+1` or `-1`.
+fn determinant_sign(lu: &Lu6) -> i8 {
+    if lu.determinant() >= 0.0 { 1 } else { -1 }
+}
+
+/// A forward-kinematics solution and the assembly mode it is in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeSolution {
+    /// The solution.
+    pub fk: ForwardKinematics,
+    /// Sign of `det J` at the solution (its side of the parallel singularity).
+    pub det_sign: i8,
+    /// Whether the solution is in another assembly mode than the machine's own (the one
+    /// connected to home): `det J` has another sign than at home, or no path from home
+    /// without a change of its sign was found.
+    pub other_mode: bool,
+    /// Whether the solve went by continuation from home (the direct solve crossed a
+    /// singularity, ended in another mode or failed).
+    pub continued: bool,
+}
+
+/// The smallest step of `s` of the continuation along the joints' straight path from home.
+const SMALLEST_STEP: Real = 1.0 / 1024.0;
+
+/// Most Newton steps a step of the continuation may take.
+const STEP_ITERATIONS: usize = 10;
+
+/// A continuation step's solution may lie at most this fraction of the first-order
+/// prediction's length from the prediction (plus 1 µm): further, and it may have jumped to
+/// another solution.
+const CORRECTION_RATIO: Real = 0.5;
+
+/// Forward kinematics in the machine's own assembly mode: the solution connected to home.
+///
+/// Newton's method ([`forward_kinematics_with`]) from home is taken when every Jacobian it
+/// built on the way had the sign of `det J` at home: no iterate crossed a parallel
+/// singularity. Otherwise the pose is followed from home along the straight path of the
+/// joint values, `q(s) = q_home + s (q - q_home)` for `s` from 0 to 1, by Newton's method
+/// from each step's solution to the next, starting with half the path: a step is halved
+/// (down to 1/1024) whenever its solve fails, takes more than 10 iterations, meets a
+/// Jacobian with another sign than at home, or ends further from its first-order prediction
+/// `J⁻¹ Δq` than half the prediction's length (it may have jumped to another solution), and
+/// doubled after one that succeeds. The endpoint is the pose the machine's own mode reaches.
+/// Where the path cannot be followed so (it leads out of the machine's own mode), the plain
+/// solve's answer is returned with [`ModeSolution::other_mode`] set, or its error when it
+/// failed too.
+///
+/// A pose beyond a parallel singularity from home (where `det J` has the other sign) is in
+/// another mode: its joint vector comes back as the machine's own solution, another pose.
+///
+/// # Errors
+/// [`Error::InvalidInput`] for a joint vector that is not finite; otherwise as
+/// [`forward_kinematics_with`], when neither the path nor the plain solve converges.
+pub fn forward_kinematics_own_mode(
+    platform: &Platform,
+    joints: &JointVector,
+    options: &FkOptions,
+) -> Result<ModeSolution> {
+    joints.ensure_finite("joints")?;
+    let target = joints.to_vector() - platform.reading_offsets().to_vector();
+    let home = Placement::from_pose(&Pose::HOME, platform.home_height());
+    let direct = newton(platform, &target, home, options);
+    if let Ok((fk, path)) = &direct
+        && path.constant
+    {
+        return Ok(ModeSolution {
+            fk: *fk,
+            det_sign: path.last,
+            other_mode: false,
+            continued: false,
+        });
+    }
+    let at_home = constraint_state(platform, &home);
+    let home_sign = determinant_sign(
+        &jacobian_from_axes(&at_home.arms, &at_home.slideways, &at_home.axes).lu(),
+    );
+    let start = at_home.joints;
+    let along = target - start;
+    let step_options = FkOptions {
+        max_iterations: STEP_ITERATIONS,
+        ..*options
+    };
+    let (mut s, mut step, mut placement, mut iterations) = (0.0, 0.5, home, 0);
+    while step >= SMALLEST_STEP {
+        let next = (s + step).min(1.0);
+        let q = start + along * next;
+        let accepted = newton(platform, &q, placement, &step_options)
+            .ok()
+            .filter(|(_, path)| {
+                path.constant
+                    && path.first == home_sign
+                    && path.correction <= CORRECTION_RATIO * path.first_step + 1e-6
+            });
+        match accepted {
+            Some((fk, path)) => {
+                iterations += fk.iterations;
+                if next >= 1.0 {
+                    return Ok(ModeSolution {
+                        fk: ForwardKinematics { iterations, ..fk },
+                        det_sign: path.last,
+                        other_mode: false,
+                        continued: true,
+                    });
+                }
+                (s, placement) = (next, fk.placement);
+                step = (2.0 * step).min(1.0 - s);
+            }
+            None => step *= 0.5,
+        }
+    }
+    let (fk, path) = direct?;
+    Ok(ModeSolution {
+        fk,
+        det_sign: path.last,
+        other_mode: true,
+        continued: true,
+    })
 }

@@ -13,11 +13,20 @@
 //! - **jump**: the pose moved much further than the joints' change predicts to first order,
 //!   `ΔX ≈ J⁻¹ Δq` at the previous pose (more than [`TrackOptions::jump_ratio`] times the
 //!   predicted step away from the prediction).
+//!
+//! Each sample also says whether it is in the machine's own assembly mode (the one
+//! connected to home, [`TrackedPose::other_mode`]). A first sample started from home is
+//! solved by [`forward_kinematics_own_mode`], which retries by continuation from home a
+//! solve that crossed a singularity and flags one it cannot bring back; one started from
+//! another guess is in another mode when its `det J` has another sign than at home; a
+//! continued sample keeps its predecessor's mode unless `det J` changed sign.
 
 use crate::error::Result;
 use crate::geometry::Platform;
 use crate::kinematics::assembly_modes::assembly_modes;
-use crate::kinematics::forward::{FkOptions, ForwardKinematics, forward_kinematics_with};
+use crate::kinematics::forward::{
+    FkOptions, ForwardKinematics, forward_kinematics_own_mode, forward_kinematics_with,
+};
 use crate::kinematics::jacobian::{jacobian, scaled_jacobian};
 use crate::math::{Matrix6, Real, Vector6};
 use crate::pose::{JointVector, Pose};
@@ -119,6 +128,9 @@ pub struct TrackedPose {
     pub det_sign: i8,
     /// Inverse condition number (1-norm) at the pose.
     pub inverse_condition: Real,
+    /// Whether the pose is in another assembly mode than the machine's own (the one
+    /// connected to home; see the [module](self) documentation).
+    pub other_mode: bool,
     /// What may have gone wrong; empty on a plain step.
     pub warnings: Vec<BranchWarning>,
 }
@@ -178,6 +190,7 @@ struct Previous {
     joints: JointVector,
     pose: Pose,
     det_sign: i8,
+    other_mode: bool,
     /// `J⁻¹` at the previous pose, when regular.
     inverse: Option<Matrix6>,
 }
@@ -206,11 +219,30 @@ impl<'a> Tracker<'a> {
     /// As [`forward_kinematics_with`]; after an error the tracker goes on from the last
     /// sample it solved (call [`Tracker::restart`] to start afresh).
     pub fn step(&mut self, joints: &JointVector) -> Result<TrackedPose> {
-        let guess = self.previous.as_ref().map_or(self.start, |p| p.pose);
-        let fk = forward_kinematics_with(self.platform, joints, &guess, &self.options.fk)?;
+        // A first sample from home: the machine's own mode, retried from home if need be.
+        let own = match &self.previous {
+            None if self.start == Pose::HOME => Some(forward_kinematics_own_mode(
+                self.platform,
+                joints,
+                &self.options.fk,
+            )?),
+            _ => None,
+        };
+        let fk = match (&own, &self.previous) {
+            (Some(own), _) => own.fk,
+            (None, previous) => {
+                let guess = previous.as_ref().map_or(self.start, |p| p.pose);
+                forward_kinematics_with(self.platform, joints, &guess, &self.options.fk)?
+            }
+        };
         let j = jacobian(self.platform, &fk.pose)?;
         let lu = j.lu();
         let det_sign: i8 = if lu.determinant() >= 0.0 { 1 } else { -1 };
+        let other_mode = match (&own, &self.previous) {
+            (Some(own), _) => own.other_mode,
+            (None, Some(previous)) => previous.other_mode || previous.det_sign != det_sign,
+            (None, None) => det_sign != home_det_sign(self.platform)?,
+        };
         let inverse = lu.try_inverse();
         let inverse_condition = inverse.as_ref().map_or(0.0, |inverse| {
             inverse_condition_of(
@@ -271,13 +303,24 @@ impl<'a> Tracker<'a> {
             joints: *joints,
             pose: fk.pose,
             det_sign,
+            other_mode,
             inverse,
         });
         Ok(TrackedPose {
             fk,
             det_sign,
             inverse_condition,
+            other_mode,
             warnings,
         })
     }
+}
+
+/// The sign of `det J` at home.
+fn home_det_sign(platform: &Platform) -> Result<i8> {
+    Ok(if jacobian(platform, &Pose::HOME)?.determinant() >= 0.0 {
+        1
+    } else {
+        -1
+    })
 }
