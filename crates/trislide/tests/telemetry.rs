@@ -23,6 +23,14 @@ fn decode(game: Game, bytes: &[u8], gravity: f64) -> Result<Input, Rejection> {
 
 const G: f64 = 9.80665;
 
+/// A clock every built packet takes the next count of (ms or frames), so that a decoder's
+/// stream always advances.
+static CLOCK: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(1000);
+
+fn tick() -> u32 {
+    CLOCK.fetch_add(17, std::sync::atomic::Ordering::Relaxed)
+}
+
 fn put(buffer: &mut [u8], offset: usize, values: &[f32]) {
     for (k, v) in values.iter().enumerate() {
         buffer[offset + 4 * k..offset + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
@@ -46,7 +54,7 @@ fn close(a: [f64; 3], b: [f64; 3]) -> bool {
 /// An OutSimPack: angular velocity, heading, pitch, roll, acceleration (world frame).
 fn lfs(omega: [f32; 3], heading: f32, pitch: f32, roll: f32, accel: [f32; 3], id: bool) -> Vec<u8> {
     let mut p = vec![0u8; if id { 68 } else { 64 }];
-    p[0..4].copy_from_slice(&1234u32.to_le_bytes());
+    p[0..4].copy_from_slice(&tick().to_le_bytes());
     put(&mut p, 4, &omega);
     put(&mut p, 16, &[heading, pitch, roll]);
     put(&mut p, 28, &accel);
@@ -104,6 +112,7 @@ fn live_for_speed_outsim() {
 fn forza(size: usize, racing: bool, accel: [f32; 3], omega: [f32; 3], ypr: [f32; 3]) -> Vec<u8> {
     let mut p = vec![0u8; size];
     p[0..4].copy_from_slice(&u32::from(racing).to_le_bytes());
+    p[4..8].copy_from_slice(&tick().to_le_bytes());
     put(&mut p, 20, &accel);
     put(&mut p, 44, &omega);
     put(&mut p, 56, &ypr);
@@ -217,6 +226,8 @@ fn f1_header(size: usize, format: u16, id: u8, player: u8) -> Vec<u8> {
     p[0..2].copy_from_slice(&format.to_le_bytes());
     p[2] = (format % 100) as u8;
     p[6] = id;
+    p[7..15].copy_from_slice(&0x1234_5678_9abc_def0u64.to_le_bytes());
+    p[23..27].copy_from_slice(&tick().to_le_bytes());
     p[27] = player;
     p
 }
@@ -239,24 +250,38 @@ fn f1_motion(format: u16, player: u8, g: [f32; 3]) -> Vec<u8> {
 fn f1_motion_and_motion_ex() {
     for (format, ex_size) in [(2023u16, 217usize), (2024, 237), (2025, 273)] {
         let mut d = Decoder::new(Game::F1, G);
-        // The player's car: 0.5 g to the right, 1.2 g accelerating, 1 g vertical.
+        // The player's car: 0.5 g to the right, 1.2 g accelerating, 0.3 g vertical (gravity
+        // left out: 1.3 g felt).
         let (f, w) = motion(
-            d.decode(&f1_motion(format, 3, [0.5, 1.2, 1.0]))
+            d.decode(&f1_motion(format, 3, [0.5, 1.2, 0.3]))
                 .unwrap()
                 .unwrap(),
         );
-        assert!(close(f, [1.2 * G, -0.5 * G, G]), "{format}: {f:?}");
+        assert!(close(f, [1.2 * G, -0.5 * G, 1.3 * G]), "{format}: {f:?}");
         assert!(close(w, [0.0; 3]), "no motion ex yet: {w:?}");
         // Motion ex: yawing about the car's y (up) at 0.4 rad/s, rolling about z at 0.1.
         let mut ex = f1_header(ex_size, format, 13, 3);
         put(&mut ex, 173, &[0.0, 0.4, 0.1]);
         assert_eq!(d.decode(&ex), Ok(None));
         let (_, w) = motion(
-            d.decode(&f1_motion(format, 3, [0.0, 0.0, 1.0]))
+            d.decode(&f1_motion(format, 3, [0.0, 0.0, 0.0]))
                 .unwrap()
                 .unwrap(),
         );
         assert!(close(w, [0.1, 0.0, 0.4]), "{w:?}");
+        // The same frame again: the clock did not advance.
+        let mut again = f1_motion(format, 3, [0.0; 3]);
+        assert!(d.decode(&again).is_ok());
+        assert_eq!(d.decode(&again), Err(Rejection::Clock));
+        // Another year's packet in this stream: another layout.
+        let other_year = if format == 2023 { 2024 } else { 2023 };
+        assert_eq!(
+            d.decode(&f1_motion(other_year, 3, [0.0; 3])),
+            Err(Rejection::Layout)
+        );
+        // A new session starts the frame count again.
+        again[7] ^= 0xff;
+        assert!(d.decode(&again).is_ok());
         // A motion ex of another year's size, another packet, another car index.
         let other = if format == 2023 { 237 } else { 217 };
         assert_eq!(
@@ -274,9 +299,13 @@ fn f1_motion_and_motion_ex() {
     }
     let mut d = Decoder::new(Game::F1, G);
     assert_eq!(
-        d.decode(&f1_motion(2022, 0, [0.0, 0.0, 1.0])),
+        d.decode(&f1_motion(2022, 0, [0.0, 0.0, 0.0])),
         Err(Rejection::Magic)
     );
+    // A game year that is not the format's.
+    let mut wrong_year = f1_motion(2024, 0, [0.0; 3]);
+    wrong_year[2] = 23;
+    assert_eq!(d.decode(&wrong_year), Err(Rejection::Magic));
     assert_eq!(d.decode(&[0u8; 20]), Err(Rejection::Size));
 }
 
@@ -324,16 +353,21 @@ fn codemasters_extradata_3() {
     );
     assert!((w[1] + 0.5).abs() < 1e-3 && w[2].abs() < 1e-3, "{w:?}");
     assert!((f[2] - G * 0.005f64.cos()).abs() < 1e-4, "{f:?}");
-    // A restart (the clock goes back) gives no rate.
-    let (_, w) = motion(
-        d.decode(&codemasters(0.0, 2.0, 0.0, [0.0; 2]))
-            .unwrap()
-            .unwrap(),
-    );
+    // A restart (the clock goes back) is refused while the stream runs, taken once it
+    // stopped, with no rate.
+    let restarted = codemasters(0.0, 2.0, 0.0, [0.0; 2]);
+    assert_eq!(d.decode(&restarted), Err(Rejection::Clock));
+    d.restart();
+    let (_, w) = motion(d.decode(&restarted).unwrap().unwrap());
     assert!(close(w, [0.0; 3]));
     assert_eq!(d.decode(&[0u8; 256]), Err(Rejection::Size));
-    // Axes that are not directions.
-    assert_eq!(d.decode(&[0u8; 264]), Err(Rejection::NotFinite));
+    // Axes that are not unit directions at right angles.
+    let mut flat = codemasters(1.0, 0.0, 0.0, [0.0; 2]);
+    put(&mut flat, 4 * 11, &[0.0, 0.0, 0.0]);
+    assert_eq!(d.decode(&flat), Err(Rejection::OutOfRange));
+    let mut skew = codemasters(1.1, 0.0, 0.0, [0.0; 2]);
+    put(&mut skew, 4 * 11, &[0.8, 0.0, 0.6]);
+    assert_eq!(d.decode(&skew), Err(Rejection::OutOfRange));
 }
 
 /// An X-Plane DATA packet of (group, 8 values) blocks.
@@ -423,7 +457,7 @@ fn packet(game: Game, t: f32, accel: [f32; 2], yaw_rate: f32, heading: f32) -> V
             let mut ex = f1_header(237, 2024, 13, 0);
             put(&mut ex, 173, &[0.0, yaw_rate, 0.0]);
             let g = G as f32;
-            vec![f1_motion(2024, 0, [-ay / g, ax / g, 1.0]), ex]
+            vec![f1_motion(2024, 0, [-ay / g, ax / g, 0.0]), ex]
         }
         Game::Codemasters => {
             let g = G as f32;
@@ -481,7 +515,7 @@ fn every_game_stream_keeps_set_points_within_limits() {
             let mut input = None;
             if sends && !paused {
                 for bytes in packet(game, clock, accel, yaw, heading) {
-                    if let Ok(Some(i)) = decoder.decode(&bytes) {
+                    if let Ok(Some(i)) = decoder.decode_at(t, &bytes) {
                         accepted += 1;
                         input = Some(i);
                     }
@@ -494,11 +528,14 @@ fn every_game_stream_keeps_set_points_within_limits() {
                 state ^= state << 17;
                 let size = (state % 400) as usize;
                 let junk: Vec<u8> = (0..size).map(|i| (state >> (i % 56)) as u8).collect();
-                if let Ok(Some(i)) = decoder.decode(&junk) {
+                if let Ok(Some(i)) = decoder.decode_at(t, &junk) {
                     input = Some(i);
                 }
                 let good = packet(game, clock, accel, yaw, heading).remove(0);
-                assert!(decoder.decode(&good[..good.len() / 2]).is_err(), "{game:?}");
+                assert!(
+                    decoder.decode_at(t, &good[..good.len() / 2]).is_err(),
+                    "{game:?}"
+                );
             }
             points.push(driver.tick(t, input));
         }
@@ -512,6 +549,148 @@ fn every_game_stream_keeps_set_points_within_limits() {
             last.status & trislide::drive::status::PARKED != 0,
             "{game:?}: {:#x}",
             last.status
+        );
+    }
+}
+
+/// trislide's own 68-byte input packets (`TSIN`, version 1): vehicle motion, a pose, a park.
+fn trislide_v1(kind: u16, sequence: u32, values: [f64; 6]) -> Vec<u8> {
+    let mut p = b"TSIN".to_vec();
+    p.extend_from_slice(&1u16.to_le_bytes());
+    p.extend_from_slice(&kind.to_le_bytes());
+    p.extend_from_slice(&sequence.to_le_bytes());
+    p.extend_from_slice(&(f64::from(sequence) * 0.01).to_le_bytes());
+    for v in values {
+        p.extend_from_slice(&v.to_le_bytes());
+    }
+    p
+}
+
+/// Two seconds of a source's packets at 60 a second, of a car braking into a bend: each
+/// game's (F1 with a lap-data packet too, X-Plane both ways), or trislide-v1's (vehicle,
+/// pose and park packets).
+fn stream(source: Option<Game>) -> Vec<Vec<Vec<u8>>> {
+    (0..120)
+        .map(|k| {
+            let t = k as f32 / 60.0;
+            match source {
+                Some(game) => {
+                    let mut packets = packet(game, 3.0 + t, [-7.0, 4.0], 0.5, 0.3 + 0.5 * t);
+                    match game {
+                        Game::F1 => packets.push(f1_header(1285, 2024, 2, 0)),
+                        Game::XPlane => {
+                            let mut rref = b"RREF,".to_vec();
+                            for (index, value) in [(0i32, 1.2f32), (1, -0.5), (5, 10.0)] {
+                                rref.extend_from_slice(&index.to_le_bytes());
+                                rref.extend_from_slice(&value.to_le_bytes());
+                            }
+                            packets.push(rref);
+                        }
+                        _ => {}
+                    }
+                    packets
+                }
+                None => {
+                    let s = k as u32;
+                    vec![
+                        trislide_v1(1, s, [-7.0, 4.0, G, 0.0, 0.0, 30.0]),
+                        trislide_v1(2, s, [0.0; 6]),
+                        trislide_v1(2, s, [20.0, -10.0, 30.0, 2.0, -3.0, 5.0]),
+                        trislide_v1(3, s, [0.0; 6]),
+                    ]
+                }
+            }
+        })
+        .collect()
+}
+
+/// Every pair: each game's packets, and trislide-v1's, sent to every other game's decoder
+/// never give a vehicle input, and the machine stays parked on every tick; each source's
+/// own decoder does take its packets (so the streams are real ones).
+#[test]
+fn another_games_packets_leave_the_machine_parked() {
+    let machine = Platform::paper_optimum();
+    let o = DriveOptions::with_ratings(ActuatorRatings::default());
+    let sources: Vec<Option<Game>> = Game::ALL.iter().copied().map(Some).chain([None]).collect();
+    for source in sources {
+        let packets = stream(source);
+        if let Some(own) = source {
+            let mut d = Decoder::new(own, G);
+            let taken = packets
+                .iter()
+                .flatten()
+                .filter(|p| matches!(d.decode(p), Ok(Some(Input::Vehicle { .. }))))
+                .count();
+            assert!(taken >= 100, "{own:?} takes its own packets: {taken}");
+        }
+        for game in Game::ALL {
+            if Some(game) == source {
+                continue;
+            }
+            let mut decoder = Decoder::new(game, G);
+            let mut driver = Driver::new(&machine, o).unwrap();
+            let per_packet = (1.0 / 60.0 / o.period).round() as usize;
+            let mut reasons = std::collections::BTreeSet::new();
+            for k in 0..packets.len() * per_packet {
+                let t = k as f64 * o.period;
+                let mut input = None;
+                if k % per_packet == 0 {
+                    for bytes in &packets[k / per_packet] {
+                        match decoder.decode_at(t, bytes) {
+                            Ok(Some(Input::Vehicle { .. })) => {
+                                panic!("{game:?} took a packet of {source:?}")
+                            }
+                            Ok(i) => input = i.or(input),
+                            Err(why) => {
+                                reasons.insert(why);
+                            }
+                        }
+                    }
+                }
+                let point = driver.tick(t, input);
+                assert!(
+                    point.status & trislide::drive::status::PARKED != 0,
+                    "{game:?} fed {source:?}: {:#x} at {t}",
+                    point.status
+                );
+            }
+            assert!(!reasons.is_empty(), "{game:?} fed {source:?}: no reason");
+        }
+    }
+}
+
+/// F1 23 and F1 24 motion packets as a standing car sends them (vertical 0.018 and −0.020 g,
+/// lateral −0.005 and 0.025 g, longitudinal −0.004 and −0.0004 g, as captured): ten seconds
+/// of them keep the seat within 30 mm and 3° of home, where reading the vertical as a g-meter
+/// (1 at rest) would be free fall.
+#[test]
+fn a_standing_f1_car_stays_at_home() {
+    let machine = Platform::paper_optimum();
+    let o = DriveOptions::with_ratings(ActuatorRatings::default());
+    for (format, g) in [
+        (2023u16, [-0.005f32, -0.004, 0.018]),
+        (2024, [0.025, -0.0004, -0.020]),
+    ] {
+        let mut decoder = Decoder::new(Game::F1, G);
+        let mut driver = Driver::new(&machine, o).unwrap();
+        let per_packet = (1.0 / 60.0 / o.period).round() as usize;
+        let (mut worst_mm, mut worst_deg, mut engaged) = (0.0f64, 0.0f64, false);
+        for k in 0..(10.0 / o.period) as usize {
+            let t = k as f64 * o.period;
+            let mut input = None;
+            if k % per_packet == 0 {
+                input = decoder.decode_at(t, &f1_motion(format, 0, g)).unwrap();
+            }
+            let p = driver.tick(t, input);
+            engaged |= p.status & trislide::drive::status::ENGAGED != 0;
+            let v = p.pose.to_mm_deg();
+            worst_mm = v[..3].iter().fold(worst_mm, |m, x| m.max(x.abs()));
+            worst_deg = v[3..].iter().fold(worst_deg, |m, x| m.max(x.abs()));
+        }
+        assert!(engaged, "{format}: the packets engage the machine");
+        assert!(
+            worst_mm < 30.0 && worst_deg < 3.0,
+            "{format}: {worst_mm} mm, {worst_deg}°"
         );
     }
 }

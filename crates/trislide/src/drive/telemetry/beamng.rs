@@ -11,17 +11,29 @@
 //! the roll: `f = (a_y, −a_x, a_z) + g (sin θ, cos θ sin φ, cos θ cos φ)`, and
 //! `ω = (roll rate, −pitch rate, yaw rate)`.
 
-use super::{Rejection, f32_at, gravity_felt, vector_at, vehicle};
+use super::{Header, Rejection, f32_at, gravity_felt, vector_at, vehicle};
 use crate::drive::Input;
 use crate::math::{Real, Vector3};
 
 /// The packet's size, bytes.
 pub const SIZE: usize = 88;
 
+/// The packet's layout (one), or why it is not BeamNG's (MotionSim has no clock).
+pub(crate) fn header(bytes: &[u8]) -> Result<Header, Rejection> {
+    if bytes.len() != SIZE {
+        return Err(Rejection::Size);
+    }
+    if &bytes[0..4] != b"BNG1" {
+        return Err(Rejection::Magic);
+    }
+    Ok(Header::fixed(0, None))
+}
+
 /// Decodes one MotionSim packet (`gravity` in m/s²).
 ///
 /// # Errors
-/// [`Rejection::Size`], [`Rejection::Magic`] (not `BNG1`), [`Rejection::NotFinite`].
+/// [`Rejection::Size`], [`Rejection::Magic`] (not `BNG1`), [`Rejection::NotFinite`],
+/// [`Rejection::OutOfRange`].
 pub fn decode(bytes: &[u8], gravity: Real) -> Result<Input, Rejection> {
     if bytes.len() != SIZE {
         return Err(Rejection::Size);

@@ -9,12 +9,16 @@
 //! right-handed one as (Z, −X, Y); the car's up axis is then forward × left. The array has no
 //! vertical g-force and no angular velocity: the vertical specific force is gravity's share on
 //! the car's up axis, and the angular velocity the rotation between the last two packets'
-//! attitudes over their run-time difference (zero for the first packet, after a gap over
-//! 0.2 s, or when the clock goes back: a restart). The g-forces are taken as a g-meter reads
+//! attitudes over their run-time difference (zero for the first packet or after a gap over
+//! 0.2 s).
+//!
+//! Which packets are the array: 264 bytes, the run time advancing (a restarted stage is taken
+//! once the stream stops), the right and forward axes unit directions at right angles
+//! (within 0.05), and the angular velocity they give within range. The g-forces are taken as a g-meter reads
 //! them, longitudinal positive accelerating, lateral positive to the right:
 //! `f = (g long, −g lat, g u_z)`.
 
-use super::{Rejection, f32_at, vehicle};
+use super::{Header, Rejection, f32_at, vehicle};
 use crate::drive::Input;
 use crate::math::{Matrix3, Real, Rotation3, Vector3};
 
@@ -47,10 +51,23 @@ fn attitude(right: Vector3, forward: Vector3) -> Option<Matrix3> {
     Some(Matrix3::from_columns(&[forward, left, up]))
 }
 
+/// The packet's layout (one) and run time (s), or why it is not the array.
+pub(crate) fn header(bytes: &[u8]) -> Result<Header, Rejection> {
+    if bytes.len() != SIZE {
+        return Err(Rejection::Size);
+    }
+    let time = f32_at(bytes, 0);
+    if !time.is_finite() {
+        return Err(Rejection::NotFinite);
+    }
+    Ok(Header::fixed(0, Some(time)))
+}
+
 /// Decodes one packet (`gravity` in m/s², the size of the g-forces' g).
 ///
 /// # Errors
-/// [`Rejection::Size`], [`Rejection::NotFinite`] (also for axes that are not directions).
+/// [`Rejection::Size`], [`Rejection::NotFinite`], [`Rejection::OutOfRange`] (also for axes
+/// that are not unit directions at right angles).
 pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<Input>, Rejection> {
     if bytes.len() != SIZE {
         return Err(Rejection::Size);
@@ -60,7 +77,11 @@ pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<I
     if !time.is_finite() || right.iter().chain(forward.iter()).any(|v| !v.is_finite()) {
         return Err(Rejection::NotFinite);
     }
-    let r = attitude(right, forward).ok_or(Rejection::NotFinite)?;
+    let unit = |v: Vector3| (v.norm() - 1.0).abs() <= 0.05;
+    if !unit(right) || !unit(forward) || right.dot(&forward).abs() > 0.05 {
+        return Err(Rejection::OutOfRange);
+    }
+    let r = attitude(right, forward).ok_or(Rejection::OutOfRange)?;
     let omega = match state.last {
         Some((t0, r0)) if time > t0 && time - t0 <= 0.2 => {
             let step = Rotation3::from_matrix_unchecked(r0.transpose() * r);

@@ -12,13 +12,20 @@
 //!   only: its angular velocity (3 f32, rad/s, offset 173) in the car's frame (x right, y up,
 //!   z forward, as Forza's).
 //!
-//! EA leaves the g-forces' senses unstated. Taken here as a g-meter reads them, gravity
-//! included (vertical about 1 at rest), longitudinal positive accelerating, lateral positive
-//! to the right (as the packet's right direction): `f = g (long, −lat, vert)`. The angular
-//! velocity (`ω = (ω_z, −ω_x, ω_y)`) is the last motion ex packet's, zero until one comes.
-//! Every other packet id of the game is [`Rejection::Unused`].
+//! EA leaves the g-forces' senses unstated. The vertical g-force leaves gravity out: packets
+//! captured from F1 23 and F1 24 with the player's car standing read 0.018 and −0.020 g
+//! vertical, so `f_z = g (1 + vertical)`. The longitudinal is positive accelerating and the
+//! lateral positive to the car's right (the senses open F1 telemetry tools read them with; see
+//! the README): `f = g (long, −lat, 1 + vert)`. The angular velocity (`ω = (ω_z, −ω_x, ω_y)`)
+//! is the last motion ex packet's, zero until one comes. Every other packet id of the game is
+//! [`Rejection::Unused`].
+//!
+//! Which packets are F1's: a packet format 2023, 2024 or 2025 with its game year (23, 24, 25)
+//! and a player car index under 22, the format staying the stream's; motion and motion ex
+//! packets each with the overall frame identifier (offset 23) advancing within a session (the
+//! session id at offset 7: a new session starts the count again).
 
-use super::{Rejection, f32_at, vector_at, vehicle};
+use super::{Header, Rejection, f32_at, u32_at, vector_at, vehicle};
 use crate::drive::Input;
 use crate::math::{Real, Vector3};
 
@@ -36,12 +43,40 @@ pub struct State {
     angular_velocity: Vector3,
 }
 
+/// The packet's layout (its packet format), session and frame (motion: channel 0, motion ex:
+/// channel 1), or why it is not F1's.
+pub(crate) fn header(bytes: &[u8]) -> Result<Header, Rejection> {
+    if bytes.len() < HEADER {
+        return Err(Rejection::Size);
+    }
+    let format = u16::from_le_bytes([bytes[0], bytes[1]]);
+    if !MOTION_EX_SIZES.iter().any(|(f, _)| *f == format)
+        || u16::from(bytes[2]) != format % 100
+        || bytes[27] >= 22
+    {
+        return Err(Rejection::Magic);
+    }
+    let mut session = [0u8; 8];
+    session.copy_from_slice(&bytes[7..15]);
+    let channel = match bytes[6] {
+        0 => Some(0),
+        13 => Some(1),
+        _ => None,
+    };
+    Ok(Header {
+        layout: u32::from(format),
+        epoch: u64::from_le_bytes(session),
+        clock: channel.map(|c| (c, f64::from(u32_at(bytes, 23)))),
+    })
+}
+
 /// Decodes one F1 packet (`gravity` in m/s², the size of the g-forces' g): a motion packet
 /// gives an input, a motion ex packet `None` (it updates the angular velocity).
 ///
 /// # Errors
 /// [`Rejection::Size`], [`Rejection::Magic`] (a packet format this does not read),
-/// [`Rejection::Unused`] (another packet id), [`Rejection::NotFinite`].
+/// [`Rejection::Unused`] (another packet id), [`Rejection::NotFinite`],
+/// [`Rejection::OutOfRange`].
 pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<Input>, Rejection> {
     if bytes.len() < HEADER {
         return Err(Rejection::Size);
@@ -65,7 +100,7 @@ pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<I
                 f32_at(bytes, car + 40),
                 f32_at(bytes, car + 44),
             );
-            let f = Vector3::new(longitudinal, -lateral, vertical) * gravity;
+            let f = Vector3::new(longitudinal, -lateral, 1.0 + vertical) * gravity;
             vehicle(f, state.angular_velocity).map(Some)
         }
         13 => {
@@ -74,12 +109,10 @@ pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<I
             }
             let w = vector_at(bytes, 173);
             let w = Vector3::new(w.z, -w.x, w.y);
-            if w.iter().all(|v| v.is_finite()) {
-                state.angular_velocity = w;
-                Ok(None)
-            } else {
-                Err(Rejection::NotFinite)
-            }
+            // The range checks of a motion packet, on the angular velocity alone.
+            vehicle(Vector3::new(0.0, 0.0, gravity), w)?;
+            state.angular_velocity = w;
+            Ok(None)
         }
         _ => Err(Rejection::Unused),
     }

@@ -8,22 +8,45 @@
 //! reads about zero in recorded packets), which is added from the car's attitude
 //! (`R = Ry(yaw) Rx(pitch) Rz(roll)`); then (right, up, forward) to (forward, left, up).
 //! `IsRaceOn = 0` (menus, pause) parks.
+//!
+//! Which packets are Forza's: one of the three sizes, `IsRaceOn` 0 or 1, and while racing the
+//! timestamp (ms) advancing; the size stays the stream's.
 
-use super::{Rejection, f32_at, rx, ry, rz, u32_at, vector_at, vehicle};
+use super::{Header, Rejection, f32_at, finite, rx, ry, rz, u32_at, vector_at, vehicle};
 use crate::drive::Input;
 use crate::math::{Real, Vector3};
+
+/// The packet's layout (its size) and timestamp (ms, while racing), or why it is not Forza's.
+pub(crate) fn header(bytes: &[u8]) -> Result<Header, Rejection> {
+    if !matches!(bytes.len(), 232 | 311 | 324) {
+        return Err(Rejection::Size);
+    }
+    let racing = match u32_at(bytes, 0) {
+        0 => false,
+        1 => true,
+        _ => return Err(Rejection::Magic),
+    };
+    Ok(Header::fixed(
+        bytes.len() as u32,
+        racing.then(|| f64::from(u32_at(bytes, 4))),
+    ))
+}
 
 /// Decodes one Data Out packet (`gravity` in m/s²).
 ///
 /// # Errors
-/// [`Rejection::Size`] for another size, [`Rejection::NotFinite`].
+/// [`Rejection::Size`] for another size, [`Rejection::Magic`] for an `IsRaceOn` other than 0
+/// or 1, [`Rejection::NotFinite`], [`Rejection::OutOfRange`].
 pub fn decode(bytes: &[u8], gravity: Real) -> Result<Input, Rejection> {
     if !matches!(bytes.len(), 232 | 311 | 324) {
         return Err(Rejection::Size);
     }
-    if u32_at(bytes, 0) == 0 {
-        return Ok(Input::Park);
+    match u32_at(bytes, 0) {
+        0 => return Ok(Input::Park),
+        1 => {}
+        _ => return Err(Rejection::Magic),
     }
+    finite(&[f32_at(bytes, 8), f32_at(bytes, 12), f32_at(bytes, 16)])?;
     let accel = vector_at(bytes, 20);
     let omega = vector_at(bytes, 44);
     let (yaw, pitch, roll) = (f32_at(bytes, 56), f32_at(bytes, 60), f32_at(bytes, 64));

@@ -13,8 +13,11 @@
 //! pilot's g-meter reads (normal about 1 in level flight); taken with the axial positive
 //! forward (accelerating) and the side positive to the right: `f = g (axial, −side, normal)`.
 //! An input comes once g-loads have; the rates are zero until they come.
+//!
+//! Which packets are X-Plane's: `DATA` or `RREF` (the stream keeps the first one's), whole
+//! blocks or pairs, at least one group or dataref read here; X-Plane's packets carry no clock.
 
-use super::{Rejection, f32_at, i32_at, vehicle};
+use super::{Header, Rejection, f32_at, finite, i32_at, vehicle};
 use crate::drive::Input;
 use crate::math::{Real, Vector3};
 
@@ -66,11 +69,13 @@ impl State {
     }
 }
 
-fn finite(values: &[Real]) -> Result<(), Rejection> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(Rejection::NotFinite)
+/// The packet's layout (`DATA` 1, `RREF` 2), or why it is not X-Plane's.
+pub(crate) fn header(bytes: &[u8]) -> Result<Header, Rejection> {
+    match bytes.get(0..4) {
+        Some(b"DATA") => Ok(Header::fixed(1, None)),
+        Some(b"RREF") => Ok(Header::fixed(2, None)),
+        Some(_) => Err(Rejection::Magic),
+        None => Err(Rejection::Size),
     }
 }
 
@@ -78,7 +83,8 @@ fn finite(values: &[Real]) -> Result<(), Rejection> {
 ///
 /// # Errors
 /// [`Rejection::Magic`] (neither), [`Rejection::Size`] (not whole blocks or pairs),
-/// [`Rejection::Unused`] (none of the groups or datarefs read here), [`Rejection::NotFinite`].
+/// [`Rejection::Unused`] (none of the groups or datarefs read here), [`Rejection::NotFinite`],
+/// [`Rejection::OutOfRange`].
 pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<Input>, Rejection> {
     if bytes.len() < 5 {
         return Err(Rejection::Size);
@@ -140,6 +146,7 @@ pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<I
     if !used {
         return Err(Rejection::Unused);
     }
+    let input = next.input(gravity)?;
     *state = next;
-    state.input(gravity)
+    Ok(input)
 }
