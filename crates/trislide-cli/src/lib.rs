@@ -44,7 +44,7 @@ where
         cli::Command::Dynamics(a) => dynamics::run(&machine, a),
         cli::Command::Simulate(a) => simulate::run(&machine, a),
         cli::Command::Cue(a) => cue::run(&machine, a),
-        cli::Command::Drive(a) => drive::run(&machine, a),
+        cli::Command::Drive(a) => drive::run(&machine, cli.platform.is_some(), a),
         cli::Command::Serve(a) => serve::run(&machine, a),
         cli::Command::Export(a) => export::run(&machine, a),
         cli::Command::Calibrate(a) => calibrate::run(&machine, a),

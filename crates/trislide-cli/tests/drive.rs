@@ -318,6 +318,12 @@ fn spawn_drive(listen: &str, args: &[&str]) -> std::process::Child {
             "1.5",
         ])
         .args(["--ramp", "0.2", "--json"])
+        // The ordinary scheduler unless the test asks otherwise (many runs share the cores).
+        .args(if args.contains(&"--realtime") {
+            &[][..]
+        } else {
+            &["--no-realtime"][..]
+        })
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -353,7 +359,9 @@ fn drive_reads_live_for_speed_outsim_packets() {
     let mut packet = vec![0u8; 64];
     packet[28..32].copy_from_slice(&0f32.to_le_bytes());
     packet[32..36].copy_from_slice(&(-4f32).to_le_bytes());
-    for _ in 0..80 {
+    for k in 0..80u32 {
+        // OutSim's time (ms) advances from packet to packet.
+        packet[0..4].copy_from_slice(&(1000 + 10 * k).to_le_bytes());
         sender.send_to(&packet, &listen).unwrap();
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
@@ -366,13 +374,46 @@ fn drive_reads_live_for_speed_outsim_packets() {
         report["accepted"].as_u64().unwrap() + 1,
         "{report}"
     );
-    // Without --realtime and --cpu, the ordinary scheduler.
+    // With --no-realtime and no --cpu, the ordinary scheduler.
     assert!(
         report["realtime"]["sched_fifo_priority"].is_null(),
         "{report}"
     );
     assert_eq!(report["realtime"]["memory_locked"], false, "{report}");
     assert!(report["realtime"]["cpu"].is_null(), "{report}");
+}
+
+/// Without a real-time option the loop asks for SCHED_FIFO priority 80: where the system
+/// allows it the loop runs so and says so; where not, it says at start that it runs at
+/// ordinary priority and what that risks, and runs.
+#[test]
+fn drive_asks_for_real_time_by_default() {
+    let out = Command::new(env!("CARGO_BIN_EXE_trislide"))
+        .args(["drive", "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9"])
+        .args(["--duration", "0.3", "--ramp", "0.1", "--json"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    if report["realtime"]["sched_fifo_priority"] == 80 {
+        assert_eq!(report["realtime"]["memory_locked"], true, "{report}");
+        assert!(
+            stderr.contains("the loop runs SCHED_FIFO priority 80, memory locked (the default; --no-realtime opts out)"),
+            "{stderr}"
+        );
+    } else {
+        assert!(
+            report["realtime"]["sched_fifo_priority"].is_null(),
+            "{report}"
+        );
+        assert!(
+            stderr.contains(
+                "the loop runs at ordinary priority: the real-time scheduler was refused"
+            ) && stderr.contains("the watchdog may park the rig"),
+            "{stderr}"
+        );
+    }
 }
 
 /// `drive --realtime 10 --cpu 0`: the loop runs under SCHED_FIFO with its memory locked, on

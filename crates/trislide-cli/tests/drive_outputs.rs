@@ -85,6 +85,7 @@ fn send_poses(listen: &str, pose: [f64; 6], seconds: f64) {
 fn drive(args: &[&str]) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_trislide"))
         .arg("drive")
+        .arg("--no-realtime")
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

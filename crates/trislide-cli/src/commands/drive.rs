@@ -1,33 +1,46 @@
 //! `trislide drive`: the real-time loop, vehicle motion or poses in over UDP, set-points out
-//! over UDP at a fixed rate, with its log and jitter figures.
+//! over UDP or serial at a fixed rate, with its log and jitter figures; set up from flags or a
+//! rig file (`--rig`, `shared::rig`), with a wiring test (`--test`, `shared::wiring`).
+//!
+//! What the loop has to say while it runs (a kind of packet rejected for the first time, and
+//! every 10 s while packets arrive and none are accepted) goes to a thread of its own that
+//! writes it to standard error: the loop never waits for the terminal.
 
 use std::io::{self, Write};
 use std::net::{SocketAddr, UdpSocket};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
 use serde_json::json;
 use trislide::Machine;
-use trislide::drive::telemetry::{Decoder, Game, xplane};
+use trislide::drive::effects::Effects;
+use trislide::drive::output::ACTUATORS;
+use trislide::drive::telemetry::{Decoder, Game, Rejection, xplane};
 use trislide::drive::{Driver, Input, status};
 
 use crate::shared::Sender;
-use crate::shared::controllers::{OutputArgs, SetPointFormat};
+use crate::shared::controllers::{Output, OutputArgs, SetPointFormat};
 use crate::shared::packets::{INPUT_SIZE, InputPacket, OUTPUT_SIZE, OutputPacket, VERSION};
 use crate::shared::realtime::Realtime;
+use crate::shared::rig::{RealtimeChoice, Rig, parse_address, parse_sender};
 use crate::shared::timing::Jitter;
 use crate::shared::vehicle::{CUE_HEADER, DriveSettings, set_point_row};
+use crate::shared::wiring::WiringTest;
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "Examples:
+  trislide drive --rig rigs/smc3-two-boards.toml --check
+  trislide drive --rig rigs/smc3-two-boards.toml --test d2 --duration 6
+  trislide drive --rig rigs/smc3-two-boards.toml --log run.csv
   trislide drive --listen 127.0.0.1:9000 --send 127.0.0.1:9001 --log drive.csv
   trislide drive --duration 60 --watchdog 0.2 --json
   trislide drive --profile graveyard-spin --send 192.168.1.20:9001 --log run.csv
   trislide drive --game lfs --listen 127.0.0.1:30000 --send 192.168.1.20:9001
   trislide drive --game beamng --listen 127.0.0.1:4444 --view 127.0.0.1:8080
   sudo trislide drive --realtime 80 --cpu 1 --send 192.168.1.20:9001
+  trislide drive --game forza --listen localhost:5300 --no-realtime
   trislide drive --game f1 --listen 0.0.0.0:20777 --allow-remote --from 192.168.1.10 --format smc3 \
       --output serial:/dev/ttyUSB0 --output serial:/dev/ttyUSB1 --output-rate 200
   trislide drive --game xplane --sim 127.0.0.1:49000 --format template \
@@ -42,20 +55,35 @@ and speeds). The machine engages on the first valid packet and parks when input 
 /// Options of `trislide drive`.
 #[derive(Debug, Args)]
 pub struct DriveArgs {
-    /// Address to receive input packets on (loopback unless --allow-remote).
-    #[arg(long, default_value = "127.0.0.1:9000", value_name = "ADDR")]
-    pub listen: SocketAddr,
-    /// Take input packets only from this sender (`IP`, or `IP:PORT`); others are counted
-    /// (`wrong_sender`) and ignored.
-    #[arg(long, value_name = "ADDR", value_parser = Sender::parse)]
-    pub from: Option<Sender>,
+    /// A rig file (TOML): the platform, the game, addresses, rates, real-time, the effects'
+    /// gains, `[cueing]` and every output with its channels and counts (see the README and
+    /// `rigs/`). Each key is a flag's; a flag given overrides the file.
+    #[arg(long, value_name = "FILE")]
+    pub rig: Option<PathBuf>,
+    /// Print the resolved rig (each output's channels with their counts at home and at the
+    /// travel ends) and exit without moving anything.
+    #[arg(long)]
+    pub check: bool,
+    /// The wiring test: move one actuator alone (`d1`..`l3`, or `all` each in turn) in a
+    /// 0.2 Hz sine of up to ±10 mm about home through the outputs, the others held at home;
+    /// engage, park and Ctrl-C as usual.
+    #[arg(long, value_name = "AXIS", conflicts_with_all = ["game", "profile"])]
+    pub test: Option<String>,
+    /// Address to receive input packets on (loopback unless --allow-remote; `localhost`
+    /// allowed). Default 127.0.0.1:9000.
+    #[arg(long, value_name = "ADDR")]
+    pub listen: Option<String>,
+    /// Take input packets only from this sender (`IP`, `IP:PORT` or `localhost`); others are
+    /// counted (`wrong_sender`) and ignored.
+    #[arg(long, value_name = "ADDR")]
+    pub from: Option<String>,
     /// Let --listen and --view bind an address other than loopback (another machine then
     /// reaches the loop or the page: use --from to take packets from one sender only).
     #[arg(long)]
     pub allow_remote: bool,
-    /// Address to send set-point packets to.
-    #[arg(long, default_value = "127.0.0.1:9001", value_name = "ADDR")]
-    pub send: SocketAddr,
+    /// Address to send trislide-v1 set-point packets to. Default 127.0.0.1:9001.
+    #[arg(long, value_name = "ADDR")]
+    pub send: Option<String>,
     /// Stop after this many seconds (parking first); default: run until Ctrl-C, which parks the
     /// machine too before the loop ends.
     #[arg(long, value_name = "S")]
@@ -72,39 +100,55 @@ pub struct DriveArgs {
     /// at the profile's end.
     #[arg(long, value_name = "NAME|FILE", conflicts_with = "game")]
     pub profile: Option<String>,
-    /// Read a game's own telemetry packets instead of trislide's: `lfs` (Live for Speed
-    /// OutSim), `forza` (Forza Data Out), `beamng` (BeamNG.drive MotionSim), `f1` (F1 23, 24,
-    /// 25), `codemasters` (DiRT Rally, DiRT 4, GRID with extradata=3) or `xplane` (X-Plane DATA
-    /// output, or RREF with --sim); see the README for the game-side settings.
+    /// Read a game's own telemetry packets instead of trislide's (any case): `lfs` (Live for
+    /// Speed OutSim), `forza` (Forza Data Out), `beamng` (BeamNG.drive MotionSim), `f1` (F1 23,
+    /// 24, 25), `codemasters` (DiRT Rally, DiRT 4, GRID with extradata=3) or `xplane` (X-Plane
+    /// DATA output, or RREF with --sim); see the README for the game-side settings.
     #[arg(long, value_name = "NAME")]
     pub game: Option<String>,
     /// X-Plane's address (its UDP port is 49000): with `--game xplane`, subscribe to its
     /// g-load and body-rate datarefs (RREF) from the --listen socket, so that nothing needs
     /// setting in the sim; unsubscribed at the end.
     #[arg(long, value_name = "ADDR")]
-    pub sim: Option<SocketAddr>,
+    pub sim: Option<String>,
     /// Also serve the 3D page on this address (e.g. 127.0.0.1:8080): it follows the set-points
     /// live over a WebSocket, with the incoming cues, the status bits and the packet counters.
     #[arg(long, value_name = "ADDR")]
-    pub view: Option<SocketAddr>,
+    pub view: Option<String>,
     /// Run the loop under the real-time scheduler (SCHED_FIFO) at this priority, 1 to 99, with
-    /// the process's memory locked in RAM, so that other work on the machine does not preempt
-    /// a tick (Linux; needs root, CAP_SYS_NICE and CAP_IPC_LOCK, or rtprio and memlock limits;
-    /// refused with the reason otherwise). The log and view threads keep the ordinary
-    /// scheduler.
+    /// the process's memory locked in RAM, or stop with the reason where the system refuses
+    /// (Linux; needs root, CAP_SYS_NICE and CAP_IPC_LOCK, or rtprio and memlock limits).
+    /// Without it the loop asks for priority 80 and, where refused, says so and runs at the
+    /// ordinary priority. The log and view threads keep the ordinary scheduler.
     #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime: Option<u8>,
+    /// Run the loop at the ordinary priority, without asking for the real-time scheduler.
+    #[arg(long, conflicts_with = "realtime")]
+    pub no_realtime: bool,
     /// Run the loop on this CPU only (from 0; Linux), e.g. one kept free of other work with
     /// the kernel's `isolcpus`.
     #[arg(long, value_name = "CPU")]
     pub cpu: Option<usize>,
-    /// Tick rate, ramps, watchdog, turntable.
-    #[command(flatten)]
-    pub settings: DriveSettings,
+    /// Tick rate, Hz. Default 1000.
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Engage and park ramp, s. Default 2.
+    #[arg(long, value_name = "S")]
+    pub ramp: Option<f64>,
+    /// Park when no valid input came for this long, s. Default 0.1.
+    #[arg(long, value_name = "S")]
+    pub watchdog: Option<f64>,
+    /// Send yaw to a 360° turntable under the platform (continuous, no washout); implied by a
+    /// `[turntable]` table in the description.
+    #[arg(long)]
+    pub turntable: bool,
     /// Where set-points go and in what format.
     #[command(flatten)]
     pub outputs: OutputArgs,
 }
+
+/// The default real-time priority.
+const DEFAULT_PRIORITY: u8 = 80;
 
 /// Waits until `deadline`: the OS sleep to within 200 µs of it, then spinning. (Spinning the
 /// whole period measured worse on a shared 2-core machine: the spinning loop gets preempted
@@ -187,26 +231,497 @@ impl LogThread {
     }
 }
 
-/// `trislide drive`: the real-time loop.
-///
-/// # Errors
-/// When the sockets cannot be opened or the log written.
-pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
-    let mut options = args.settings.options(machine)?;
+/// Messages for standard error, written by a thread of its own: the loop hands each over
+/// without waiting (a full queue drops it, counted).
+struct Notices {
+    lines: std::sync::mpsc::SyncSender<String>,
+    dropped: u64,
+}
+
+impl Notices {
+    fn spawn() -> Self {
+        let (lines, queue) = std::sync::mpsc::sync_channel::<String>(256);
+        std::thread::spawn(move || {
+            for line in queue {
+                eprintln!("trislide drive: {line}");
+            }
+        });
+        Self { lines, dropped: 0 }
+    }
+
+    fn say(&mut self, line: String) {
+        if self.lines.try_send(line).is_err() {
+            self.dropped += 1;
+        }
+    }
+}
+
+/// Why a packet was turned away: a game's [`Rejection`], or the loop's own reasons.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Turned {
+    Game(Rejection),
+    WrongSender,
+    NotTrislideV1,
+}
+
+impl Turned {
+    /// Its name in `rejected_by_reason`.
+    fn name(self) -> &'static str {
+        match self {
+            Self::Game(r) => r.name(),
+            Self::WrongSender => "wrong_sender",
+            Self::NotTrislideV1 => "not_trislide_v1",
+        }
+    }
+}
+
+/// What a packet's first bytes say it is, when another known format's: its name.
+fn known_format(bytes: &[u8]) -> Option<&'static str> {
+    match bytes.get(0..4)? {
+        b"TSIN" => Some("trislide-v1 input (TSIN)"),
+        b"TSOU" => Some("trislide-v1 output (TSOU)"),
+        b"LFST" => Some("Live for Speed OutSimPack2 (LFST)"),
+        b"BNG1" => Some("BeamNG.drive MotionSim (BNG1)"),
+        b"DATA" | b"RREF" => Some("X-Plane (DATA or RREF)"),
+        _ => match u16::from_le_bytes([bytes[0], bytes[1]]) {
+            2023..=2025 => Some("F1 23/24/25"),
+            _ => None,
+        },
+    }
+}
+
+/// A rejection said in words, for standard error: what came and what was expected.
+fn said(
+    game: Option<Game>,
+    why: Turned,
+    size: usize,
+    sample: Option<&'static str>,
+    from: &str,
+) -> String {
+    match (game, why) {
+        (Some(g), Turned::Game(Rejection::Size)) => match g.who_else_sends(size) {
+            Some(who) => format!(
+                "{size}-byte packets are not {}'s: is another game sending here? {who}",
+                g.title()
+            ),
+            None => format!(
+                "{size}-byte packets are not {}'s ({} sends {})",
+                g.title(),
+                g.title(),
+                g.sizes()
+            ),
+        },
+        (Some(g), Turned::Game(Rejection::Magic)) => match sample {
+            Some(f) => format!(
+                "{f} packets are not {}'s: is another program sending here? ({})",
+                g.title(),
+                Rejection::Magic.expected(g)
+            ),
+            None => format!(
+                "packets with a header that is not {}'s: is another program sending here? ({})",
+                g.title(),
+                Rejection::Magic.expected(g)
+            ),
+        },
+        (Some(g), Turned::Game(r)) => format!(
+            "packets rejected ({}): expected {}",
+            r.name(),
+            Rejection::expected(r, g)
+        ),
+        (_, Turned::WrongSender) => {
+            format!("packets from {from} are not from the --from sender: ignored")
+        }
+        (_, _) => {
+            let who: Vec<String> = Game::ALL
+                .iter()
+                .filter(|g| g.sends_size(size) && **g != Game::XPlane)
+                .map(|g| format!("--game {}", g.name()))
+                .collect();
+            let hint = match sample {
+                Some(f) => format!(": they look like {f}"),
+                None if !who.is_empty() => {
+                    format!(": is a game sending here? ({})", who.join(" or "))
+                }
+                None => String::new(),
+            };
+            format!(
+                "{size}-byte packets are not trislide-v1 input ({INPUT_SIZE} bytes, TSIN, version {VERSION}, kind 1 to 3){hint}"
+            )
+        }
+    }
+}
+
+/// A rejection in the text summary: its count, what it was and what was expected.
+fn summarised(game: Option<Game>, why: Turned, size: usize, count: usize) -> String {
+    match (game, why) {
+        (Some(g), Turned::Game(Rejection::Size)) => format!(
+            "{count} size {size} bytes ({} sends {})",
+            g.title(),
+            g.sizes()
+        ),
+        (Some(g), Turned::Game(r)) => format!("{count} {} ({})", r.name(), r.expected(g)),
+        (_, Turned::WrongSender) => format!("{count} wrong_sender (not from --from)"),
+        (_, _) => format!(
+            "{count} not_trislide_v1 {size} bytes (trislide-v1 input is {INPUT_SIZE} bytes, TSIN)"
+        ),
+    }
+}
+
+/// The settings of a run: the flags over the rig file over the defaults.
+struct Resolved {
+    machine: Machine,
+    game: Option<Game>,
+    listen: SocketAddr,
+    allow_remote: bool,
+    from: Option<Sender>,
+    send: SocketAddr,
+    sim: Option<SocketAddr>,
+    view: Option<SocketAddr>,
+    realtime: RealtimeChoice,
+    cpu: Option<usize>,
+    log: Option<PathBuf>,
+    settings: DriveSettings,
+    effects: Effects,
+    outputs: Vec<crate::shared::controllers::OutputSpec>,
+    output_names: Vec<String>,
+    rig: Option<PathBuf>,
+}
+
+fn resolve(machine: &Machine, platform_given: bool, args: &DriveArgs) -> Result<Resolved> {
+    let rig = match &args.rig {
+        Some(path) => Rig::load(path)?,
+        None => Rig::default(),
+    };
+    let mut machine = match (&rig.platform, platform_given) {
+        (Some(p), false) => crate::shared::machine::load_machine(Some(Path::new(p)))
+            .with_context(|| format!("{}: platform", rig.path.display()))?,
+        _ => machine.clone(),
+    };
+    rig.apply_cueing(&mut machine)?;
     let game =
         match &args.game {
             Some(name) => Some(Game::parse(name).ok_or_else(|| {
                 anyhow!("--game: '{name}' is not one of {}", Game::NAMES.join(", "))
             })?),
-            None => None,
+            None if args.profile.is_some() || args.test.is_some() => None,
+            None => rig.game,
         };
+    let address = |flag: &Option<String>,
+                   what: &str,
+                   file: Option<SocketAddr>|
+     -> Result<Option<SocketAddr>> {
+        match flag {
+            Some(text) => parse_address(text, what).map(Some),
+            None => Ok(file),
+        }
+    };
+    let listen = address(&args.listen, "--listen", rig.listen)?
+        .unwrap_or_else(|| SocketAddr::from(([127, 0, 0, 1], 9000)));
+    let send = address(&args.send, "--send", None)?
+        .unwrap_or_else(|| SocketAddr::from(([127, 0, 0, 1], 9001)));
+    let sim = address(&args.sim, "--sim", rig.sim)?;
+    let view = address(&args.view, "--view", rig.view)?;
+    let from = match &args.from {
+        Some(text) => Some(parse_sender(text, "--from")?),
+        None => rig.from,
+    };
+    let realtime = if args.no_realtime {
+        RealtimeChoice::Off
+    } else if let Some(p) = args.realtime {
+        RealtimeChoice::Required(p)
+    } else {
+        rig.realtime
+            .unwrap_or(RealtimeChoice::Auto(DEFAULT_PRIORITY))
+    };
+    let settings = DriveSettings {
+        rate: args.rate.or(rig.rate_hz).unwrap_or(1000.0),
+        ramp: args.ramp.or(rig.ramp_s).unwrap_or(2.0),
+        watchdog: args.watchdog.or(rig.watchdog_s).unwrap_or(0.1),
+        turntable: args.turntable,
+    };
+    // Outputs: the flags' when --output or --format is given, else the file's.
+    let flags_give_outputs =
+        !args.outputs.output.is_empty() || args.outputs.format != "trislide-v1";
+    let (outputs, output_names) = if flags_give_outputs {
+        (Vec::new(), Vec::new())
+    } else {
+        (rig.outputs.clone(), rig.output_names.clone())
+    };
+    Ok(Resolved {
+        effects: rig.effects(game),
+        game,
+        listen,
+        allow_remote: args.allow_remote || rig.allow_remote,
+        from,
+        send,
+        sim,
+        view,
+        realtime,
+        cpu: args.cpu.or(rig.cpu),
+        log: args.log.clone().or(rig.log.clone()),
+        settings,
+        outputs,
+        output_names,
+        rig: args.rig.clone(),
+        machine,
+    })
+}
+
+/// Applies the loop's scheduling; what it got, and the words said at start.
+fn apply_realtime(choice: RealtimeChoice, cpu: Option<usize>) -> Result<(Realtime, String)> {
+    Realtime {
+        priority: None,
+        cpu,
+    }
+    .apply()?;
+    let pinned = cpu.map(|c| format!(", on CPU {c}")).unwrap_or_default();
+    match choice {
+        RealtimeChoice::Off => Ok((
+            Realtime {
+                priority: None,
+                cpu,
+            },
+            format!(
+                "the loop runs at ordinary priority (--no-realtime){pinned}: other programs on this machine can delay its ticks"
+            ),
+        )),
+        RealtimeChoice::Required(p) => {
+            let r = Realtime {
+                priority: Some(p),
+                cpu,
+            };
+            r.apply()?;
+            Ok((
+                r,
+                format!("the loop runs {}", r.describe().unwrap_or_default()),
+            ))
+        }
+        RealtimeChoice::Auto(p) => {
+            let r = Realtime {
+                priority: Some(p),
+                cpu,
+            };
+            match r.apply() {
+                Ok(()) => Ok((
+                    r,
+                    format!(
+                        "the loop runs {} (the default; --no-realtime opts out)",
+                        r.describe().unwrap_or_default()
+                    ),
+                )),
+                Err(e) => {
+                    crate::shared::realtime::ordinary();
+                    Ok((
+                        Realtime {
+                            priority: None,
+                            cpu,
+                        },
+                        format!(
+                            "the loop runs at ordinary priority{pinned}: the real-time scheduler was refused ({e:#}); other programs on this machine can then delay ticks, late set-points stall the motion and the watchdog may park the rig mid-drive"
+                        ),
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// `drive --check`: the resolved rig, in words.
+fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -> Result<String> {
+    use std::fmt::Write as _;
+    let m = &r.machine;
+    let mut out = String::new();
+    let home = trislide::inverse_kinematics(&m.platform, &trislide::Pose::HOME)
+        .map_err(|e| anyhow!("home: {e}"))?
+        .joints
+        .to_array();
+    let [l_min, l_max] = m.platform.leg_length_range();
+    writeln!(
+        out,
+        "rig: {}",
+        r.rig
+            .as_ref()
+            .map_or_else(|| "(flags only)".to_owned(), |p| p.display().to_string())
+    )?;
+    writeln!(out, "platform: {}", m.platform.name())?;
+    writeln!(
+        out,
+        "input: {} on {}{}{}",
+        r.game.map_or("trislide-v1", Game::name),
+        r.listen,
+        if r.allow_remote {
+            " (remote allowed)"
+        } else {
+            ""
+        },
+        r.from
+            .map(|f| format!(", only from {f:?}"))
+            .unwrap_or_default()
+    )?;
+    writeln!(
+        out,
+        "loop: {} Hz, watchdog {} s, ramp {} s, realtime {}{}",
+        r.settings.rate,
+        r.settings.watchdog,
+        r.settings.ramp,
+        match r.realtime {
+            RealtimeChoice::Auto(p) => format!("{p} where allowed"),
+            RealtimeChoice::Required(p) => format!("{p} (required)"),
+            RealtimeChoice::Off => "off".to_owned(),
+        },
+        r.cpu.map(|c| format!(", CPU {c}")).unwrap_or_default()
+    )?;
+    if let Some(l) = &r.log {
+        writeln!(out, "log: {}", l.display())?;
+    }
+    if let Some(v) = r.view {
+        writeln!(out, "view: http://{v}/")?;
+    }
+    writeln!(
+        out,
+        "effects{}: {}",
+        r.game
+            .map(|g| format!(" for {}", g.name()))
+            .unwrap_or_default(),
+        Effects::NAMES
+            .iter()
+            .zip(r.effects.gains())
+            .map(|(n, g)| format!("{n} {g}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )?;
+    let c = &m.cueing;
+    writeln!(
+        out,
+        "cueing: translational_scale {:?}, rotational_scale {:?}, translational_break_rad_s {}, tilt_max_deg {:.1}, tilt_rate_max_deg_s {:.1}",
+        c.translational_scale,
+        c.rotational_scale,
+        c.translational_break,
+        c.tilt_max.to_degrees(),
+        c.tilt_rate_max.to_degrees()
+    )?;
+    let mut driven = [false; 6];
+    for (k, o) in outputs.iter().enumerate() {
+        writeln!(
+            out,
+            "output {}: {} {}, {}",
+            k + 1,
+            o.spec.to,
+            o.format.name(),
+            o.period.map_or_else(
+                || "a frame a tick".to_owned(),
+                |p| format!("{} Hz", 1.0 / p)
+            )
+        )?;
+        for (n, ch) in o.channels.iter().enumerate() {
+            driven[ch.actuator] = true;
+            let (low, high) = if ch.actuator < 3 {
+                (0.0, m.platform.slideways()[ch.actuator].length)
+            } else {
+                (l_min, l_max)
+            };
+            let x = (home[ch.actuator] - low) / (high - low);
+            let label = match &o.format {
+                SetPointFormat::Controller(trislide::drive::output::Format::Smc3) => {
+                    char::from(b'A' + n as u8).to_string()
+                }
+                SetPointFormat::Controller(trislide::drive::output::Format::ODrive { .. }) => {
+                    format!("axis {n}")
+                }
+                _ => format!("<Axis{}a>", n + 1),
+            };
+            match o.format {
+                SetPointFormat::Controller(trislide::drive::output::Format::ODrive { .. }) => {
+                    writeln!(
+                        out,
+                        "  {label}: {} (travel {:.1} to {:.1} mm, home {:.1} mm)",
+                        ACTUATORS[ch.actuator],
+                        low * 1e3,
+                        high * 1e3,
+                        home[ch.actuator] * 1e3
+                    )?
+                }
+                _ => writeln!(
+                    out,
+                    "  {label}: {} counts {} at travel start ({:.1} mm), {} at home ({:.1} mm), {} at travel end ({:.1} mm){}",
+                    ACTUATORS[ch.actuator],
+                    ch.counts[0],
+                    low * 1e3,
+                    ch.count(x),
+                    home[ch.actuator] * 1e3,
+                    ch.counts[1],
+                    high * 1e3,
+                    if ch.counts[1] < ch.counts[0] {
+                        ", inverted"
+                    } else {
+                        ""
+                    }
+                )?,
+            }
+        }
+    }
+    if outputs.iter().any(|o| !o.channels.is_empty()) {
+        let missing: Vec<&str> = (0..6)
+            .filter(|k| !driven[*k])
+            .map(|k| ACTUATORS[k])
+            .collect();
+        if !missing.is_empty() {
+            writeln!(out, "warning: no output drives {}", missing.join(", "))?;
+        }
+    }
+    Ok(out)
+}
+
+/// `trislide drive`: the real-time loop (`platform_given`: whether `--platform` was, which
+/// then goes over the rig file's `platform`).
+///
+/// # Errors
+/// When the rig file, an address or an output is bad, the sockets cannot be opened or the
+/// log written.
+#[allow(clippy::too_many_lines)]
+pub fn run(machine: &Machine, platform_given: bool, args: &DriveArgs) -> Result<u8> {
+    let r = resolve(machine, platform_given, args)?;
+    let machine = &r.machine;
+    let mut options = r.settings.options(machine)?;
+    let game = r.game;
     let mut decoder = game.map(|g| Decoder::new(g, machine.cueing.gravity));
-    if args.sim.is_some() && game != Some(Game::XPlane) {
+    if r.sim.is_some() && game != Some(Game::XPlane) {
         return Err(anyhow!(
             "--sim is X-Plane's address: it needs --game xplane"
         ));
     }
+    // The outputs: the rig file's, or the flags'.
+    let specs: Vec<crate::shared::controllers::PreparedOutput> = r
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(k, o)| o.prepare(options.period, &r.output_names[k]))
+        .collect::<Result<_>>()?;
+    if args.check {
+        crate::shared::check_loopback("--listen", r.listen, r.allow_remote)?;
+        let prepared = if specs.is_empty() {
+            args.outputs.prepare_all(r.send, options.period)?
+        } else {
+            specs
+        };
+        write!(io::stdout().lock(), "{}", check(&r, &prepared)?)?;
+        return Ok(0);
+    }
+    let mut outputs: Vec<Output> = if specs.is_empty() {
+        args.outputs.open_all(r.send, options.period)?
+    } else {
+        specs
+            .into_iter()
+            .map(|p| p.open(options.period))
+            .collect::<Result<_>>()?
+    };
+    let wiring = match &args.test {
+        Some(axis) => Some(WiringTest::new(&machine.platform, axis, options.period)?),
+        None => None,
+    };
     let mut rejected_by: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    let mut rejected_detail: std::collections::BTreeMap<(Turned, usize), usize> =
+        Default::default();
     let references = match &args.profile {
         Some(name) => {
             let profile = trislide::description::profile_file::load_profile(name)?;
@@ -222,32 +737,65 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         }
         None => None,
     };
-    crate::shared::check_loopback("--listen", args.listen, args.allow_remote)?;
-    if let Some(view) = args.view {
-        crate::shared::check_loopback("--view", view, args.allow_remote)?;
+    if let Some(w) = &wiring {
+        eprintln!(
+            "trislide drive: wiring test: {} at {} Hz, the others held at home; Ctrl-C parks",
+            w.describe(),
+            crate::shared::wiring::FREQUENCY_HZ
+        );
     }
-    let mut outputs = args.outputs.open(args.send, options.period)?;
-    let socket = UdpSocket::bind(args.listen)
-        .with_context(|| format!("cannot listen on {}", args.listen))?;
+    crate::shared::check_loopback("--listen", r.listen, r.allow_remote)?;
+    if let Some(view) = r.view {
+        crate::shared::check_loopback("--view", view, r.allow_remote)?;
+    }
+    let socket =
+        UdpSocket::bind(r.listen).with_context(|| format!("cannot listen on {}", r.listen))?;
     socket.set_nonblocking(true)?;
     let local = socket.local_addr()?;
-    let frame_rate = 1.0 / outputs.period.unwrap_or(options.period);
-    match &outputs.format {
-        SetPointFormat::TrislideV1 => eprintln!(
-            "trislide drive: listening on {local}, sending to {} at {} Hz (packets v{VERSION}: {INPUT_SIZE} bytes in, {OUTPUT_SIZE} out)",
-            outputs.names.join(", "),
-            frame_rate
-        ),
-        SetPointFormat::Controller(f) => eprintln!(
-            "trislide drive: listening on {local}, ticking at {} Hz, sending {} frames to {} at {frame_rate} Hz",
-            1.0 / options.period,
-            f.name(),
-            outputs.names.join(", ")
-        ),
+    let names: Vec<String> = outputs.iter().map(|o| o.name.clone()).collect();
+    let mut formats: Vec<&'static str> = outputs.iter().map(|o| o.format.name()).collect();
+    formats.dedup();
+    let tick_rate = 1.0 / options.period;
+    let frame_rates: Vec<String> = outputs
+        .iter()
+        .map(|o| format!("{}", o.period.map_or(tick_rate, |p| 1.0 / p)))
+        .collect();
+    let mut frame_rates_unique = frame_rates.clone();
+    frame_rates_unique.dedup();
+    let input_words = match game {
+        Some(g) => format!("{} packets", g.title()),
+        None if wiring.is_some() => "nothing (wiring test)".to_owned(),
+        None => format!("trislide-v1 packets v{VERSION}, {INPUT_SIZE} bytes"),
+    };
+    if formats == ["trislide-v1"] {
+        eprintln!(
+            "trislide drive: listening on {local} for {input_words}, sending to {} at {} Hz ({OUTPUT_SIZE}-byte trislide-v1 packets)",
+            names.join(", "),
+            frame_rates_unique.join("/"),
+        );
+    } else {
+        eprintln!(
+            "trislide drive: listening on {local} for {input_words}, ticking at {tick_rate} Hz, sending {} frames to {} at {} Hz",
+            formats.join("/"),
+            names.join(", "),
+            frame_rates_unique.join("/")
+        );
+    }
+    if r.effects != Effects::ONE {
+        eprintln!(
+            "trislide drive: effects {}",
+            Effects::NAMES
+                .iter()
+                .zip(r.effects.gains())
+                .filter(|(_, g)| *g != 1.0)
+                .map(|(n, g)| format!("{n} {g}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     // X-Plane: subscribe to its datarefs, again every 2 s while none answer.
     let subscribe = |rate: i32| {
-        if let Some(sim) = args.sim {
+        if let Some(sim) = r.sim {
             for k in 0..xplane::DATAREFS.len() {
                 let _ = socket.send_to(&xplane::subscription(k, rate), sim);
             }
@@ -258,7 +806,7 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
     let mut last_accepted = Instant::now();
     let mut last_subscribed = Instant::now();
     // The live view: a server thread, fed the latest frame every 33 ms.
-    let live = match args.view {
+    let live = match r.view {
         Some(addr) => {
             let listener = std::net::TcpListener::bind(addr)
                 .with_context(|| format!("--view: cannot listen on {addr}"))?;
@@ -277,15 +825,16 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         }
         None => None,
     };
-    let source = match (&game, &args.profile) {
-        (Some(g), _) => g.name().to_owned(),
-        (None, Some(p)) => format!("profile {p}"),
-        (None, None) => "trislide-v1".to_owned(),
+    let source = match (&game, &args.profile, &args.test) {
+        (Some(g), _, _) => g.name().to_owned(),
+        (None, Some(p), _) => format!("profile {p}"),
+        (None, None, Some(t)) => format!("wiring test {t}"),
+        (None, None, None) => "trislide-v1".to_owned(),
     };
     let mut last_input: Option<(&'static str, [f64; 6])> = None;
     let mut next_view = 0.0f64;
     let mut driver = Driver::new(&machine.platform, options).map_err(|e| anyhow!("{e}"))?;
-    let mut log = match &args.log {
+    let mut log = match &r.log {
         Some(path) => {
             let turntable = if options.turntable {
                 ",turntable_deg,turntable_deg_s"
@@ -299,6 +848,7 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         }
         None => None,
     };
+    let mut notices = Notices::spawn();
     // Ctrl-C (SIGINT) parks the machine before the loop ends, like --duration.
     let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
@@ -309,15 +859,10 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             eprintln!("trislide drive: cannot catch Ctrl-C; it will stop the loop without parking");
         }
     }
-    // Last, so that the log and view threads started above keep the ordinary scheduler.
-    let realtime = Realtime {
-        priority: args.realtime,
-        cpu: args.cpu,
-    };
-    realtime.apply()?;
-    if let Some(words) = realtime.describe() {
-        eprintln!("trislide drive: the loop runs {words}");
-    }
+    // Last, so that the log, notice and view threads started above keep the ordinary
+    // scheduler.
+    let (realtime, words) = apply_realtime(r.realtime, r.cpu)?;
+    eprintln!("trislide drive: {words}");
     let period = Duration::from_secs_f64(options.period);
     let start = Instant::now();
     let mut stop_at: Option<f64> = args.duration;
@@ -330,11 +875,16 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
     let (mut deadline_misses, mut worst_late_us) = (0u64, 0.0f64);
     let (mut received, mut accepted, mut rejected, mut sent) = (0usize, 0usize, 0usize, 0usize);
     let mut output_errors = 0usize;
-    let mut next_frame = 0.0f64;
     // Whether the start string went out and the stop string is owed.
     let mut started = false;
-    let (start_bytes, stop_bytes) = (outputs.start.clone(), outputs.stop.clone());
     let mut parking_requested = false;
+    // The last rejection (its reason, size, what it looked like, its sender) and when the
+    // silence was last said.
+    let mut last_turned: Option<(Turned, usize, Option<&'static str>, SocketAddr)> = None;
+    let (mut received_at_reminder, mut accepted_at_reminder, mut last_reminder) =
+        (0usize, 0usize, 0.0f64);
+    // The wiring test's joint range, per actuator (m).
+    let mut joint_range = [[f64::MAX, f64::MIN]; 6];
     loop {
         let deadline = start + period * sequence;
         wait_until(deadline);
@@ -354,49 +904,79 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         let mut from_game: Option<Input> = None;
         let mut count = 0;
         loop {
-            match socket.recv_from(&mut buffer) {
-                Ok((_, from)) if args.from.is_some_and(|s| !s.matches(from)) => {
-                    received += 1;
-                    rejected += 1;
-                    *rejected_by.entry("wrong_sender").or_default() += 1;
-                }
-                Ok((n, _)) => match &mut decoder {
-                    Some(d) => {
-                        received += 1;
-                        match d.decode(&buffer[..n]) {
-                            Ok(input) => {
-                                accepted += 1;
-                                count += 1;
-                                last_accepted = Instant::now();
-                                if input.is_some() {
-                                    from_game = input;
-                                }
-                            }
-                            Err(why) => {
-                                rejected += 1;
-                                *rejected_by.entry(why.name()).or_default() += 1;
-                            }
-                        }
-                    }
-                    None => match InputPacket::decode(&buffer[..n]) {
-                        Some(p) => {
-                            received += 1;
-                            accepted += 1;
-                            count += 1;
-                            newest = Some(p);
-                        }
-                        None => {
-                            received += 1;
-                            rejected += 1;
-                            *rejected_by.entry("not_trislide_v1").or_default() += 1;
-                        }
-                    },
-                },
-                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+            let (n, from) = match socket.recv_from(&mut buffer) {
+                Ok(got) => got,
                 Err(_) => break,
+            };
+            received += 1;
+            let bytes = &buffer[..n];
+            let turned = if r.from.is_some_and(|s| !s.matches(from)) {
+                Some(Turned::WrongSender)
+            } else {
+                match &mut decoder {
+                    Some(d) => match d.decode_at(t, bytes) {
+                        Ok(input) => {
+                            if input.is_some() {
+                                from_game = input;
+                            }
+                            None
+                        }
+                        Err(why) => Some(Turned::Game(why)),
+                    },
+                    None => match InputPacket::decode(bytes) {
+                        Some(p) => {
+                            newest = Some(p);
+                            None
+                        }
+                        None => Some(Turned::NotTrislideV1),
+                    },
+                }
+            };
+            match turned {
+                None => {
+                    accepted += 1;
+                    count += 1;
+                    last_accepted = now;
+                }
+                Some(why) => {
+                    rejected += 1;
+                    *rejected_by.entry(why.name()).or_default() += 1;
+                    let size =
+                        if matches!(why, Turned::Game(Rejection::Size) | Turned::NotTrislideV1) {
+                            n
+                        } else {
+                            0
+                        };
+                    let seen = rejected_detail.entry((why, size)).or_default();
+                    *seen += 1;
+                    let look = known_format(bytes);
+                    if *seen == 1 && why != Turned::Game(Rejection::Unused) {
+                        notices.say(said(game, why, n, look, &from.to_string()));
+                    }
+                    if why != Turned::Game(Rejection::Unused) {
+                        last_turned = Some((why, n, look, from));
+                    }
+                }
             }
         }
-        if args.sim.is_some()
+        // Every 10 s while packets arrive and none are accepted: say why again.
+        if t - last_reminder >= 10.0 {
+            if received > received_at_reminder
+                && accepted == accepted_at_reminder
+                && let Some((why, n, look, from)) = last_turned
+            {
+                notices.say(format!(
+                    "{} packets in {:.0} s, none accepted: {}",
+                    received - received_at_reminder,
+                    t - last_reminder,
+                    said(game, why, n, look, &from.to_string())
+                ));
+            }
+            last_reminder = t;
+            received_at_reminder = received;
+            accepted_at_reminder = accepted;
+        }
+        if r.sim.is_some()
             && now - last_accepted > Duration::from_secs(2)
             && now - last_subscribed > Duration::from_secs(2)
         {
@@ -408,9 +988,9 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             stop_at = Some(t);
         }
         // A profile: its references, one per tick, until a park packet or its end.
-        if let Some(r) = &references {
+        if let Some(refs) = &references {
             let parked_by_packet = newest.is_some_and(|p| matches!(p.to_input(), Input::Park));
-            if stop_at.is_none() && (parked_by_packet || sequence as usize >= r.len()) {
+            if stop_at.is_none() && (parked_by_packet || sequence as usize >= refs.len()) {
                 stop_at = Some(t);
             }
         }
@@ -420,15 +1000,25 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             Some(Input::Park)
         } else if finishing {
             None
-        } else if let Some(r) = &references {
-            r.get(sequence as usize).map(|r| Input::Motion {
+        } else if let Some(refs) = &references {
+            refs.get(sequence as usize).map(|r| Input::Motion {
                 pose: r.pose,
                 turntable: r.turntable,
             })
+        } else if let Some(w) = &wiring {
+            // Home while the machine engages, then the sine: no other joint moves during
+            // the ramp's blend either.
+            let n = sequence as usize;
+            let begin = (options.ramp / options.period).ceil() as usize + 1;
+            Some(Input::Pose(if n < begin {
+                trislide::Pose::HOME
+            } else {
+                w.at(n - begin).0
+            }))
         } else if game.is_some() {
-            from_game
+            from_game.map(|i| r.effects.apply(i, machine.cueing.gravity))
         } else {
-            newest.map(|p| p.to_input())
+            newest.map(|p| r.effects.apply(p.to_input(), machine.cueing.gravity))
         };
         // What the live view shows as the input (only when there is a view).
         if let (Some(i), Some(_)) = (&input, &live) {
@@ -452,6 +1042,11 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             });
         }
         let point = driver.tick(t, input);
+        if wiring.is_some() {
+            for (k, q) in point.joints.to_array().into_iter().enumerate() {
+                joint_range[k] = [joint_range[k][0].min(q), joint_range[k][1].max(q)];
+            }
+        }
         if let Some(sender) = &live
             && t >= next_view
         {
@@ -470,43 +1065,42 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
         let moving = point.status & status::PARKED == 0;
         if moving && !started {
             started = true;
-            output_errors += send_all(&mut outputs, &socket, |_| &start_bytes[..]);
+            output_errors += send_each(&mut outputs, &socket, |o| o.start.clone());
         }
-        if outputs.period.is_none_or(|_| t + 1e-9 >= next_frame) {
-            if let Some(p) = outputs.period {
-                next_frame = (next_frame + p).max(t);
+        let mut frame_errors = 0;
+        let mut frames_sent = false;
+        for o in &mut outputs {
+            if o.period.is_some_and(|_| t + 1e-9 < o.next_frame) {
+                continue;
             }
-            let frames: Vec<Vec<u8>> = match &outputs.format {
-                SetPointFormat::TrislideV1 => {
-                    vec![
-                        OutputPacket::from_set_point(sequence, &point)
-                            .encode()
-                            .to_vec(),
-                    ]
-                }
+            if let Some(p) = o.period {
+                o.next_frame = (o.next_frame + p).max(t);
+            }
+            let frame = match &o.format {
+                SetPointFormat::TrislideV1 => OutputPacket::from_set_point(sequence, &point)
+                    .encode()
+                    .to_vec(),
                 SetPointFormat::Controller(f) => {
-                    f.frames(&machine.platform, &point, outputs.sinks.len())
+                    f.board_frame(&machine.platform, &point, &o.channels)
                 }
             };
-            let errors = send_all(&mut outputs, &socket, |k| {
-                frames
-                    .get(k)
-                    .or(frames.first())
-                    .map_or(&[][..], Vec::as_slice)
-            });
-            output_errors += errors;
-            if errors == 0 {
-                sent += 1;
+            frames_sent = true;
+            if o.sink.send(&socket, &frame).is_err() {
+                frame_errors += 1;
             }
+        }
+        output_errors += frame_errors;
+        if frames_sent && frame_errors == 0 {
+            sent += 1;
         }
         if !moving && started {
             started = false;
-            output_errors += send_all(&mut outputs, &socket, |_| &stop_bytes[..]);
+            output_errors += send_each(&mut outputs, &socket, |o| o.stop.clone());
         }
         if let Some(w) = &mut log {
             let mut line = set_point_row(&point, options.turntable, &mut ryu_buffer);
-            match newest {
-                Some(p) => {
+            match (newest, &from_game, game) {
+                (Some(p), _, _) => {
                     line.push_str(&format!(",{count},{},{},", p.kind, p.sequence));
                     line.push_str(
                         &p.values
@@ -516,7 +1110,26 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
                             .join(" "),
                     );
                 }
-                None => line.push_str(&format!(",{count},,,")),
+                (
+                    None,
+                    Some(Input::Vehicle {
+                        specific_force: f,
+                        angular_velocity: w,
+                    }),
+                    Some(g),
+                ) => {
+                    line.push_str(&format!(",{count},{},,", g.name()));
+                    for (k, v) in f.iter().chain(w.iter()).enumerate() {
+                        if k > 0 {
+                            line.push(';');
+                        }
+                        line.push_str(ryu_buffer.format(*v));
+                    }
+                }
+                (None, Some(Input::Park), Some(g)) => {
+                    line.push_str(&format!(",{count},{},,park", g.name()))
+                }
+                _ => line.push_str(&format!(",{count},,,")),
             }
             w.send(line);
         }
@@ -532,7 +1145,7 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
     }
     subscribe(0);
     if started {
-        output_errors += send_all(&mut outputs, &socket, |_| &stop_bytes[..]);
+        output_errors += send_each(&mut outputs, &socket, |o| o.stop.clone());
     }
     let log_dropped = match log {
         Some(w) => w.finish()?,
@@ -543,55 +1156,113 @@ pub fn run(machine: &Machine, args: &DriveArgs) -> Result<u8> {
             "trislide drive: {log_dropped} log lines dropped: the disk did not keep up with the loop"
         );
     }
+    // Let the notice thread write what is queued before the summary.
+    drop(notices.lines);
+    std::thread::sleep(Duration::from_millis(20));
     let (median, p99, p999, worst) = (
         jitter.quantile(0.5),
         jitter.quantile(0.99),
         jitter.quantile(0.999),
         jitter.max_us,
     );
-    if args.json {
-        writeln!(
-            io::stdout().lock(),
-            "{:#}",
-            json!({
-                "ticks": sequence,
-                "received": received,
-                "rejected": rejected,
-                "sent": sent,
-                "format": outputs.format.name(),
-                "outputs": outputs.names,
-                "output_errors": output_errors,
-                "accepted": accepted,
-                "rejected_by_reason": rejected_by,
-                "period_jitter_us": {"median": median, "p99": p99, "p999": p999, "max": worst},
-                "deadline_misses": deadline_misses,
-                "latest_tick_us": worst_late_us,
-                "log_lines_dropped": log_dropped,
-                "realtime": {
-                    "sched_fifo_priority": realtime.priority,
-                    "memory_locked": realtime.priority.is_some(),
-                    "cpu": realtime.cpu,
-                },
+    let wiring_summary = wiring.as_ref().map(|w| {
+        let moved: Vec<serde_json::Value> = (0..6)
+            .map(|k| {
+                json!({
+                    "axis": ACTUATORS[k],
+                    "min_mm": joint_range[k][0] * 1e3,
+                    "max_mm": joint_range[k][1] * 1e3,
+                    "home_mm": w.home[k] * 1e3,
+                    "tested": w.axes.iter().any(|a| a.actuator == k),
+                })
             })
-        )?;
+            .collect();
+        moved
+    });
+    if args.json {
+        let mut summary = json!({
+            "ticks": sequence,
+            "received": received,
+            "rejected": rejected,
+            "sent": sent,
+            "format": formats.join(","),
+            "outputs": names,
+            "output_errors": output_errors,
+            "accepted": accepted,
+            "rejected_by_reason": rejected_by,
+            "period_jitter_us": {"median": median, "p99": p99, "p999": p999, "max": worst},
+            "deadline_misses": deadline_misses,
+            "latest_tick_us": worst_late_us,
+            "log_lines_dropped": log_dropped,
+            "notices_dropped": notices.dropped,
+            "realtime": {
+                "sched_fifo_priority": realtime.priority,
+                "memory_locked": realtime.priority.is_some(),
+                "cpu": realtime.cpu,
+            },
+            "effects": Effects::NAMES.iter().zip(r.effects.gains()).map(|(n, g)| ((*n).to_owned(), json!(g))).collect::<serde_json::Map<_, _>>(),
+        });
+        if let Some(w) = wiring_summary {
+            summary["wiring_test"] = json!(w);
+        }
+        writeln!(io::stdout().lock(), "{summary:#}")?;
     } else {
+        let reasons = if rejected_detail.is_empty() {
+            String::new()
+        } else {
+            let mut list: Vec<String> = rejected_detail
+                .iter()
+                .map(|((why, size), count)| summarised(game, *why, *size, *count))
+                .collect();
+            list.sort();
+            format!(": {}", list.join("; "))
+        };
         eprintln!(
-            "trislide drive: {sequence} ticks, {received} packets received ({accepted} accepted, {rejected} rejected), {sent} frames sent ({output_errors} output errors); period jitter median {median:.1} µs, p99 {p99:.1} µs, p99.9 {p999:.1} µs, max {worst:.1} µs; {deadline_misses} deadline misses"
+            "trislide drive: {sequence} ticks, {received} packets received ({accepted} accepted, {rejected} rejected{reasons}), {sent} frames sent ({output_errors} output errors); period jitter median {median:.1} µs, p99 {p99:.1} µs, p99.9 {p999:.1} µs, max {worst:.1} µs; {deadline_misses} deadline misses"
         );
+        if let Some(w) = &wiring {
+            for a in &w.axes {
+                let [lo, hi] = joint_range[a.actuator];
+                eprintln!(
+                    "trislide drive: wiring test: {} moved from {:.1} to {:.1} mm ({:.1} mm range, home {:.1} mm)",
+                    ACTUATORS[a.actuator],
+                    lo * 1e3,
+                    hi * 1e3,
+                    (hi - lo) * 1e3,
+                    w.home[a.actuator] * 1e3
+                );
+            }
+            let still: Vec<String> = (0..6)
+                .filter(|k| !w.axes.iter().any(|a| a.actuator == *k))
+                .map(|k| {
+                    format!(
+                        "{} {:.3} mm",
+                        ACTUATORS[k],
+                        (joint_range[k][1] - joint_range[k][0]) * 1e3
+                    )
+                })
+                .collect();
+            if !still.is_empty() {
+                eprintln!(
+                    "trislide drive: wiring test: held at home (range): {}",
+                    still.join(", ")
+                );
+            }
+        }
     }
     Ok(0)
 }
 
-/// Sends `frame(k)` to output `k` of every output; the number that failed.
-fn send_all<'a>(
-    outputs: &mut crate::shared::controllers::Outputs,
+/// Sends `bytes(output)` to every output where it is not empty; the number that failed.
+fn send_each(
+    outputs: &mut [Output],
     socket: &UdpSocket,
-    frame: impl Fn(usize) -> &'a [u8],
+    bytes: impl Fn(&Output) -> Vec<u8>,
 ) -> usize {
     let mut errors = 0;
-    for (k, sink) in outputs.sinks.iter_mut().enumerate() {
-        let bytes = frame(k);
-        if !bytes.is_empty() && sink.send(socket, bytes).is_err() {
+    for o in outputs.iter_mut() {
+        let b = bytes(o);
+        if !b.is_empty() && o.sink.send(socket, &b).is_err() {
             errors += 1;
         }
     }

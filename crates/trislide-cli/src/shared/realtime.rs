@@ -51,6 +51,25 @@ impl Realtime {
     }
 }
 
+/// Puts the calling thread back on the ordinary scheduler (after a refused or half-done
+/// [`Realtime::apply`]); nothing to do where it never left it.
+pub fn ordinary() {
+    #[cfg(target_os = "linux")]
+    {
+        use thread_priority::{
+            NormalThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
+            set_thread_priority_and_policy, thread_native_id,
+        };
+        if let Ok(zero) = ThreadPriorityValue::try_from(0u8) {
+            let _ = set_thread_priority_and_policy(
+                thread_native_id(),
+                ThreadPriority::Crossplatform(zero),
+                ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Other),
+            );
+        }
+    }
+}
+
 #[cfg(target_os = "linux")]
 fn pin(cpu: usize) -> Result<()> {
     use nix::sched::{CpuSet, sched_setaffinity};

@@ -310,7 +310,26 @@ impl GeometryTable {
 }
 
 fn cueing(t: &CueingTable, origin: &str) -> Result<CueingParams> {
-    let d = CueingParams::default();
+    cueing_on(&CueingParams::default(), t, origin)
+}
+
+/// The washout's parameters of `base` with the keys of a `[cueing]` table (the same keys and
+/// units as a description's `[cueing]`, each optional) put over them: a rig file's
+/// `[cueing]` over its platform's.
+///
+/// # Errors
+/// [`Error::InvalidDescription`] naming `origin` for an unknown key, a wrong type or a value
+/// [`CueingParams::validate`] refuses.
+pub fn cueing_over(base: &CueingParams, table: &toml::Table, origin: &str) -> Result<CueingParams> {
+    let t: CueingTable = table
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| invalid(origin, toml_reason(&e)))?;
+    cueing_on(base, &t, origin)
+}
+
+fn cueing_on(d: &CueingParams, t: &CueingTable, origin: &str) -> Result<CueingParams> {
+    let d = *d;
     let deg = |v: Option<f64>, default: f64| v.map_or(default, f64::to_radians);
     let p = CueingParams {
         translational_scale: t.translational_scale.unwrap_or(d.translational_scale),

@@ -185,28 +185,23 @@ fn actuators(slide: &Rating, leg: &Rating) -> Option<ActuatorsTable> {
     })
 }
 
+/// `[cueing]` with every key, defaults too: the table a rig builder tunes.
 fn cueing(p: &CueingParams) -> Option<CueingTable> {
-    let d = CueingParams::default();
-    if *p == d {
-        return None;
-    }
-    let vec3 = |v: [f64; 3], dv: [f64; 3]| (v != dv).then_some(v);
-    let angle = |v: f64, dv: f64| (v != dv).then(|| deg(v));
     Some(CueingTable {
-        translational_scale: vec3(p.translational_scale, d.translational_scale),
-        translational_limit_mps2: unless(p.translational_limit, d.translational_limit),
-        translational_break_rad_s: unless(p.translational_break, d.translational_break),
-        translational_damping: unless(p.translational_damping, d.translational_damping),
-        return_break_rad_s: unless(p.return_break, d.return_break),
-        tilt_break_rad_s: unless(p.tilt_break, d.tilt_break),
-        tilt_damping: unless(p.tilt_damping, d.tilt_damping),
-        tilt_max_deg: angle(p.tilt_max, d.tilt_max),
-        tilt_rate_max_deg_s: angle(p.tilt_rate_max, d.tilt_rate_max),
-        rotational_scale: vec3(p.rotational_scale, d.rotational_scale),
-        rotational_limit_deg_s: angle(p.rotational_limit, d.rotational_limit),
-        rotational_break_rad_s: unless(p.rotational_break, d.rotational_break),
-        rotational_damping: unless(p.rotational_damping, d.rotational_damping),
-        gravity_mps2: unless(p.gravity, d.gravity),
+        translational_scale: Some(p.translational_scale),
+        translational_limit_mps2: Some(p.translational_limit),
+        translational_break_rad_s: Some(p.translational_break),
+        translational_damping: Some(p.translational_damping),
+        return_break_rad_s: Some(p.return_break),
+        tilt_break_rad_s: Some(p.tilt_break),
+        tilt_damping: Some(p.tilt_damping),
+        tilt_max_deg: Some(deg(p.tilt_max)),
+        tilt_rate_max_deg_s: Some(deg(p.tilt_rate_max)),
+        rotational_scale: Some(p.rotational_scale),
+        rotational_limit_deg_s: Some(deg(p.rotational_limit)),
+        rotational_break_rad_s: Some(p.rotational_break),
+        rotational_damping: Some(p.rotational_damping),
+        gravity_mps2: Some(p.gravity),
     })
 }
 

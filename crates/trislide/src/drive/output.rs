@@ -13,6 +13,12 @@
 //! boards, the first the carriages (`d1, d2, d3` on `A, B, C`), the second the legs (`l1, l2,
 //! l3`). ODrive drives two axes a board: three boards take `d1, d2`, then `d3, l1`, then `l2,
 //! l3`, each on its axes 0 and 1; a single output takes all six as axes 0 to 5.
+//!
+//! **Channel maps** ([`Channel`], [`Format::board_frame`]): a rig wired otherwise gives each
+//! output its channels in order, each the actuator it drives and the counts at that
+//! actuator's travel start and end (given high to low, the channel runs the other way: an
+//! inverted motor). The count of a channel is `start + x (end − start)`, rounded, for the
+//! actuator's travel fraction `x`.
 
 use crate::drive::SetPoint;
 use crate::geometry::Platform;
@@ -115,14 +121,40 @@ impl Template {
     /// The frame for six axes' counts.
     #[must_use]
     pub fn frame(&self, counts: &[u32; 6]) -> Vec<u8> {
+        self.frame_of(counts)
+    }
+
+    /// The frame for the counts of an output's channels: `<AxisNa>` is channel `N`'s count
+    /// (0 for a channel the slice lacks).
+    #[must_use]
+    pub fn frame_of(&self, counts: &[u32]) -> Vec<u8> {
         let mut out = Vec::new();
         for part in &self.parts {
             match part {
                 Part::Bytes(b) => out.extend_from_slice(b),
-                Part::Axis(k) => self.write(counts[*k], &mut out),
+                Part::Axis(k) => self.write(counts.get(*k).copied().unwrap_or(0), &mut out),
             }
         }
         out
+    }
+
+    /// How many channels it writes: its largest `<AxisNa>`'s `N` (0 without one).
+    #[must_use]
+    pub fn channels(&self) -> usize {
+        self.parts
+            .iter()
+            .filter_map(|p| match p {
+                Part::Axis(k) => Some(k + 1),
+                Part::Bytes(_) => None,
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The largest count of its bits.
+    #[must_use]
+    pub fn full_scale(&self) -> u32 {
+        u32::MAX >> (32 - self.bits)
     }
 
     fn write(&self, count: u32, out: &mut Vec<u8>) {
@@ -224,6 +256,34 @@ pub fn counts(platform: &Platform, point: &SetPoint, bits: u32) -> [u32; 6] {
     travel(platform, point).map(|x| (x * full).round() as u32)
 }
 
+/// The names of the six actuators, in axis order.
+pub const ACTUATORS: [&str; 6] = ["d1", "d2", "d3", "l1", "l2", "l3"];
+
+/// One channel of an output: the actuator it drives (0 to 5: `d1, d2, d3, l1, l2, l3`) and
+/// its counts at the actuator's travel start and end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Channel {
+    /// The actuator, 0 to 5.
+    pub actuator: usize,
+    /// The count at the travel start (`d = 0`, `l = l_min`) and at its end.
+    pub counts: [u32; 2],
+}
+
+impl Channel {
+    /// The count for a travel fraction `x` (0 to 1).
+    #[must_use]
+    pub fn count(&self, x: Real) -> u32 {
+        let [a, b] = self.counts.map(Real::from);
+        (a + x.clamp(0.0, 1.0) * (b - a)).round() as u32
+    }
+
+    /// The count of this channel's actuator for a set-point.
+    #[must_use]
+    pub fn count_of(&self, platform: &Platform, point: &SetPoint) -> u32 {
+        self.count(travel(platform, point)[self.actuator.min(5)])
+    }
+}
+
 /// A controller format.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Format {
@@ -290,6 +350,94 @@ impl Format {
                 expected,
                 given: outputs,
             })
+        }
+    }
+
+    /// The largest count a channel of this format takes (SMC3 1023, a template its bits' full
+    /// scale), or `None` for a format without counts (ODrive's turns).
+    #[must_use]
+    pub fn full_scale(&self) -> Option<u32> {
+        match self {
+            Self::Template(t) => Some(t.full_scale()),
+            Self::Smc3 => Some(1023),
+            Self::ODrive { .. } => None,
+        }
+    }
+
+    /// The channel counts one output of this format takes (a template: its channels; SMC3:
+    /// three; ODrive: two or six).
+    #[must_use]
+    pub fn channels_allowed(&self) -> &'static [usize] {
+        match self {
+            Self::Template(_) => &[1, 2, 3, 4, 5, 6],
+            Self::Smc3 => &[3],
+            Self::ODrive { .. } => &[2, 6],
+        }
+    }
+
+    /// The default channels of output `k` of `outputs` (as [`Format::frames`] wires them),
+    /// each over the format's whole count range.
+    #[must_use]
+    pub fn default_channels(&self, k: usize, outputs: usize) -> Vec<Channel> {
+        let full = self.full_scale().unwrap_or(0);
+        let ch = |actuator: usize| Channel {
+            actuator,
+            counts: [0, full],
+        };
+        match self {
+            Self::Template(t) => (0..t.channels().clamp(1, 6)).map(ch).collect(),
+            Self::Smc3 => (3 * k.min(1)..3 * k.min(1) + 3).map(ch).collect(),
+            Self::ODrive { .. } if outputs == 3 => {
+                (2 * k.min(2)..2 * k.min(2) + 2).map(ch).collect()
+            }
+            Self::ODrive { .. } => (0..6).map(ch).collect(),
+        }
+    }
+
+    /// The frame of one output with these channels for a set-point: SMC3 `[A..]`, `[B..]`,
+    /// `[C..]` for its channels in order; a template with `<AxisNa>` the count of channel `N`;
+    /// ODrive a `p` line a channel, axis numbers in channel order.
+    #[must_use]
+    pub fn board_frame(
+        &self,
+        platform: &Platform,
+        point: &SetPoint,
+        channels: &[Channel],
+    ) -> Vec<u8> {
+        match self {
+            Self::Template(t) => {
+                let counts: Vec<u32> = channels
+                    .iter()
+                    .map(|c| c.count_of(platform, point))
+                    .collect();
+                t.frame_of(&counts)
+            }
+            Self::Smc3 => channels
+                .iter()
+                .take(3)
+                .enumerate()
+                .flat_map(|(m, c)| {
+                    let v = c.count_of(platform, point).min(1023);
+                    [b'[', b'A' + m as u8, (v >> 8) as u8, (v & 0xFF) as u8, b']']
+                })
+                .collect(),
+            Self::ODrive { mm_per_turn } => {
+                let q = point.joints.to_array();
+                let v = point.rates.to_array();
+                let [l_min, _] = platform.leg_length_range();
+                let mut frame = Vec::new();
+                for (axis, c) in channels.iter().enumerate() {
+                    let k = c.actuator.min(5);
+                    let zero = if k < 3 { 0.0 } else { l_min };
+                    // (+ 0.0 writes a negative zero as 0.)
+                    let turns = (q[k] - zero) * 1e3 / mm_per_turn + 0.0;
+                    let speed = v[k] * 1e3 / mm_per_turn + 0.0;
+                    frame.extend_from_slice(
+                        format!("p {axis} {turns:.5} {speed:.5} 0\n").as_bytes(),
+                    );
+                }
+                frame
+            }
         }
     }
 
