@@ -289,3 +289,34 @@ fn plan_files_read_their_base_and_name_their_errors() {
         "{e}"
     );
 }
+
+/// `[cueing]` is written with every key, defaults too (what `describe --toml` gives a rig
+/// builder to tune), and reads back to the same parameters.
+#[test]
+fn the_written_cueing_table_has_every_key() {
+    let machine = Machine::paper_optimum();
+    let text = machine.to_toml();
+    let table: toml::Table = text.parse().unwrap();
+    let cueing = table["cueing"].as_table().expect("a [cueing] table");
+    for key in [
+        "translational_scale",
+        "translational_limit_mps2",
+        "translational_break_rad_s",
+        "translational_damping",
+        "return_break_rad_s",
+        "tilt_break_rad_s",
+        "tilt_damping",
+        "tilt_max_deg",
+        "tilt_rate_max_deg_s",
+        "rotational_scale",
+        "rotational_limit_deg_s",
+        "rotational_break_rad_s",
+        "rotational_damping",
+        "gravity_mps2",
+    ] {
+        assert!(cueing.contains_key(key), "{key}\n{text}");
+    }
+    assert_eq!(cueing["tilt_max_deg"].as_float(), Some(15.0));
+    let again = Machine::from_toml_str(&text).unwrap();
+    assert_eq!(again.cueing, machine.cueing);
+}
