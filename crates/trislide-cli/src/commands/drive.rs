@@ -903,11 +903,7 @@ pub fn run(machine: &Machine, platform_given: bool, args: &DriveArgs) -> Result<
         let mut newest: Option<InputPacket> = None;
         let mut from_game: Option<Input> = None;
         let mut count = 0;
-        loop {
-            let (n, from) = match socket.recv_from(&mut buffer) {
-                Ok(got) => got,
-                Err(_) => break,
-            };
+        while let Ok((n, from)) = socket.recv_from(&mut buffer) {
             received += 1;
             let bytes = &buffer[..n];
             let turned = if r.from.is_some_and(|s| !s.matches(from)) {

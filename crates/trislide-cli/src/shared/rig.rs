@@ -7,7 +7,7 @@
 //!   relative);
 //! - `[effects]`: the gains `surge`, `sway`, `heave`, `roll`, `pitch`, `yaw` (0 to 2, default
 //!   1) on the vehicle's motion before the cueing (`trislide::drive::effects`);
-//!   `[games.NAME.effects]`: one game's own gains, over `[effects]`;
+//! - `[games.NAME.effects]`: one game's own gains, over `[effects]`;
 //! - `[cueing]`: the washout's keys, as in a platform file, over the platform's;
 //! - `[[output]]`, one table an output: `to`, `format`, `rate_hz`, `channels` (the actuator
 //!   on each of the output's channels, in channel order), `counts` (per channel the count at
