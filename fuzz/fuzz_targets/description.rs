@@ -1,6 +1,7 @@
-//! A machine description (TOML text) to a validated machine. What must hold: a description
-//! that parses builds a machine whose home pose is reachable, and it writes back
-//! (`to_toml`) to a description that parses to the same machine.
+//! A machine description (TOML text) to a validated machine, and the same text read as a
+//! `drive --rig` file. What must hold: a description that parses builds a machine whose home
+//! pose is reachable, and it writes back (`to_toml`) to a description that parses to the
+//! same machine; a rig file that parses has every gain within 0 to 2 for every game.
 
 #![no_main]
 
@@ -11,6 +12,11 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
+    if let Ok(rig) = trislide_cli::shared::rig::Rig::parse(text, std::path::Path::new("fuzz.toml")) {
+        for game in trislide::drive::telemetry::Game::ALL {
+            assert!(rig.effects(Some(game)).invalid().is_none(), "gains within 0 to 2");
+        }
+    }
     let Ok(machine) = Machine::from_toml_str(text) else {
         return;
     };

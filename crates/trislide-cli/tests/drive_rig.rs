@@ -83,7 +83,7 @@ fn trislide(args: &[&str]) -> Command {
 }
 
 /// Each of Live for Speed's, Forza's, F1's and Codemasters' packets sent to every other
-/// `--game`: 20 runs, each a third of a second of packets; the machine stays parked on every
+/// `--game`: 20 runs, four at a time, each a third of a second of packets; the machine stays parked on every
 /// logged tick, no packet is accepted, and the text summary names the reason.
 #[test]
 fn another_games_packets_leave_the_machine_parked() {
@@ -112,7 +112,7 @@ fn another_games_packets_leave_the_machine_parked() {
                     "--send",
                     "127.0.0.1:9",
                     "--duration",
-                    "0.6",
+                    "1.0",
                     "--ramp",
                     "0.1",
                     "--rate",
@@ -126,7 +126,7 @@ fn another_games_packets_leave_the_machine_parked() {
                 (source, game, listen, log, child)
             })
             .collect();
-        std::thread::sleep(Duration::from_millis(150));
+        std::thread::sleep(Duration::from_millis(400));
         let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
         for k in 0..20 {
             for (source, _, listen, _, _) in &started {
@@ -145,6 +145,18 @@ fn another_games_packets_leave_the_machine_parked() {
                 stderr.contains("(0 accepted, ") && stderr.contains(" rejected: "),
                 "{source} to {game}: {stderr}"
             );
+            // Said while it runs, with what sends packets of that size, and in the summary
+            // with what was expected.
+            if (*source, *game) == ("forza", "lfs") {
+                assert!(
+                    stderr.contains("324-byte packets are not Live for Speed's: is another game sending here? Forza Data Out sends 232, 311 or 324"),
+                    "{stderr}"
+                );
+                assert!(
+                    stderr.contains(" size 324 bytes (Live for Speed sends 64 or 68"),
+                    "{stderr}"
+                );
+            }
             let text = std::fs::read_to_string(&log).unwrap();
             let status = text
                 .lines()

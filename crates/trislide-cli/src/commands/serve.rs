@@ -7,12 +7,17 @@ use anyhow::{Context, Result};
 use clap::Args;
 use trislide::Machine;
 
+/// `--bind`'s address: `HOST:PORT`, `localhost` included.
+fn bind_address(text: &str) -> Result<SocketAddr, String> {
+    crate::shared::rig::parse_address(text, "--bind").map_err(|e| e.to_string())
+}
+
 /// Options of `trislide serve`.
 #[derive(Debug, Args)]
 pub struct ServeArgs {
-    /// Address to listen on (loopback by default; 0.0.0.0:PORT, with --allow-remote, serves
-    /// the network).
-    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR")]
+    /// Address to listen on (loopback by default; `localhost:PORT` allowed; 0.0.0.0:PORT,
+    /// with --allow-remote, serves the network).
+    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR", value_parser = bind_address)]
     pub bind: SocketAddr,
     /// Let --bind take an address other than loopback.
     #[arg(long)]

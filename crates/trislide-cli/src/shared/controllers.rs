@@ -296,7 +296,13 @@ impl PreparedOutput {
             SetPointFormat::Controller(Format::Smc3) => Format::SMC3_BAUD,
             _ => 115_200,
         };
-        let sink = parse_sink(&self.spec.to, default_baud)?;
+        let sink = parse_sink(&self.spec.to, default_baud).map_err(|e| {
+            if self.what.starts_with("--output") {
+                e
+            } else {
+                anyhow!("{}: {e:#}", self.what)
+            }
+        })?;
         let output = Output {
             sink,
             name: self.spec.to.clone(),
