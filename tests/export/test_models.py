@@ -48,8 +48,25 @@ def trislide(*args, ok=(0, 1)):
 
 @pytest.fixture(scope="module", params=["paper-optimum", "uneven"])
 def machine(request, tmp_path_factory):
-    """(platform arguments, the MJCF path, the model) of each machine."""
+    """(platform arguments, the MJCF path, the model) of each machine, without friction (the
+    checks against trislide's frictionless dynamics)."""
     folder = tmp_path_factory.mktemp(request.param)
+    if request.param == "uneven":
+        description = folder / "uneven.toml"
+        description.write_text(UNEVEN)
+        platform = ["--platform", description]
+    else:
+        platform = []
+    path = folder / "machine.xml"
+    trislide(*platform, "export", "mjcf", "--no-friction", "-o", path)
+    return platform, path, mujoco.MjModel.from_xml_path(str(path))
+
+
+@pytest.fixture(scope="module", params=["paper-optimum", "uneven"])
+def with_friction(request, tmp_path_factory):
+    """(platform arguments, the MJCF path, the model) of each machine as exported by
+    default: with its friction."""
+    folder = tmp_path_factory.mktemp(request.param + "-friction")
     if request.param == "uneven":
         description = folder / "uneven.toml"
         description.write_text(UNEVEN)
@@ -167,13 +184,14 @@ def gentle_motion(t):
     return a * s, a * w * c, -a * w**2 * s
 
 
-def trislide_dynamics(platform, t, folder, motion=motion):
+def trislide_dynamics(platform, t, folder, motion=motion, friction=False):
     poses, rates, accelerations = motion(t)
     path = folder / "motion.csv"
     header = ["t_s", *POSE, "vx_mm_s", "vy_mm_s", "vz_mm_s", "vroll_deg_s", "vpitch_deg_s", "vyaw_deg_s",
               "ax_mm_s2", "ay_mm_s2", "az_mm_s2", "aroll_deg_s2", "apitch_deg_s2", "ayaw_deg_s2"]
     write_csv(path, header, np.hstack([t[:, None], poses, rates, accelerations]))
-    rows = read_csv(trislide(*platform, "dynamics", "--trajectory", path, "--no-friction", "-o", "-").stdout)
+    flags = [] if friction else ["--no-friction"]
+    rows = read_csv(trislide(*platform, "dynamics", "--trajectory", path, *flags, "-o", "-").stdout)
     get = lambda names: np.array([[float(r[n]) for n in names] for r in rows])  # noqa: E731
     joints = get([j + "_mm" for j in JOINTS]) / 1000
     speeds = get([j + "_mm_s" for j in JOINTS]) / 1000
@@ -304,6 +322,77 @@ def test_the_model_as_exported_follows_a_gentle_motion_under_its_efforts(machine
     assert worst < 1e-3, worst
 
 
+def test_the_default_configuration_is_home_with_the_loops_closed(with_friction):
+    """`mj_resetData` (qpos0, where the viewer opens) is home: the loops closed, the platform
+    frame at home height with {B}'s axes, and the same values as the `home` keyframe."""
+    platform, _, m = with_friction
+    d = mujoco.MjData(m)
+    mujoco.mj_resetData(m, d)
+    mujoco.mj_forward(m, d)
+    assert loop_gap(m, d) < 1e-6
+    assert loop_gap(m, d) < 1e-12  # placed, not pulled together
+    site = d.site("platform_frame")
+    np.testing.assert_allclose(site.xpos, [0.0, 0.0, home_height(platform)], atol=1e-12)
+    np.testing.assert_allclose(site.xmat.reshape(3, 3), np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(m.qpos0, m.key("home").qpos, atol=1e-15)
+    # A second step stays closed: the model at rest under gravity is held by nothing else
+    # than its loops for one step (no NaN, no jump).
+    mujoco.mj_step(m, d)
+    assert np.isfinite(d.qacc).all() and loop_gap(m, d) < 1e-6
+
+
+def heave(t):
+    """The done-when motion: a heave of 30 mm amplitude at 0.5 Hz from rest at home,
+    z = 30 (1 - cos ωt) mm, with its exact rate and acceleration."""
+    w = 2 * np.pi * 0.5
+    z = np.zeros((len(t), 6))
+    v, a = z.copy(), z.copy()
+    z[:, 2] = 30.0 * (1 - np.cos(w * t))
+    v[:, 2] = 30.0 * w * np.sin(w * t)
+    a[:, 2] = 30.0 * w**2 * np.cos(w * t)
+    return z, v, a
+
+
+def test_the_model_with_friction_follows_a_heave_under_the_efforts_with_friction(with_friction, tmp_path):
+    """The exported model with its friction (joint damping and frictionloss), from the home
+    keyframe at rest, driven by trislide's efforts with friction held over each step of the
+    model's own integrator: on the default machine it stays within 5 mm of a 30 mm, 0.5 Hz
+    heave for 2 s. The same efforts on the frictionless model end several times farther off,
+    on both machines (the friction matters, and the model has it).
+
+    MuJoCo's dry friction is a true Coulomb force; trislide smooths sign(q̇) over 5 mm/s, so
+    the two differ while a joint is that slow (the start from rest, the top of the heave):
+    with the machine unstable under force control the difference grows (measured: 1.5 mm on
+    the default machine, 7.6 mm on the uneven one, whose legs have Coulomb friction and its
+    slides none)."""
+    platform, path, m = with_friction
+    step = m.opt.timestep
+    t = np.arange(0.0, 2.0 + step / 2, step)
+    poses, _, _, _, efforts = trislide_dynamics(platform, t, tmp_path, heave, friction=True)
+    z0 = home_height(platform)
+
+    def run(model):
+        d = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, d, model.key("home").id)
+        worst = 0.0
+        for k in range(len(t) - 1):
+            d.ctrl[:] = efforts[k]
+            mujoco.mj_step(model, d)
+            if (k + 1) % 20 == 0:
+                want = poses[k + 1]
+                target = np.array([want[0] / 1000, want[1] / 1000, z0 + want[2] / 1000])
+                worst = max(worst, np.linalg.norm(d.site("platform_frame").xpos - target))
+        return worst
+
+    with_it = run(m)
+    if not platform:
+        assert with_it < 5e-3, with_it
+    frictionless = tmp_path / "frictionless.xml"
+    trislide(*platform, "export", "mjcf", "--no-friction", "-o", frictionless)
+    without_it = run(mujoco.MjModel.from_xml_path(str(frictionless)))
+    assert with_it < 0.2 * without_it, (with_it, without_it)
+
+
 pin = None
 try:
     import pinocchio as pin  # noqa: F811
@@ -366,6 +455,72 @@ def test_a_machine_without_mass_needs_kinematic_only(tmp_path):
     text = (tmp_path / "m.xml").read_text()
     assert "Kinematic only" in text
     mujoco.MjModel.from_xml_path(str(tmp_path / "m.xml"))
+
+
+@pytest.mark.skipif(pin is None, reason="pin (Pinocchio) is not installed")
+def test_the_urdf_visuals_are_the_mjcf_shapes_where_the_bodies_are(machine, tmp_path):
+    """Pinocchio's visual model of the URDF: every link that has a shape in the MJCF has one,
+    and at a pose each platform edge's cylinder spans its two spherical joints (its middle
+    between them, its axis along them, its length their distance)."""
+    platform, _, _ = machine
+    urdf = tmp_path / "machine.urdf"
+    trislide(*platform, "export", "urdf", "-o", urdf)
+    model = pin.buildModelFromUrdf(str(urdf))
+    visual = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL)
+    assert visual.ngeoms == 4 + 9 + 3
+    data, vdata = model.createData(), None
+    vdata = pin.GeometryData(visual)
+    pose = reachable_poses(platform, 1, 5)[0]
+    path = tmp_path / "pose.csv"
+    write_csv(path, POSE, [pose])
+    row = read_csv(trislide(*platform, "export", "qpos", "--urdf", "--input", path).stdout)[0]
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        q[model.joints[j].idx_q] = float(row[model.names[j]])
+    pin.framesForwardKinematics(model, data, q)
+    pin.updateGeometryPlacements(model, data, visual, vdata)
+    platform_link = model.getFrameId("platform")
+    edges = [k for k in range(visual.ngeoms) if visual.geometryObjects[k].parentFrame == platform_link]
+    assert len(edges) == 3
+    joints = [data.oMf[model.getFrameId(f"joint{k}")].translation for k in (1, 2, 3)]
+    spans = {tuple(sorted((a, b))): (joints[a], joints[b]) for a, b in ((0, 1), (1, 2), (2, 0))}
+    for k in edges:
+        placed = vdata.oMg[k]
+        axis = placed.rotation[:, 2]
+        matched = [
+            (a, b) for a, b in spans.values()
+            if np.linalg.norm(placed.translation - (a + b) / 2) < 1e-9
+        ]
+        assert len(matched) == 1
+        a, b = matched[0]
+        assert abs(abs(axis @ (b - a)) - np.linalg.norm(b - a)) < 1e-9
+        assert abs(visual.geometryObjects[k].geometry.halfLength * 2 - np.linalg.norm(b - a)) < 1e-9
+
+
+def test_the_model_renders_offscreen_in_full_hd(with_friction):
+    _, _, m = with_friction
+    assert (m.vis.global_.offwidth, m.vis.global_.offheight) == (1920, 1080)
+
+
+def test_an_unreachable_keyframe_is_refused(tmp_path):
+    """`--keyframe` of a pose past the legs' stroke: exit status 1, as `export qpos` gives
+    for one, the keyframe and the limit named, nothing written."""
+    path = tmp_path / "m.xml"
+    done = trislide("export", "mjcf", "-o", path, "--keyframe", "up=0,0,200,0,0,0", ok=(1,))
+    assert "--keyframe up" in done.stderr and "unreachable" in done.stderr
+    assert not path.exists()
+    poses = tmp_path / "up.csv"
+    write_csv(poses, POSE, [[0, 0, 200, 0, 0, 0]])
+    trislide("export", "qpos", "--input", poses, ok=(1,))
+
+
+def test_kinematic_only_on_a_machine_with_mass_says_it_changes_nothing(tmp_path):
+    path = tmp_path / "m.xml"
+    done = trislide("export", "mjcf", "--kinematic-only", "-o", path)
+    assert "--kinematic-only" in done.stderr and "[mass]" in done.stderr
+    assert "Kinematic only" not in path.read_text()
+    m = mujoco.MjModel.from_xml_path(str(path))
+    assert m.body("platform").mass[0] > 1.0
 
 
 def test_keyframes_and_bad_rows(tmp_path):

@@ -19,10 +19,25 @@
 //! description's `[mass]` table (SPEC.md "Dynamics"): the carriage a point mass (it only
 //! translates), the housing and the rod their mass at their centre along the leg with the
 //! principal inertia `(transverse, transverse, axial)`, the platform its full inertia.
+//!
+//! The MJCF's bodies are placed at home and each slide and hinge joint's `ref` is its home
+//! value, so the model's reference configuration `qpos0` (what `mj_resetData` gives and
+//! MuJoCo's viewer opens) is home with the loops closed; the joint values keep their meaning
+//! (`d_i` from the slideway's start, the tilt from upright, the leg length), and the ball's
+//! quaternion is the identity at home. The `home` keyframe holds the same values.
+//!
+//! Friction (the description's `[friction]` table, SPEC.md "Dynamics") goes on the actuated
+//! joints: the viscous coefficient as the joint's `damping` (N·s/m, exactly the model's
+//! `c q̇`) and the Coulomb force as its `frictionloss` (N), MuJoCo's dry friction, which it
+//! solves as a constraint bounded by that force, made as stiff as the loops (`solreffriction`
+//! at two steps, `solimpfriction` near 1); trislide smooths `sign(q̇)` over
+//! [`crate::dynamics::COULOMB_SMOOTHING_SPEED`] instead, so the two differ only while a joint
+//! is slower than that. The URDF carries the same two numbers as `<dynamics damping
+//! friction>`. [`ExportOptions::friction`] off leaves both out.
 
 use std::fmt::Write as _;
 
-use crate::dynamics::MassProperties;
+use crate::dynamics::{ActuatorFriction, Friction, MassProperties};
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
 use crate::kinematics::inverse::inverse_kinematics;
@@ -56,11 +71,16 @@ pub const ACTUATED: [&str; 6] = ["d1", "d2", "d3", "l1", "l2", "l3"];
 pub struct ExportOptions {
     /// Write small nominal masses when the description has no `[mass]` table (and say so in
     /// the file) instead of failing.
+    /// With a `[mass]` table it changes nothing: the description's masses are written (see
+    /// [`kinematic_only_is_ignored`]).
     pub kinematic_only: bool,
     /// Keyframes beyond `home`: a name and a pose each (MJCF only).
     pub keyframes: Vec<(String, Pose)>,
     /// Integration step, s (MJCF `<option timestep>`; at most 0.5 ms is near-rigid loops).
     pub timestep: Real,
+    /// Write the description's friction on the actuated joints (MJCF `damping` and
+    /// `frictionloss`, URDF `<dynamics>`); off, the model is frictionless.
+    pub friction: bool,
 }
 
 impl Default for ExportOptions {
@@ -69,6 +89,7 @@ impl Default for ExportOptions {
             kinematic_only: false,
             keyframes: Vec::new(),
             timestep: 5e-4,
+            friction: true,
         }
     }
 }
@@ -106,6 +127,33 @@ fn mass_of(machine: &Machine, options: &ExportOptions) -> Result<(MassProperties
     }
 }
 
+/// Whether `options.kinematic_only` is asked for on a machine that has a `[mass]` table,
+/// where it changes nothing (front ends say so).
+#[must_use]
+pub fn kinematic_only_is_ignored(machine: &Machine, options: &ExportOptions) -> bool {
+    options.kinematic_only && machine.dynamics.is_some()
+}
+
+/// The friction written on the actuated joints: the slides' and the legs', or none.
+fn friction_of(machine: &Machine, options: &ExportOptions) -> Friction {
+    match (&machine.dynamics, options.friction) {
+        (Some(model), true) => model.friction,
+        _ => Friction::default(),
+    }
+}
+
+/// The MJCF attributes of one actuated joint's friction (empty for none).
+fn mjcf_friction(f: &ActuatorFriction) -> String {
+    let mut text = String::new();
+    if f.viscous != 0.0 {
+        let _ = write!(text, " damping=\"{}\"", num(f.viscous));
+    }
+    if f.coulomb != 0.0 {
+        let _ = write!(text, " frictionloss=\"{}\"", num(f.coulomb));
+    }
+    text
+}
+
 /// A number as the shortest decimal that reads back to it.
 fn num(v: Real) -> String {
     // Rust's `Debug` for f64 is the shortest round-trip form ("0.1", "1e-7"); `-0` is "0".
@@ -135,8 +183,33 @@ fn housing_frame(platform: &Platform, i: usize) -> Matrix3 {
     Matrix3::from_columns(&[x, z.cross(&x), z])
 }
 
+/// The tilt angles of the legs at home, radians (the hinges' `ref`).
+fn home_tilts(platform: &Platform) -> Result<[Real; 3]> {
+    Ok(inverse_kinematics(platform, &Pose::HOME)?
+        .legs
+        .map(|l| l.tilt()))
+}
+
+/// The platform's rotation relative to rod 1 at `pose`, undone by rod 1's rotation `turn`
+/// (radians) about `u_1`: `R_u1(turn) · R`.
+fn ball_rotation(platform: &Platform, pose: &Pose, turn: Real) -> nalgebra::UnitQuaternion<Real> {
+    let u1 = nalgebra::Unit::new_normalize(platform.slideways()[0].direction);
+    let undo = nalgebra::Rotation3::from_axis_angle(&u1, turn);
+    let q = nalgebra::UnitQuaternion::from_matrix(&(undo.matrix() * pose.rotation()));
+    // The hemisphere with w ≥ 0, so that home is (1, 0, 0, 0) and nearby poses near it.
+    if q.w < 0.0 {
+        nalgebra::UnitQuaternion::new_unchecked(-q.into_inner())
+    } else {
+        q
+    }
+}
+
 /// The full MJCF configuration of a pose (home-relative), in [`QPOS_NAMES`] order: metres,
-/// radians and the ball's unit quaternion `w, x, y, z`.
+/// radians and the ball's unit quaternion `w, x, y, z` (`w ≥ 0`).
+///
+/// The ball's rotation is `Q = R_u1(θ1_home − θ1) · R` (`R` the pose's rotation, `θ1` leg 1's
+/// tilt, `θ1_home` its tilt at home): the identity at home, where the model's bodies are
+/// placed.
 ///
 /// # Errors
 /// [`Error::InvalidInput`] for a pose that is not finite; an unreachable pose is written all
@@ -144,22 +217,16 @@ fn housing_frame(platform: &Platform, i: usize) -> Matrix3 {
 pub fn qpos(platform: &Platform, pose: &Pose) -> Result<[Real; 13]> {
     let ik = inverse_kinematics(platform, pose)?;
     let tilt = ik.legs.map(|l| l.tilt());
-    // Platform orientation = R_u1(θ1) · Q (the platform body's fixed rotation relative to
-    // rod 1 undoes the housing frame), so the ball's rotation is Q = R_u1(-θ1) · R.
-    let u1 = nalgebra::Unit::new_normalize(platform.slideways()[0].direction);
-    let undo = nalgebra::Rotation3::from_axis_angle(&u1, -tilt[0]);
-    let q = nalgebra::UnitQuaternion::from_matrix(&(undo.matrix() * pose.rotation()));
+    let home = home_tilts(platform)?;
+    // Platform orientation = R_u1(θ1 − θ1_home) · Q: rod 1 turns about u_1 by its tilt, and
+    // the platform body's fixed rotation in rod 1 makes Q the identity at home.
+    let q = ball_rotation(platform, pose, home[0] - tilt[0]);
     let q = q.quaternion();
-    let (w, x, y, z) = if q.w < 0.0 {
-        (-q.w, -q.i, -q.j, -q.k)
-    } else {
-        (q.w, q.i, q.j, q.k)
-    };
     // The model's joints are geometric: no reading offsets.
     let [d1, d2, d3] = ik.legs.map(|l| l.slide);
     let [l1, l2, l3] = ik.legs.map(|l| l.length);
     Ok([
-        d1, tilt[0], l1, w, x, y, z, d2, tilt[1], l2, d3, tilt[2], l3,
+        d1, tilt[0], l1, q.w, q.i, q.j, q.k, d2, tilt[1], l2, d3, tilt[2], l3,
     ])
 }
 
@@ -180,16 +247,16 @@ pub const URDF_JOINT_NAMES: [&str; 12] = [
 ];
 
 /// The URDF's joint values of a pose, in [`URDF_JOINT_NAMES`] order: as [`qpos`], with the
-/// ball's rotation `Q = Rx(a) Ry(b) Rz(c)` given by its three revolute joints `(a, b, c)`
-/// (radians; `b` in [-π/2, π/2]).
+/// ball's rotation relative to rod 1, `R_u1(−θ1) · R = Rx(a) Ry(b) Rz(c)`, given by its three
+/// revolute joints `(a, b, c)` (radians; `b` in [-π/2, π/2]).
 ///
 /// # Errors
 /// As [`qpos`].
 pub fn urdf_joint_values(platform: &Platform, pose: &Pose) -> Result<[Real; 12]> {
     let q = qpos(platform, pose)?;
-    let ball = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        q[3], q[4], q[5], q[6],
-    ));
+    // The URDF's tree is at zero joint values (URDF has no reference positions): the ball
+    // turns rod 1's frame into the platform's, `R_u1(−θ1) · R`.
+    let ball = ball_rotation(platform, pose, -q[1]);
     let r = ball.to_rotation_matrix().into_inner();
     let b = r[(0, 2)].clamp(-1.0, 1.0).asin();
     let a = (-r[(1, 2)]).atan2(r[(2, 2)]);
@@ -225,7 +292,8 @@ fn sizes(platform: &Platform) -> Sizes {
 /// # Errors
 /// [`Error::InvalidDescription`] when the description has no `[mass]` table and
 /// `options.kinematic_only` is off; [`Error::InvalidInput`] for a keyframe pose that is not
-/// finite or a timestep that is not a positive number.
+/// finite or not reachable (named, with the limits it violates) or a timestep that is not a
+/// positive number.
 pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
     if !(options.timestep.is_finite() && options.timestep > 0.0) {
         return Err(Error::InvalidInput {
@@ -238,6 +306,9 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
     }
     let platform = &machine.platform;
     let (mass, nominal) = mass_of(machine, options)?;
+    let friction = friction_of(machine, options);
+    let keyframes = keyframe_values(platform, &options.keyframes)?;
+    let home = inverse_kinematics(platform, &Pose::HOME)?;
     let size = sizes(platform);
     let [l_min, l_max] = platform.leg_length_range();
     let mut x = String::new();
@@ -268,10 +339,21 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
     );
     let _ = writeln!(x, "    <flag contact=\"disable\"/>");
     let _ = writeln!(x, "  </option>");
+    // Offscreen renders up to full HD (MuJoCo's default buffer is 640 × 480).
+    let _ = writeln!(x, "  <visual>");
+    let _ = writeln!(x, "    <global offwidth=\"1920\" offheight=\"1080\"/>");
+    let _ = writeln!(x, "  </visual>");
     let _ = writeln!(x, "  <default>");
     let _ = writeln!(
         x,
         "    <equality solref=\"{} 1\" solimp=\"0.9999 0.9999 0.0001 0.5 2\"/>",
+        num(2.0 * options.timestep)
+    );
+    // The dry friction as stiff as the loops: MuJoCo's default softness lets a joint creep
+    // under a force below its frictionloss and lags at every reversal.
+    let _ = writeln!(
+        x,
+        "    <joint solreffriction=\"{} 1\" solimpfriction=\"0.9999 0.9999 0.0001 0.5 2\"/>",
         num(2.0 * options.timestep)
     );
     let _ = writeln!(
@@ -310,17 +392,22 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
         let k = i + 1;
         let s = &platform.slideways()[i];
         let h = housing_frame(platform, i);
+        let at_home = &home.legs[i];
+        let tilt_home = at_home.tilt();
         let d_range = format!("0 {}", num(s.length));
         let mut leg = String::new();
+        // Each body sits where home puts it; the joint's `ref` is its value there.
         let _ = writeln!(
             leg,
             "      <body name=\"carriage{k}\" pos=\"{}\">",
-            vec3(&s.start)
+            vec3(&(s.start + s.direction * at_home.slide))
         );
         let _ = writeln!(
             leg,
-            "        <joint name=\"d{k}\" type=\"slide\" axis=\"{}\" range=\"{d_range}\" limited=\"true\"/>",
-            vec3(&s.direction)
+            "        <joint name=\"d{k}\" type=\"slide\" axis=\"{}\" range=\"{d_range}\" limited=\"true\" ref=\"{}\"{}/>",
+            vec3(&s.direction),
+            num(at_home.slide),
+            mjcf_friction(&friction.slide)
         );
         let _ = writeln!(
             leg,
@@ -337,7 +424,7 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
         let _ = writeln!(
             leg,
             "        <body name=\"housing{k}\" quat=\"{}\">",
-            quat(&h)
+            quat(&(h * rotation_x(tilt_home)))
         );
         let tilt_range = match platform.limits().leg_tilt_range {
             Some([lo, hi]) => format!(" range=\"{} {}\" limited=\"true\"", num(lo), num(hi)),
@@ -345,7 +432,8 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
         };
         let _ = writeln!(
             leg,
-            "          <joint name=\"tilt{k}\" type=\"hinge\" axis=\"1 0 0\"{tilt_range}/>"
+            "          <joint name=\"tilt{k}\" type=\"hinge\" axis=\"1 0 0\"{tilt_range} ref=\"{}\"/>",
+            num(tilt_home)
         );
         let [axial, transverse] = mass.housing_inertia;
         let _ = writeln!(
@@ -363,12 +451,18 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             num(size.radius * 1.2),
             num(size.housing_length)
         );
-        let _ = writeln!(leg, "          <body name=\"rod{k}\">");
         let _ = writeln!(
             leg,
-            "            <joint name=\"l{k}\" type=\"slide\" axis=\"0 0 1\" range=\"{} {}\" limited=\"true\"/>",
+            "          <body name=\"rod{k}\" pos=\"0 0 {}\">",
+            num(at_home.length)
+        );
+        let _ = writeln!(
+            leg,
+            "            <joint name=\"l{k}\" type=\"slide\" axis=\"0 0 1\" range=\"{} {}\" limited=\"true\" ref=\"{}\"{}/>",
             num(l_min),
-            num(l_max)
+            num(l_max),
+            num(at_home.length),
+            mjcf_friction(&friction.leg)
         );
         let [axial, transverse] = mass.rod_inertia;
         let _ = writeln!(
@@ -392,7 +486,13 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             num(size.radius)
         );
         if i == 0 {
-            platform_body(&mut leg, platform, &mass, &h, &size);
+            platform_body(
+                &mut leg,
+                platform,
+                &mass,
+                &(h * rotation_x(tilt_home)),
+                &size,
+            );
         }
         let _ = writeln!(leg, "          </body>");
         let _ = writeln!(leg, "        </body>");
@@ -424,16 +524,12 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
         "    <key name=\"home\" qpos=\"{}\"/>",
         qpos_text(&qpos(platform, &Pose::HOME)?)
     );
-    for (key, pose) in &options.keyframes {
-        let values = qpos(platform, pose).map_err(|e| Error::InvalidInput {
-            what: format!("keyframe {key}"),
-            reason: e.to_string(),
-        })?;
+    for (key, values) in &keyframes {
         let _ = writeln!(
             x,
             "    <key name=\"{}\" qpos=\"{}\"/>",
             xml_escape(key),
-            qpos_text(&values)
+            qpos_text(values)
         );
     }
     let _ = writeln!(x, "  </keyframe>");
@@ -441,12 +537,44 @@ pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
     Ok(x)
 }
 
+/// The rotation by `angle` (radians) about x.
+fn rotation_x(angle: Real) -> Matrix3 {
+    *nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), angle).matrix()
+}
+
+/// The `qpos` of each keyframe, or the first keyframe that is not finite or not reachable.
+fn keyframe_values(
+    platform: &Platform,
+    keyframes: &[(String, Pose)],
+) -> Result<Vec<(String, [Real; 13])>> {
+    keyframes
+        .iter()
+        .map(|(key, pose)| {
+            let refuse = |reason: String| Error::InvalidInput {
+                what: format!("keyframe {key}"),
+                reason,
+            };
+            let ik = inverse_kinematics(platform, pose).map_err(|e| refuse(e.to_string()))?;
+            if !ik.is_reachable() {
+                return Err(refuse(
+                    Error::Unreachable {
+                        violations: ik.violations,
+                    }
+                    .to_string(),
+                ));
+            }
+            Ok((key.clone(), qpos(platform, pose)?))
+        })
+        .collect()
+}
+
 /// MuJoCo rejects a zero principal inertia on a moving body: a floor far below any real one.
 fn positive(v: Real) -> Real {
     v.max(1e-9)
 }
 
-/// The platform body inside rod 1 (MJCF).
+/// The platform body inside rod 1 (MJCF); `h` is rod 1's orientation at home in `{B}`, so
+/// the body's rotation `hᵀ` puts it at home with the ball at the identity.
 fn platform_body(
     x: &mut String,
     platform: &Platform,
@@ -514,6 +642,51 @@ fn xml_escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// A URDF `<visual>`: a primitive at `xyz` turned by `rot` (an `rpy` text), coloured.
+fn urdf_visual(x: &mut String, geometry: &str, xyz: &Vector3, rot: &str, rgba: &str) {
+    let _ = writeln!(x, "    <visual>");
+    let _ = writeln!(x, "      <origin xyz=\"{}\" rpy=\"{rot}\"/>", vec3(xyz));
+    let _ = writeln!(x, "      <geometry>{geometry}</geometry>");
+    let _ = writeln!(
+        x,
+        "      <material name=\"rgba {rgba}\"><color rgba=\"{rgba}\"/></material>"
+    );
+    let _ = writeln!(x, "    </visual>");
+}
+
+/// A URDF cylinder of `radius` from `a` to `b` (the MJCF's capsule between them): its axis
+/// z along `b − a`, its origin at the middle.
+fn urdf_segment(x: &mut String, radius: Real, a: &Vector3, b: &Vector3, rgba: &str) {
+    let along = b - a;
+    let rotation =
+        nalgebra::Rotation3::rotation_between(&Vector3::z(), &along).unwrap_or_else(|| {
+            nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+    urdf_visual(
+        x,
+        &format!(
+            "<cylinder radius=\"{}\" length=\"{}\"/>",
+            num(radius),
+            num(along.norm())
+        ),
+        &((a + b) / 2.0),
+        &rpy(rotation.matrix()),
+        rgba,
+    );
+}
+
+/// The URDF `<dynamics>` of an actuated joint's friction (nothing for none).
+fn urdf_dynamics(x: &mut String, f: &ActuatorFriction) {
+    if f.viscous != 0.0 || f.coulomb != 0.0 {
+        let _ = writeln!(
+            x,
+            "    <dynamics damping=\"{}\" friction=\"{}\"/>",
+            num(f.viscous),
+            num(f.coulomb)
+        );
+    }
+}
+
 /// `rpy` of a rotation for URDF (fixed axes x, y, z: `R = Rz(y) Ry(p) Rx(r)`).
 fn rpy(r: &Matrix3) -> String {
     let (roll, pitch, yaw) = euler_from_rotation(r);
@@ -522,13 +695,17 @@ fn rpy(r: &Matrix3) -> String {
 
 /// The machine as a URDF open tree (the ball as three revolute joints `platform_ball_x`,
 /// `_y`, `_z` through massless links), with fixed frames `tip{i}` on the rods and
-/// `joint{i}` on the platform for the loops of [`loops_yaml`].
+/// `joint{i}` on the platform for the loops of [`loops_yaml`]. The links carry the MJCF's
+/// shapes as `<visual>` primitives (its capsules as cylinders), and the actuated joints the
+/// friction as `<dynamics damping friction>` (unless [`ExportOptions::friction`] is off).
 ///
 /// # Errors
 /// As [`mjcf`] for a missing `[mass]` table.
 pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
     let platform = &machine.platform;
     let (mass, nominal) = mass_of(machine, options)?;
+    let friction = friction_of(machine, options);
+    let size = sizes(platform);
     let [l_min, l_max] = platform.leg_length_range();
     let joints = platform.platform_joints();
     let p1 = joints[0];
@@ -548,7 +725,27 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
         );
     }
     let _ = writeln!(x, "<robot name=\"{}\">", xml_escape(machine.name()));
-    let _ = writeln!(x, "  <link name=\"base\"/>");
+    let _ = writeln!(x, "  <link name=\"base\">");
+    urdf_visual(
+        &mut x,
+        &format!(
+            "<cylinder radius=\"{}\" length=\"0.01\"/>",
+            num(platform.slideway_radius() * 1.3)
+        ),
+        &Vector3::new(0.0, 0.0, -0.01),
+        "0 0 0",
+        "0.3 0.3 0.35 1",
+    );
+    for s in platform.slideways() {
+        urdf_segment(
+            &mut x,
+            size.radius * 0.6,
+            &s.start,
+            &s.end(),
+            "0.35 0.35 0.4 1",
+        );
+    }
+    let _ = writeln!(x, "  </link>");
     let inertial = |x: &mut String, m: Real, com: &Vector3, i: &Matrix3| {
         let _ = writeln!(x, "    <inertial>");
         let _ = writeln!(x, "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>", vec3(com));
@@ -573,7 +770,8 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                  xyz: &Vector3,
                  rot: &str,
                  axis: Option<&Vector3>,
-                 limit: Option<(Real, Real)>| {
+                 limit: Option<(Real, Real)>,
+                 friction: Option<&ActuatorFriction>| {
         let _ = writeln!(x, "  <joint name=\"{name}\" type=\"{kind}\">");
         let _ = writeln!(x, "    <parent link=\"{parent}\"/>");
         let _ = writeln!(x, "    <child link=\"{child}\"/>");
@@ -594,6 +792,9 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                 "    <limit lower=\"-3.141592653589793\" upper=\"3.141592653589793\" effort=\"1e6\" velocity=\"100\"/>"
             );
         }
+        if let Some(f) = friction {
+            urdf_dynamics(x, f);
+        }
         let _ = writeln!(x, "  </joint>");
     };
     let zero = Vector3::zeros();
@@ -606,6 +807,17 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
         let tiny = Matrix3::identity() * 1e-6;
         let _ = writeln!(x, "  <link name=\"carriage{k}\">");
         inertial(&mut x, mass.carriage_mass, &zero, &tiny);
+        urdf_visual(
+            &mut x,
+            &format!(
+                "<box size=\"{0} {0} {1}\"/>",
+                num(size.radius * 4.0),
+                num(size.radius * 2.0)
+            ),
+            &zero,
+            &rpy(&h),
+            "0.8 0.5 0.2 1",
+        );
         let _ = writeln!(x, "  </link>");
         joint(
             &mut x,
@@ -617,6 +829,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             "0 0 0",
             Some(&s.direction),
             Some((0.0, s.length)),
+            Some(&friction.slide),
         );
         let [axial, transverse] = mass.housing_inertia;
         let _ = writeln!(x, "  <link name=\"housing{k}\">");
@@ -625,6 +838,13 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             mass.housing_mass,
             &Vector3::new(0.0, 0.0, mass.housing_com),
             &Matrix3::from_diagonal(&Vector3::new(transverse, transverse, axial)),
+        );
+        urdf_segment(
+            &mut x,
+            size.radius * 1.2,
+            &zero,
+            &Vector3::new(0.0, 0.0, size.housing_length),
+            "0.2 0.4 0.8 1",
         );
         let _ = writeln!(x, "  </link>");
         let tilt_limit = platform.limits().leg_tilt_range.map(|[lo, hi]| (lo, hi));
@@ -638,6 +858,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             &rpy(&h),
             Some(&x_axis),
             tilt_limit,
+            None,
         );
         let [axial, transverse] = mass.rod_inertia;
         let _ = writeln!(x, "  <link name=\"rod{k}\">");
@@ -646,6 +867,13 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             mass.rod_mass,
             &Vector3::new(0.0, 0.0, -mass.rod_com),
             &Matrix3::from_diagonal(&Vector3::new(transverse, transverse, axial)),
+        );
+        urdf_segment(
+            &mut x,
+            size.radius * 0.7,
+            &Vector3::new(0.0, 0.0, -size.rod_length),
+            &zero,
+            "0.75 0.75 0.8 1",
         );
         let _ = writeln!(x, "  </link>");
         joint(
@@ -658,6 +886,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             "0 0 0",
             Some(&z_axis),
             Some((l_min, l_max)),
+            Some(&friction.leg),
         );
         let _ = writeln!(x, "  <link name=\"tip{k}\"/>");
         joint(
@@ -668,6 +897,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
             &format!("tip{k}"),
             &zero,
             "0 0 0",
+            None,
             None,
             None,
         );
@@ -684,6 +914,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                 &rpy(&h.transpose()),
                 Some(&x_axis),
                 None,
+                None,
             );
             joint(
                 &mut x,
@@ -695,6 +926,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                 "0 0 0",
                 Some(&y_axis),
                 None,
+                None,
             );
             let _ = writeln!(x, "  <link name=\"platform\">");
             inertial(
@@ -703,6 +935,15 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                 &(mass.platform_com - p1),
                 &mass.platform_inertia,
             );
+            for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+                urdf_segment(
+                    &mut x,
+                    size.radius * 0.8,
+                    &(joints[a] - p1),
+                    &(joints[b] - p1),
+                    "0.85 0.85 0.3 1",
+                );
+            }
             let _ = writeln!(x, "  </link>");
             joint(
                 &mut x,
@@ -713,6 +954,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                 &zero,
                 "0 0 0",
                 Some(&z_axis),
+                None,
                 None,
             );
             for (j, p) in joints.iter().enumerate() {
@@ -727,6 +969,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                     "0 0 0",
                     None,
                     None,
+                    None,
                 );
             }
             let _ = writeln!(x, "  <link name=\"platform_frame\"/>");
@@ -738,6 +981,7 @@ pub fn urdf(machine: &Machine, options: &ExportOptions) -> Result<String> {
                 "platform_frame",
                 &(-p1),
                 "0 0 0",
+                None,
                 None,
                 None,
             );

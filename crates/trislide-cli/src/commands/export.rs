@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand};
 use trislide::export::{
-    ExportOptions, QPOS_NAMES, URDF_JOINT_NAMES, loops_yaml, mjcf, qpos, urdf, urdf_joint_values,
+    ExportOptions, QPOS_NAMES, URDF_JOINT_NAMES, kinematic_only_is_ignored, loops_yaml, mjcf, qpos,
+    urdf, urdf_joint_values,
 };
 use trislide::{Machine, Pose};
 
@@ -24,8 +25,10 @@ Examples:
   trislide export qpos --input poses.csv -o qpos.csv
 
 MJCF joints: d1..d3 (carriage, m from the slideway's start), tilt1..tilt3 (leg tilt about the
-slideway, rad), l1..l3 (leg length, m), platform_ball (quaternion w, x, y, z); motors d1..l3
-(ctrl = force, N). Open the model with `python -m mujoco.viewer --mjcf machine.xml`.";
+slideway, rad), l1..l3 (leg length, m), platform_ball (quaternion w, x, y, z, the identity at
+home); motors d1..l3 (ctrl = force, N). The model's default configuration (qpos0, what
+mj_resetData gives) is home. Friction: damping (viscous, N s/m) and frictionloss (Coulomb, N)
+on d1..l3. Open the model with `python -m mujoco.viewer --mjcf machine.xml`.";
 
 /// Options of `trislide export`.
 #[derive(Debug, Args)]
@@ -58,11 +61,15 @@ pub struct ModelArgs {
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Write small nominal masses when the description has no `[mass]` table (the file says
-    /// so): for kinematics and pictures only.
+    /// so): for kinematics and pictures only. A description with `[mass]` keeps its masses.
     #[arg(long)]
     pub kinematic_only: bool,
+    /// Leave the description's friction out of the model (by default the actuated joints
+    /// carry it: MJCF damping and frictionloss, URDF <dynamics>).
+    #[arg(long)]
+    pub no_friction: bool,
     /// A further keyframe NAME=X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative); repeat for
-    /// more. `home` is always written.
+    /// more. `home` is always written; an unreachable pose is refused (exit status 1).
     #[arg(long, value_name = "NAME=POSE", allow_hyphen_values = true)]
     pub keyframe: Vec<String>,
     /// Integration step, s (the loops' stiffness follows it: time constant 2 steps).
@@ -88,7 +95,7 @@ pub struct QposArgs {
     pub verbosity: Verbosity,
 }
 
-/// `trislide export`.
+/// `trislide export`: exit status 0, or 1 for an unreachable keyframe (nothing written).
 ///
 /// # Errors
 /// For a machine without `[mass]` (unless `--kinematic-only`), bad keyframes, unreadable
@@ -96,7 +103,19 @@ pub struct QposArgs {
 pub fn run(machine: &Machine, args: &ExportArgs) -> Result<u8> {
     match &args.format {
         ExportFormat::Mjcf(a) => {
-            let text = mjcf(machine, &options(a)?)?;
+            let options = options(a)?;
+            say_kinematic_only(machine, &options);
+            for (name, pose) in &options.keyframes {
+                let ik = trislide::inverse_kinematics(&machine.platform, pose)?;
+                if !ik.is_reachable() {
+                    let why = trislide::Error::Unreachable {
+                        violations: ik.violations,
+                    };
+                    eprintln!("trislide: --keyframe {name}: {why}; nothing written");
+                    return Ok(1);
+                }
+            }
+            let text = mjcf(machine, &options)?;
             write_text(a.output.as_deref(), &text)?;
             Ok(0)
         }
@@ -107,7 +126,9 @@ pub fn run(machine: &Machine, args: &ExportArgs) -> Result<u8> {
                     "export urdf: give --output FILE.urdf (the loops go to FILE.yaml beside it)"
                 ),
             };
-            let text = urdf(machine, &options(a)?)?;
+            let options = options(a)?;
+            say_kinematic_only(machine, &options);
+            let text = urdf(machine, &options)?;
             write_text(Some(path), &text)?;
             let yaml = path.with_extension("yaml");
             write_text(Some(&yaml), &loops_yaml(machine))?;
@@ -149,7 +170,18 @@ fn options(args: &ModelArgs) -> Result<ExportOptions> {
         kinematic_only: args.kinematic_only,
         keyframes,
         timestep: args.timestep,
+        friction: !args.no_friction,
     })
+}
+
+/// `--kinematic-only` on a machine with `[mass]` changes nothing: say so.
+fn say_kinematic_only(machine: &Machine, options: &ExportOptions) {
+    if kinematic_only_is_ignored(machine, options) {
+        eprintln!(
+            "trislide: --kinematic-only: the description has a [mass] table, so its masses are \
+             written (nominal masses only replace a missing [mass])"
+        );
+    }
 }
 
 fn write_text(path: Option<&Path>, text: &str) -> Result<()> {
