@@ -17,6 +17,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 use rayon::prelude::*;
+use trislide::export::ExportOptions;
 use trislide::kinematics::rows::{IkRowsOut, RowProblem, inverse_kinematics_rows};
 use trislide::kinematics::tracking::{TrackOptions, Tracker};
 use trislide::motion::{PoseSample, estimate_derivatives};
@@ -258,6 +259,47 @@ impl PyMachine {
     fn home_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let ik = inverse_kinematics(self.platform(), &Pose::HOME).map_err(|e| library_error(&e))?;
         Ok(array1(py, ik.joints.to_mm().to_vec()))
+    }
+
+    /// `trislide export mjcf`: the MJCF model as text, the same bytes as the command with the
+    /// same options. `keyframes` are (name, pose mm and degrees) pairs beyond `home`.
+    #[pyo3(signature = (keyframes, timestep_s, kinematic_only, friction))]
+    fn to_mjcf(
+        &self,
+        keyframes: Vec<(String, [f64; 6])>,
+        timestep_s: f64,
+        kinematic_only: bool,
+        friction: bool,
+    ) -> PyResult<String> {
+        let mut frames = Vec::with_capacity(keyframes.len());
+        for (name, pose) in keyframes {
+            let what = format!("keyframes['{name}']");
+            check_finite(&pose, 6, &what, &POSE_NAMES)?;
+            frames.push((name, Pose::from_mm_deg(pose)));
+        }
+        let options = ExportOptions {
+            kinematic_only,
+            keyframes: frames,
+            timestep: timestep_s,
+            friction,
+        };
+        trislide::export::mjcf(&self.machine, &options).map_err(|e| export_error(&e))
+    }
+
+    /// `trislide export urdf`: the URDF open tree as text (the loops are [`Self::loops_yaml`]).
+    #[pyo3(signature = (kinematic_only, friction))]
+    fn to_urdf(&self, kinematic_only: bool, friction: bool) -> PyResult<String> {
+        let options = ExportOptions {
+            kinematic_only,
+            friction,
+            ..ExportOptions::default()
+        };
+        trislide::export::urdf(&self.machine, &options).map_err(|e| export_error(&e))
+    }
+
+    /// The YAML beside the URDF: the loops and the actuated joints.
+    fn loops_yaml(&self) -> String {
+        trislide::export::loops_yaml(&self.machine)
     }
 
     /// `trislide describe --json`, as JSON text.
@@ -852,6 +894,26 @@ impl PyMachine {
 
     fn __repr__(&self) -> String {
         format!("<trislide core machine {:?}>", self.machine.name())
+    }
+}
+
+/// An export's error in the Python arguments' words: `keyframe NAME` is `keyframes['NAME']`,
+/// the timestep `timestep_s`, the `--kinematic-only` flag `kinematic_only=True`.
+fn export_error(e: &trislide::Error) -> PyErr {
+    match e {
+        trislide::Error::InvalidInput { what, reason } => {
+            let what = match what.strip_prefix("keyframe ") {
+                Some(name) => format!("keyframes['{name}']"),
+                None if what == "timestep" => "timestep_s".to_owned(),
+                None => what.clone(),
+            };
+            invalid_input(format!("{what}: {reason}"))
+        }
+        trislide::Error::InvalidDescription { origin, reason } => InvalidMachine::new_err(format!(
+            "{origin}: {}",
+            reason.replace("--kinematic-only", "kinematic_only=True")
+        )),
+        other => library_error(other),
     }
 }
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any, Dict, List, Optional, Sequence, Union
 
 import numpy as np
@@ -100,6 +101,36 @@ def _vector(value: Any, what: str, width: int = 6) -> List[float]:
     if array.shape != (width,):
         raise InvalidInput(f"{what}: expected shape ({width},), got {array.shape}")
     return [float(v) for v in array]
+
+
+def _flag(value: Any, what: str) -> bool:
+    """``value`` as a bool (True or False only), or InvalidInput naming ``what``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInput(f"{what}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+def _keyframe_pairs(keyframes: Any) -> "List[tuple[str, List[float]]]":
+    """``keyframes`` (None, a dict name -> pose, or (name, pose) pairs) as pairs."""
+    if keyframes is None:
+        return []
+    items = keyframes.items() if isinstance(keyframes, dict) else keyframes
+    try:
+        items = list(items)
+    except TypeError:
+        raise InvalidInput(
+            f"keyframes: expected a dict {{name: pose}} or (name, pose) pairs, got "
+            f"{type(keyframes).__name__}"
+        ) from None
+    pairs = []
+    for item in items:
+        if not (isinstance(item, (tuple, list)) and len(item) == 2):
+            raise InvalidInput(f"keyframes: expected (name, pose) pairs, got {item!r}")
+        name, pose = item
+        if not isinstance(name, str):
+            raise InvalidInput(f"keyframes: a name must be a string, got {name!r}")
+        pairs.append((name, _vector(pose, f"keyframes[{name!r}]")))
+    return pairs
 
 
 def _call(function, single: bool, batch: str, one: str, *args: Any) -> Any:
@@ -291,6 +322,9 @@ class Machine:
     Make one with :meth:`default`, :meth:`builtin`, :meth:`from_toml`,
     :meth:`from_toml_str` or :meth:`from_geometry`. Machines are immutable, compare equal
     when their descriptions are equal, and pickle (by their description text).
+
+    Export to MuJoCo, Pinocchio and ROS with :meth:`to_mjcf`, :meth:`to_urdf` and
+    :meth:`loops_yaml`.
     """
 
     __slots__ = ("_core",)
@@ -395,6 +429,61 @@ class Machine:
     def describe(self) -> Dict[str, Any]:
         """The resolved machine, as ``trislide describe --json``."""
         return json.loads(self._core.describe_json())
+
+    def to_mjcf(
+        self,
+        keyframes: Any = None,
+        timestep_s: Optional[float] = None,
+        kinematic_only: bool = False,
+        friction: bool = True,
+    ) -> str:
+        """The machine as an MJCF model for MuJoCo (and Pinocchio's MJCF reader): the same
+        text as ``trislide export mjcf`` with the same options.
+
+        ``keyframes``: further keyframes beyond ``home``, a dict ``{name: pose}`` or pairs
+        ``(name, pose)`` (pose: 6 numbers, mm and degrees, home-relative), in order; an
+        unreachable pose raises :class:`InvalidInput`. ``timestep_s``: the integration step
+        (default 0.0005 s, at most 0.01; the loops' stiffness follows it).
+        ``kinematic_only``: nominal masses for a description without ``[mass]`` (on one with
+        it the description's masses are written, and a ``UserWarning`` says so).
+        ``friction``: the description's ``[friction]`` on the actuated joints (joint
+        ``damping`` N·s/m and ``frictionloss`` N), or none.
+
+        The model's default configuration (``qpos0``, what ``mj_resetData`` gives) is home.
+
+        >>> import mujoco  # doctest: +SKIP
+        >>> model = mujoco.MjModel.from_xml_string(Machine.default().to_mjcf())  # doctest: +SKIP
+        """
+        pairs = _keyframe_pairs(keyframes)
+        step = 5e-4 if timestep_s is None else _number(timestep_s, "timestep_s", unit="a number of seconds")
+        self._warn_kinematic_only(kinematic_only)
+        return self._core.to_mjcf(
+            pairs, step, _flag(kinematic_only, "kinematic_only"), _flag(friction, "friction")
+        )
+
+    def to_urdf(self, kinematic_only: bool = False, friction: bool = True) -> str:
+        """The machine as a URDF open tree (the ball as three revolute joints, the loops'
+        frames ``tip2``/``joint2`` and ``tip3``/``joint3``): the same text as ``trislide
+        export urdf``. The loops are :meth:`loops_yaml`. ``kinematic_only`` and ``friction``
+        as in :meth:`to_mjcf`."""
+        self._warn_kinematic_only(kinematic_only)
+        return self._core.to_urdf(
+            _flag(kinematic_only, "kinematic_only"), _flag(friction, "friction")
+        )
+
+    def loops_yaml(self) -> str:
+        """The YAML ``trislide export urdf`` writes beside the URDF: the loops as frame pairs
+        and the actuated joints (Gepetto's toolbox-parallel-robots form)."""
+        return self._core.loops_yaml()
+
+    def _warn_kinematic_only(self, kinematic_only: Any) -> None:
+        if kinematic_only is True and self.has_dynamics:
+            warnings.warn(
+                "kinematic_only: the description has a [mass] table, so its masses are "
+                "written (nominal masses only replace a missing [mass])",
+                UserWarning,
+                stacklevel=3,
+            )
 
     def __repr__(self) -> str:
         return f"Machine({self.name!r}, from {self.origin})"

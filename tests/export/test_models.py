@@ -540,3 +540,31 @@ def test_keyframes_and_bad_rows(tmp_path):
     rows = read_csv(done.stdout)
     assert len(rows) == 3 and rows[1]["d1"] == "" and rows[2]["d1"] != ""
     assert "line 3" in done.stderr and "z_mm" in done.stderr
+
+
+def test_the_done_when_from_python_alone():
+    """What a Python user does: `m.to_mjcf()` into MuJoCo; after `mj_resetData` the loops are
+    closed (equality violation under 1e-6 m) with the platform at home; driven from the home
+    keyframe with `m.dynamics(t, poses).efforts` (friction included) along a 30 mm, 0.5 Hz
+    heave for 2 s, the platform stays within 5 mm of the motion."""
+    trislide_package = pytest.importorskip("trislide")
+    m = trislide_package.Machine.default()
+    model = mujoco.MjModel.from_xml_string(m.to_mjcf())
+    d = mujoco.MjData(model)
+    mujoco.mj_resetData(model, d)
+    mujoco.mj_forward(model, d)
+    assert loop_gap(model, d) < 1e-6
+    z0 = m.describe()["home_height_mm"] / 1000
+    np.testing.assert_allclose(d.site("platform_frame").xpos, [0, 0, z0], atol=1e-12)
+    step = model.opt.timestep
+    t = np.arange(0.0, 2.0 + step / 2, step)
+    poses, rates, accelerations = heave(t)
+    efforts = m.dynamics(t, poses, rates, accelerations).efforts
+    mujoco.mj_resetDataKeyframe(model, d, model.key("home").id)
+    worst = 0.0
+    for k in range(len(t) - 1):
+        d.ctrl[:] = efforts[k]
+        mujoco.mj_step(model, d)
+        want = np.array([poses[k + 1, 0], poses[k + 1, 1], poses[k + 1, 2]]) / 1000 + [0, 0, z0]
+        worst = max(worst, np.linalg.norm(d.site("platform_frame").xpos - want))
+    assert worst < 5e-3, worst

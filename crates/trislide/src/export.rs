@@ -292,14 +292,14 @@ fn sizes(platform: &Platform) -> Sizes {
 /// # Errors
 /// [`Error::InvalidDescription`] when the description has no `[mass]` table and
 /// `options.kinematic_only` is off; [`Error::InvalidInput`] for a keyframe pose that is not
-/// finite or not reachable (named, with the limits it violates) or a timestep that is not a
-/// positive number.
+/// finite or not reachable (named, with the limits it violates), a keyframe named `home` or
+/// nothing, or a timestep that is not a positive number of seconds up to 0.01.
 pub fn mjcf(machine: &Machine, options: &ExportOptions) -> Result<String> {
-    if !(options.timestep.is_finite() && options.timestep > 0.0) {
+    if !(options.timestep.is_finite() && options.timestep > 0.0 && options.timestep <= 0.01) {
         return Err(Error::InvalidInput {
             what: "timestep".into(),
             reason: format!(
-                "must be a positive number of seconds, got {}",
+                "must be a positive number of seconds up to 0.01, got {}",
                 options.timestep
             ),
         });
@@ -554,6 +554,11 @@ fn keyframe_values(
                 what: format!("keyframe {key}"),
                 reason,
             };
+            if key.trim().is_empty() || key == "home" {
+                return Err(refuse(
+                    "needs a name other than home (home is always written)".into(),
+                ));
+            }
             let ik = inverse_kinematics(platform, pose).map_err(|e| refuse(e.to_string()))?;
             if !ik.is_reachable() {
                 return Err(refuse(
