@@ -1,6 +1,6 @@
 //! `trislide._trislide`: the Rust core of the Python package.
 //!
-//! The Python layer (`python/trislide/__init__.py`) checks and converts the user's arrays
+//! The Python layer (`python/python/trislide/__init__.py`) checks and converts the user's arrays
 //! (any sequence becomes a C-contiguous `float64` array of the right shape, or
 //! `trislide.InvalidInput`), and wraps the answers in small result objects; everything here
 //! takes those arrays without copying them, releases the GIL and runs the batch on every core
