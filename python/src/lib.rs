@@ -17,6 +17,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 use rayon::prelude::*;
+use trislide::batch::{continues, violations_cell};
 use trislide::export::ExportOptions;
 use trislide::kinematics::rows::{IkRowsOut, RowProblem, inverse_kinematics_rows};
 use trislide::kinematics::tracking::{TrackOptions, Tracker};
@@ -24,8 +25,6 @@ use trislide::motion::{PoseSample, estimate_derivatives};
 use trislide::{
     FkOptions, JointVector, Machine, Platform, Pose, SymmetricGeometry, inverse_kinematics,
 };
-use trislide_cli::shared::batch::continues;
-use trislide_cli::shared::report::violations_cell;
 
 create_exception!(
     trislide,
@@ -60,8 +59,18 @@ fn library_error(e: &trislide::Error) -> PyErr {
     }
 }
 
-fn anyhow_error(e: &anyhow::Error) -> PyErr {
-    InvalidInput::new_err(format!("{e:#}"))
+/// The library's error with the inputs it names (`what`) in the Python arguments' words:
+/// `names` maps the library's name to the argument's (`("rate", "rate_hz")`).
+fn named_error(e: &trislide::Error, names: &[(&str, &str)]) -> PyErr {
+    match e {
+        trislide::Error::InvalidInput { what, reason } => {
+            match names.iter().find(|(library, _)| library == what) {
+                Some((_, python)) => invalid_input(format!("{python}: {reason}")),
+                None => invalid_input(format!("{what}: {reason}")),
+            }
+        }
+        other => library_error(other),
+    }
 }
 
 /// The rows of an (N, width) C-contiguous array, or an error naming `what`.
@@ -304,7 +313,7 @@ impl PyMachine {
 
     /// `trislide describe --json`, as JSON text.
     fn describe_json(&self) -> PyResult<String> {
-        trislide_cli::commands::describe::json(&self.machine)
+        trislide::answers::describe_json(&self.machine)
             .map(|v| v.to_string())
             .map_err(|e| library_error(&e))
     }
@@ -536,9 +545,9 @@ impl PyMachine {
     /// `trislide singularity POSE --json`, as JSON text.
     fn singularity_json(&self, pose: [f64; 6]) -> PyResult<String> {
         check_finite(&pose, 6, "pose", &POSE_NAMES)?;
-        trislide_cli::commands::singularity::pose_json(self.platform(), &Pose::from_mm_deg(pose))
+        trislide::answers::singularity_json(self.platform(), &Pose::from_mm_deg(pose))
             .map(|v| v.to_string())
-            .map_err(|e| anyhow_error(&e))
+            .map_err(|e| library_error(&e))
     }
 
     /// `trislide workspace --json` (the single-axis ranges), as JSON text.
@@ -546,7 +555,7 @@ impl PyMachine {
         let platform = self.platform();
         py.detach(|| {
             let ranges = trislide::workspace::single_axis_ranges(platform);
-            trislide_cli::commands::workspace::ranges_json(platform, &ranges).to_string()
+            trislide::answers::ranges_json(platform, &ranges).to_string()
         })
     }
 
@@ -604,7 +613,7 @@ impl PyMachine {
         let platform = self.platform();
         let machine = &self.machine;
         let solved = py.detach(|| {
-            trislide_cli::commands::dynamics::solve_rows(
+            trislide::dynamics::batch::solve_rows(
                 platform,
                 &model,
                 &machine.ratings,
@@ -690,7 +699,7 @@ impl PyMachine {
         step_s: f64,
         duration_s: Option<f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        use trislide_cli::commands::simulate::{Reference, Settings, Simulated, simulate_machine};
+        use trislide::dynamics::run::{Reference, Settings, Simulated, simulate_machine};
         const CONTROLLERS: [&str; 4] = ["feedforward", "pd", "computed-torque", "efforts"];
         if !CONTROLLERS.contains(&controller) {
             return Err(invalid_input(format!(
@@ -783,7 +792,7 @@ impl PyMachine {
                 };
                 simulate_machine(machine, &reference, table.as_deref(), &settings)
             })
-            .map_err(|e| anyhow_error(&e))?;
+            .map_err(|e| named_error(&e, &[("step", "step_s"), ("reference", "t_s and poses")]))?;
         let times: Vec<f64> = simulated.iter().map(|s| s.t).collect();
         let poses_out: Vec<f64> = simulated.iter().flat_map(|s| s.pose.to_mm_deg()).collect();
         let joints: Vec<f64> = simulated.iter().flat_map(|s| s.joints.to_mm()).collect();
@@ -826,7 +835,7 @@ impl PyMachine {
         if values.is_empty() {
             return Err(invalid_input("vehicle: no samples"));
         }
-        let samples: Vec<trislide_cli::shared::vehicle::VehicleSample> = values
+        let samples: Vec<trislide::drive::offline::VehicleSample> = values
             .chunks_exact(7)
             .map(|r| (r[0], [r[1], r[2], r[3]], [r[4], r[5], r[6]]))
             .collect();
@@ -845,19 +854,18 @@ impl PyMachine {
                 )));
             }
         }
-        let settings = trislide_cli::shared::vehicle::DriveSettings {
-            rate: rate_hz,
-            ramp: ramp_s,
-            watchdog: watchdog_s,
+        let options = trislide::drive::offline::drive_options(
+            &self.machine,
+            rate_hz,
+            ramp_s,
+            watchdog_s,
             turntable,
-        };
-        let options = settings
-            .options(&self.machine)
-            .map_err(|e| invalid_input(format!("{e:#}").replace("--rate", "rate_hz")))?;
+        )
+        .map_err(|e| named_error(&e, &[("rate", "rate_hz")]))?;
         let machine = &self.machine;
         let (points, torque) = py
-            .detach(|| trislide_cli::commands::cue::cue_samples(machine, &samples, &options))
-            .map_err(|e| anyhow_error(&e))?;
+            .detach(|| trislide::drive::offline::cue_samples(machine, &samples, &options))
+            .map_err(|e| library_error(&e))?;
         let times: Vec<f64> = points.iter().map(|p| p.t).collect();
         let poses: Vec<f64> = points.iter().flat_map(|p| p.pose.to_mm_deg()).collect();
         let joints: Vec<f64> = points.iter().flat_map(|p| p.joints.to_mm()).collect();
@@ -947,7 +955,7 @@ fn pose_samples(
             times[k]
         )));
     }
-    use trislide_cli::shared::motion::{ACCELERATION_COLUMNS, RATE_COLUMNS};
+    use trislide::batch::{ACCELERATION_COLUMNS, RATE_COLUMNS};
     let given = |array: Option<&PyReadonlyArray2<'_, f64>>,
                  what: &str,
                  names: &[&str]|
@@ -1182,8 +1190,8 @@ fn design_json(
             "rounds: must be between 1 and 100, got {rounds}"
         )));
     }
-    let done = trislide_cli::commands::design::run_rounds(loaded, rounds, origin)
-        .map_err(|e| anyhow_error(&e))?;
+    let done = trislide::design::run_rounds(&loaded.plan, rounds)
+        .map_err(|(round, e)| invalid_input(format!("{origin}: round {round}: {e}")))?;
     let continuous = match (optimise, done.last()) {
         (true, Some((plan, experiment))) => Some(
             trislide::design::optimise(plan, experiment)
@@ -1191,14 +1199,15 @@ fn design_json(
         ),
         _ => None,
     };
-    Ok(trislide_cli::commands::design::result_json(loaded, &done, continuous.as_ref()).to_string())
+    Ok(trislide::answers::design_json(loaded, &done, continuous.as_ref()).to_string())
 }
 
 /// A built-in vehicle scenario of `trislide cue --scenario NAME` as rows (N, 7): t_s,
 /// fx, fy, fz m/s², wx, wy, wz deg/s.
 #[pyfunction]
 fn vehicle_scenario<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let samples = trislide_cli::shared::vehicle::scenario(name).map_err(|e| anyhow_error(&e))?;
+    let samples = trislide::drive::offline::scenario(name)
+        .map_err(|e| named_error(&e, &[("scenario", "name")]))?;
     let values: Vec<f64> = samples
         .iter()
         .flat_map(|(t, f, w)| std::iter::once(*t).chain(*f).chain(*w))

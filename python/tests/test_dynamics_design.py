@@ -176,7 +176,7 @@ def test_cue_is_the_commands(cli, tmp_path):
         trislide.Machine.default().cue([[0, 0, 0, 9.81, 0, 0, 0], [0, 0, 0, 9.81, 0, 0, 0]])
     with pytest.raises(trislide.InvalidInput, match="rate_hz"):
         trislide.Machine.default().cue(vehicle, rate_hz=-1)
-    with pytest.raises(trislide.InvalidInput, match="scenario"):
+    with pytest.raises(trislide.InvalidInput, match=r"^name: 'flying' is not one of braking"):
         trislide.vehicle_scenario("flying")
 
 

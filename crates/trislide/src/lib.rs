@@ -1,6 +1,9 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+#[cfg(feature = "json")]
+pub mod answers;
+pub mod batch;
 pub mod calibration;
 #[cfg(feature = "toml")]
 pub mod description;

@@ -4,15 +4,15 @@
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use trislide::Machine;
-use trislide::drive::{Driver, Input, SetPoint, status};
+use trislide::drive::{SetPoint, status};
 
 use crate::shared::diagnostics::Verbosity;
 use crate::shared::vehicle::{
-    CUE_HEADER, DriveSettings, VehicleSample, read_vehicle, scenario, set_point_row, vehicle_at,
+    CUE_HEADER, DriveSettings, VehicleSample, read_vehicle, scenario, set_point_row,
 };
 
 /// Examples shown after `--help`.
@@ -55,85 +55,7 @@ pub struct CueArgs {
     pub settings: DriveSettings,
 }
 
-/// The turntable's torque at each tick (N·m), when the description has `[turntable]` and
-/// `[mass]`: the rate of change of the vertical angular momentum of the turntable
-/// (`I Ω`) and of the whole mechanism on it
-/// ([`trislide::dynamics::vertical_angular_momentum`], the platform's twist from the
-/// set-point's joint rates), by central differences over the ticks (one-sided at the ends).
-fn turntable_torque(machine: &Machine, points: &[SetPoint], period: f64) -> Option<Vec<f64>> {
-    let table = machine.turntable?;
-    let model = machine.dynamics.as_ref()?;
-    let platform = &machine.platform;
-    let momentum: Vec<f64> = points
-        .iter()
-        .map(|p| {
-            let twist = trislide::forward_velocity(platform, &p.pose, &p.rates).unwrap_or(
-                trislide::Twist {
-                    linear: Default::default(),
-                    angular: Default::default(),
-                },
-            );
-            let state = trislide::dynamics::MotionState {
-                twist,
-                ..trislide::dynamics::MotionState::at_rest(p.pose)
-            };
-            table.inertia * p.turntable[1]
-                + trislide::dynamics::vertical_angular_momentum(
-                    platform,
-                    &model.mass,
-                    &state,
-                    p.turntable[1],
-                )
-                .unwrap_or(0.0)
-        })
-        .collect();
-    let n = momentum.len();
-    if n < 2 {
-        return Some(vec![0.0; n]);
-    }
-    Some(
-        (0..n)
-            .map(|k| {
-                let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-                (momentum[b] - momentum[a]) / ((b - a) as f64 * period)
-            })
-            .collect(),
-    )
-}
-
-/// The set-points of a vehicle's motion (`t_s`, specific force m/s², angular velocity
-/// deg/s per sample, linear between samples), one per tick from the first sample's time to
-/// the last (set-point times from 0), and the turntable's torque per tick (N·m) when the
-/// description has `[turntable]` and `[mass]`.
-///
-/// # Errors
-/// For no samples, or options the set-point generator rejects.
-pub fn cue_samples(
-    machine: &Machine,
-    samples: &[VehicleSample],
-    options: &trislide::drive::DriveOptions,
-) -> Result<(Vec<SetPoint>, Option<Vec<f64>>)> {
-    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
-        anyhow::bail!("no vehicle samples");
-    };
-    let mut driver = Driver::new(&machine.platform, *options).map_err(|e| anyhow!("{e}"))?;
-    let (start, end) = (first.0, last.0);
-    let ticks = ((end - start) / options.period).floor() as usize + 1;
-    let mut points = Vec::with_capacity(ticks);
-    for k in 0..ticks {
-        let t = start + k as f64 * options.period;
-        let (f, w) = vehicle_at(samples, t);
-        points.push(driver.tick(
-            t - start,
-            Some(Input::Vehicle {
-                specific_force: f,
-                angular_velocity: w.map(f64::to_radians),
-            }),
-        ));
-    }
-    let torque = turntable_torque(machine, &points, options.period);
-    Ok((points, torque))
-}
+pub use trislide::drive::offline::cue_samples;
 
 /// `trislide cue`.
 ///

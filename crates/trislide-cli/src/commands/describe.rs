@@ -4,10 +4,8 @@ use std::io::{self, Write};
 
 use anyhow::Result;
 use clap::Args;
-use serde_json::{Value, json};
+use serde_json::Value;
 use trislide::{Machine, Pose, inverse_kinematics};
-
-use crate::shared::report;
 
 /// Options of `trislide describe`.
 #[derive(Debug, Args)]
@@ -131,16 +129,6 @@ pub fn run(machine: &Machine, args: &DescribeArgs) -> Result<u8> {
     Ok(0)
 }
 
-/// An actuator's rating in the description's units: N, mm/s, mm/s².
-fn rating_json(r: &trislide::dynamics::Rating) -> Value {
-    json!({
-        "peak_force_N": r.peak_force,
-        "continuous_force_N": r.continuous_force,
-        "max_speed_mm_s": r.max_speed * 1e3,
-        "max_acceleration_mm_s2": r.max_acceleration * 1e3,
-    })
-}
-
 /// The resolved machine as `trislide describe --json` prints it: name, symmetric parameters
 /// (or `null`), radii, leg length range, slideways, platform joints, limits, the home joint
 /// vector (mm and degrees) and the actuators' ratings.
@@ -148,60 +136,5 @@ fn rating_json(r: &trislide::dynamics::Rating) -> Value {
 /// # Errors
 /// Only when the library rejects the home pose (never for a loaded machine).
 pub fn json(machine: &Machine) -> trislide::Result<Value> {
-    let platform = &machine.platform;
-    let home = inverse_kinematics(platform, &Pose::HOME)?;
-    let [l_min, l_max] = platform.leg_length_range();
-    let slideways: Vec<_> = platform
-        .slideways()
-        .iter()
-        .map(|s| {
-            let e = s.end();
-            json!({
-                "start_mm": [s.start.x * 1e3, s.start.y * 1e3, s.start.z * 1e3],
-                "end_mm": [e.x * 1e3, e.y * 1e3, e.z * 1e3],
-                "direction": [s.direction.x, s.direction.y, s.direction.z],
-                "travel_mm": s.length * 1e3,
-            })
-        })
-        .collect();
-    let joints: Vec<_> = platform
-        .platform_joints()
-        .iter()
-        .map(|p| json!([p.x * 1e3, p.y * 1e3, p.z * 1e3]))
-        .collect();
-    let limits = platform.limits();
-    let geometry = platform.symmetric_geometry().map(|g| {
-        json!({
-            "platform_height_mm": g.platform_height * 1e3,
-            "base_height_mm": g.base_height * 1e3,
-            "home_height_mm": g.home_height * 1e3,
-            "leg_stroke_mm": g.leg_stroke * 1e3,
-            "slide_range_mm": g.slide_range * 1e3,
-            "leg_min_length_mm": l_min * 1e3,
-        })
-    });
-    let value = json!({
-        "name": platform.name(),
-        "geometry": geometry,
-        "r_p_mm": platform.platform_radius() * 1e3,
-        "r_s_mm": platform.slideway_radius() * 1e3,
-        "home_height_mm": platform.home_height() * 1e3,
-        "leg_length_mm": {"min": l_min * 1e3, "max": l_max * 1e3},
-        "slideways": slideways,
-        "platform_joints_mm": joints,
-        "limits": {
-            "spherical_joint_cone_deg": limits.spherical_joint_cone.map(f64::to_degrees),
-            "leg_tilt_range_deg": limits.leg_tilt_range.map(|r| r.map(f64::to_degrees)),
-            "leg_clearance_mm": limits.leg_clearance.map(|c| c * 1e3),
-        },
-        "home": {
-            "joints": report::joints_json(&home.joints),
-            "tilt_deg": home.legs.map(|l| l.tilt().to_degrees()),
-        },
-        "ratings": {
-            "slide": rating_json(&machine.ratings.slide),
-            "leg": rating_json(&machine.ratings.leg),
-        },
-    });
-    Ok(value)
+    trislide::answers::describe_json(machine)
 }

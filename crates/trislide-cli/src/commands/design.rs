@@ -9,11 +9,7 @@ use std::path::PathBuf;
 
 use anyhow::{Result, anyhow, bail};
 use clap::Args;
-use serde_json::{Map, Value, json};
-use trislide::design::{
-    ContinuousOptimum, Experiment, Outcome, Plan, Response, Run, SignalToNoise, optimise, recentre,
-    run_experiment,
-};
+use trislide::design::{ContinuousOptimum, Experiment, Outcome, Plan, optimise};
 use trislide::workspace::Axis;
 
 use trislide::description::plan_file::{PlanFile, load_plan, parse_response};
@@ -63,115 +59,13 @@ pub struct DesignArgs {
     pub json: bool,
 }
 
+pub use trislide::answers::{design_json as result_json, experiment_json, response_name};
+
 fn axis_scale(k: usize) -> f64 {
     if Axis::ALL[k].is_angle() {
         1f64.to_degrees()
     } else {
         1000.0
-    }
-}
-
-fn spans_json(spans: &[f64; 6]) -> Value {
-    let mut m = Map::new();
-    for (k, axis) in Axis::ALL.iter().enumerate() {
-        m.insert(axis.name().into(), (spans[k] * axis_scale(k)).into());
-    }
-    Value::Object(m)
-}
-
-fn run_json(plan: &Plan, run: &Run) -> Value {
-    let mut factors = Map::new();
-    let mut levels = Map::new();
-    for (f, (value, level)) in plan.factors.iter().zip(run.values.iter().zip(&run.levels)) {
-        factors.insert(f.name.clone(), (value * 1000.0).into());
-        levels.insert(f.name.clone(), (level + 1).into());
-    }
-    let (spans, invalid) = match &run.outcome {
-        Outcome::Reach { .. } => (run.outcome.spans().map(|s| spans_json(&s)), None),
-        Outcome::Invalid(reason) => (None, Some(reason.clone())),
-    };
-    json!({
-        "factors": factors,
-        "levels": levels,
-        "spans": spans,
-        "eta": run.eta,
-        "response": run.response,
-        "valid": invalid.is_none(),
-        "invalid_reason": invalid,
-    })
-}
-
-/// The whole result as JSON: `runs`, `effects`, `optimum`, `anova` and the rest.
-#[must_use]
-pub fn experiment_json(loaded: &PlanFile, plan: &Plan, e: &Experiment) -> Value {
-    let mut effects = Map::new();
-    let mut delta = Map::new();
-    let mut rank = Map::new();
-    for (f, effect) in plan.factors.iter().zip(&e.effects) {
-        effects.insert(f.name.clone(), json!(effect.means));
-        delta.insert(f.name.clone(), effect.delta.into());
-        rank.insert(f.name.clone(), effect.rank.into());
-    }
-    let anova = e.anova.as_ref().map(|rows| {
-        rows.iter()
-            .map(|r| {
-                json!({
-                    "source": r.source, "sum_of_squares": r.sum_of_squares, "dof": r.dof,
-                    "variance": r.variance, "f": r.f_ratio, "percent": r.percent,
-                    "pooled": r.pooled,
-                })
-            })
-            .collect::<Vec<_>>()
-    });
-    let mut optimum_levels = Map::new();
-    let mut optimum_factors = Map::new();
-    for (f, (level, value)) in plan
-        .factors
-        .iter()
-        .zip(e.optimum_levels.iter().zip(&e.optimum_values))
-    {
-        optimum_levels.insert(f.name.clone(), (level + 1).into());
-        optimum_factors.insert(f.name.clone(), (value * 1000.0).into());
-    }
-    let keys: Map<String, Value> = plan
-        .factors
-        .iter()
-        .map(|f| (f.name.clone(), f.key.clone().into()))
-        .collect();
-    json!({
-        "plan": loaded.name,
-        "array": plan.array.name,
-        "base": loaded.base_name,
-        "weights": plan.weights,
-        "response": response_name(plan.response),
-        "keys": keys,
-        "runs": e.runs.iter().map(|r| run_json(plan, r)).collect::<Vec<_>>(),
-        "span_max": spans_json(&e.span_max),
-        "effects": effects,
-        "delta": delta,
-        "rank": rank,
-        "optimum": {
-            "levels": optimum_levels,
-            "factors": optimum_factors,
-            "predicted": e.predicted,
-            "confirmation": run_json(plan, &e.confirmation),
-        },
-        "anova": anova,
-    })
-}
-
-fn response_name(r: Response) -> String {
-    match r {
-        Response::Eta => "eta".into(),
-        Response::Axis { axis, ratio } => format!(
-            "{}_{}",
-            Axis::ALL[axis].name(),
-            match ratio {
-                SignalToNoise::LargerTheBetter => "larger_the_better",
-                SignalToNoise::SmallerTheBetter => "smaller_the_better",
-                SignalToNoise::NominalTheBest => "nominal_the_best",
-            }
-        ),
     }
 }
 
@@ -397,55 +291,8 @@ pub fn run_rounds(
     count: usize,
     origin: &str,
 ) -> Result<Vec<(Plan, Experiment)>> {
-    let mut plan = loaded.plan.clone();
-    let mut rounds = Vec::with_capacity(count);
-    for round in 1..=count {
-        let experiment =
-            run_experiment(&plan).map_err(|e| anyhow!("{origin}: round {round}: {e}"))?;
-        let next = recentre(&plan, &experiment);
-        rounds.push((plan, experiment));
-        plan = next;
-    }
-    Ok(rounds)
-}
-
-/// The result as `trislide design --json` prints it: the last round's experiment, its
-/// continuous optimum when there is one, and every round.
-#[must_use]
-pub fn result_json(
-    loaded: &PlanFile,
-    rounds: &[(Plan, Experiment)],
-    continuous: Option<&ContinuousOptimum>,
-) -> Value {
-    let Some((last_plan, last)) = rounds.last() else {
-        return Value::Null;
-    };
-    let mut value = experiment_json(loaded, last_plan, last);
-    if let Some(c) = continuous {
-        value["continuous"] = continuous_json(last_plan, c);
-    }
-    value["rounds"] = rounds
-        .iter()
-        .map(|(p, e)| experiment_json(loaded, p, e))
-        .collect::<Vec<_>>()
-        .into();
-    value
-}
-
-fn continuous_json(plan: &Plan, c: &ContinuousOptimum) -> Value {
-    let shift: Map<String, Value> = plan
-        .factors
-        .iter()
-        .zip(&c.shift)
-        .map(|(f, d)| (f.name.clone(), (d * 1000.0).into()))
-        .collect();
-    json!({
-        "optimum": run_json(plan, &c.run),
-        "improvement_over_taguchi": c.improvement,
-        "taguchi_shift": shift,
-        "evaluations": c.evaluations,
-        "invalid_evaluations": c.invalid_evaluations,
-    })
+    trislide::design::run_rounds(&loaded.plan, count)
+        .map_err(|(round, e)| anyhow!("{origin}: round {round}: {e}"))
 }
 
 fn print_continuous(out: &mut impl Write, plan: &Plan, c: &ContinuousOptimum) -> Result<()> {

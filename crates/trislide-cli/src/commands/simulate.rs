@@ -7,8 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use serde_json::json;
-use trislide::dynamics::MotionState;
-use trislide::{Machine, Pose};
+use trislide::Machine;
 
 use crate::shared::motion::{MotionArgs, motion_samples};
 use crate::shared::rows_destination;
@@ -111,228 +110,18 @@ fn read_efforts(path: &Path) -> Result<Vec<(f64, [f64; 6])>> {
     Ok(out)
 }
 
-fn interpolate(table: &[(f64, [f64; 6])], t: f64) -> [f64; 6] {
-    let k = table.partition_point(|(tk, _)| *tk <= t);
-    if k == 0 {
-        return table[0].1;
-    }
-    if k >= table.len() {
-        return table[table.len() - 1].1;
-    }
-    let ((t0, a), (t1, b)) = (table[k - 1], table[k]);
-    let f = (t - t0) / (t1 - t0);
-    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * f)
-}
+pub use trislide::dynamics::run::{
+    Reference, Settings, Simulated, simulate_machine, simulate_machine_on_turntable,
+};
 
-/// What a simulation runs: the controller and its gains, the start, the step and how long.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Settings {
-    /// `feedforward`, `pd`, `computed-torque` or `efforts`.
-    pub controller: String,
-    /// PD stiffness, N/m.
-    pub kp: f64,
-    /// PD damping, N·s/m.
-    pub kd: f64,
-    /// Computed torque's natural frequency, Hz.
-    pub bandwidth: f64,
-    /// Start offset from the motion's first pose (mm, degrees), at rest.
-    pub start_offset: Option<[f64; 6]>,
-    /// RK4 step, s.
-    pub step: f64,
-    /// Duration, s (default: the trajectory's, the efforts table's, or 10 s).
-    pub duration: Option<f64>,
-}
-
-/// The reference a simulation follows: an analytic motion, or samples interpolated linearly
-/// (held at their ends).
-pub struct Reference<'a> {
-    /// The analytic motion, when there is one.
-    pub motion: Option<&'a trislide::motion::Motion>,
-    /// The samples (empty when none is given).
-    pub samples: &'a [trislide::motion::PoseSample],
-}
-
-impl Reference<'_> {
-    /// Whether a motion or samples were given (else the machine starts at rest at home).
-    #[must_use]
-    pub fn given(&self) -> bool {
-        self.motion.is_some() || !self.samples.is_empty()
+/// A simulation that stopped said as the command says it (`simulation stopped: ...`).
+fn stopped(e: trislide::Error) -> anyhow::Error {
+    match e {
+        trislide::Error::InvalidInput { what, reason } if what == "simulation" => {
+            anyhow!("simulation {reason}")
+        }
+        other => other.into(),
     }
-
-    /// The reference state at time `t`, s.
-    #[must_use]
-    pub fn at(&self, t: f64) -> MotionState {
-        if let Some(m) = self.motion {
-            return m.sample(t).state();
-        }
-        let samples = self.samples;
-        if samples.is_empty() {
-            return MotionState::at_rest(Pose::HOME);
-        }
-        if samples.len() == 1 {
-            return samples[0].state();
-        }
-        let k = samples
-            .partition_point(|s| s.t <= t)
-            .clamp(1, samples.len() - 1);
-        let (a, b) = (&samples[k - 1], &samples[k]);
-        let f = if b.t > a.t {
-            ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let mix = |x: [f64; 6], y: [f64; 6]| -> [f64; 6] {
-            std::array::from_fn(|i| x[i] + (y[i] - x[i]) * f)
-        };
-        MotionState::from_pose_derivatives(
-            Pose::from_array(mix(a.pose.to_array(), b.pose.to_array())),
-            &mix(a.rates, b.rates),
-            &mix(a.accelerations, b.accelerations),
-        )
-    }
-}
-
-/// A simulation's answer: the samples, the duration simulated and, per sample, the largest
-/// joint tracking error (m) when a reference was given.
-pub struct Simulated {
-    /// The simulated samples, one per step from t = 0.
-    pub samples: Vec<trislide::simulation::SimulatedSample>,
-    /// Simulated time, s.
-    pub duration: f64,
-    /// Largest joint error from the reference per sample, m (`None` without a reference).
-    pub tracking: Vec<Option<f64>>,
-}
-
-/// Simulates `machine` under `settings.controller` following `reference` (or under the
-/// efforts table, `t_s` and six efforts, linear between rows), as `trislide simulate`.
-///
-/// # Errors
-/// For a machine without `[mass]`, bad settings, a controller that needs a reference or a
-/// table it lacks, or a simulation that stops (the state leaves the workspace).
-pub fn simulate_machine(
-    machine: &Machine,
-    reference: &Reference<'_>,
-    efforts: Option<&[(f64, [f64; 6])]>,
-    settings: &Settings,
-) -> Result<Simulated> {
-    simulate_machine_on_turntable(machine, reference, efforts, settings, None)
-}
-
-/// [`simulate_machine`] on a base turning as `turntable` says (prescribed): the dynamics, the
-/// feed-forward and the computed torque all on the turning base.
-///
-/// # Errors
-/// As [`simulate_machine`].
-pub fn simulate_machine_on_turntable(
-    machine: &Machine,
-    reference: &Reference<'_>,
-    efforts: Option<&[(f64, [f64; 6])]>,
-    settings: &Settings,
-    turntable: Option<&trislide::simulation::TurntableProfile<'_>>,
-) -> Result<Simulated> {
-    use trislide::dynamics::{TurntableMotion, inverse_dynamics_on_turntable};
-    use trislide::simulation::{ComputedTorque, OpenLoop, Pd, State, simulate_on_turntable};
-    let still = |_: f64| TurntableMotion::default();
-    let spin: &trislide::simulation::TurntableProfile<'_> = turntable.unwrap_or(&still);
-    let simulate = |platform: &trislide::Platform,
-                    model: &trislide::dynamics::DynamicModel,
-                    controller: &mut dyn trislide::simulation::Controller,
-                    start: State,
-                    duration: f64,
-                    step: f64| {
-        simulate_on_turntable(platform, model, controller, start, duration, step, spin)
-    };
-    let model = *machine.dynamics()?;
-    let platform = &machine.platform;
-    let given = reference.given();
-    if !given && settings.controller != "efforts" {
-        bail!("no motion to follow: give --motion, --motion-file or --trajectory");
-    }
-    let duration = match (settings.duration, reference.samples.last()) {
-        (Some(d), _) => d,
-        (None, Some(last)) => last.t - reference.samples[0].t,
-        (None, None) => 10.0,
-    };
-    let first = reference.at(0.0);
-    let mut start = State {
-        placement: trislide::Placement::from_pose(&first.pose, platform.home_height()),
-        twist: first.twist,
-    };
-    if let Some(offset) = settings.start_offset {
-        let o = Pose::from_mm_deg(offset);
-        let p = first.pose.to_array();
-        let shifted: [f64; 6] = std::array::from_fn(|k| p[k] + o.to_array()[k]);
-        start = State::at_rest(platform, &Pose::from_array(shifted));
-    }
-    if !(settings.step.is_finite() && settings.step > 0.0 && settings.step <= 0.1) {
-        bail!(
-            "--step: must be a positive number of seconds up to 0.1, got {}",
-            settings.step
-        );
-    }
-    let simulated = match settings.controller.as_str() {
-        "feedforward" => {
-            let mut c = OpenLoop(|t: f64| {
-                inverse_dynamics_on_turntable(platform, &model, &reference.at(t), &spin(t))
-                    .map(|id| id.efforts())
-                    .unwrap_or([f64::NAN; 6])
-            });
-            simulate(platform, &model, &mut c, start, duration, settings.step)
-        }
-        "efforts" => {
-            let table = efforts
-                .filter(|t| !t.is_empty())
-                .ok_or_else(|| anyhow!("--controller efforts needs --efforts CSV"))?;
-            let duration = settings.duration.unwrap_or(table[table.len() - 1].0);
-            if !given {
-                start = State::at_rest(platform, &Pose::HOME);
-            }
-            let mut c = OpenLoop(|t: f64| interpolate(table, t));
-            simulate(platform, &model, &mut c, start, duration, settings.step)
-        }
-        "pd" => {
-            let mut c = Pd {
-                platform,
-                model: &model,
-                kp: settings.kp,
-                kd: settings.kd,
-                reference: Box::new(|t| reference.at(t)),
-            };
-            simulate(platform, &model, &mut c, start, duration, settings.step)
-        }
-        _ => {
-            let w = std::f64::consts::TAU * settings.bandwidth;
-            let mut c = ComputedTorque {
-                platform,
-                model: &model,
-                kp: w * w,
-                kd: 2.0 * w,
-                reference: Box::new(|t| reference.at(t)),
-                turntable: Some(spin),
-            };
-            simulate(platform, &model, &mut c, start, duration, settings.step)
-        }
-    };
-    let simulated = simulated.map_err(|e| anyhow!("simulation stopped: {e}"))?;
-    let tracking = simulated
-        .iter()
-        .map(|s| {
-            if !given {
-                return None;
-            }
-            let want = trislide::joint_vector(platform, &reference.at(s.t).pose).ok()?;
-            Some(
-                (0..6)
-                    .map(|k| (s.joints.to_array()[k] - want.to_array()[k]).abs())
-                    .fold(0.0, f64::max),
-            )
-        })
-        .collect();
-    Ok(Simulated {
-        samples: simulated,
-        duration,
-        tracking,
-    })
 }
 
 /// `trislide simulate`.
@@ -370,6 +159,15 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
         (Some(path), "efforts") => Some(read_efforts(path)?),
         _ => None,
     };
+    if !(args.step.is_finite() && args.step > 0.0 && args.step <= 0.1) {
+        bail!(
+            "--step: must be a positive number of seconds up to 0.1, got {}",
+            args.step
+        );
+    }
+    if args.controller == "efforts" && table.is_none() {
+        bail!("--controller efforts needs --efforts CSV");
+    }
     let settings = Settings {
         controller: args.controller.clone(),
         kp: args.kp,
@@ -388,7 +186,9 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
         duration,
         tracking,
     } = match &turntable {
-        None => simulate_machine(machine, &reference, table.as_deref(), &settings)?,
+        None => {
+            simulate_machine(machine, &reference, table.as_deref(), &settings).map_err(stopped)?
+        }
         Some(spin) => {
             // The turntable's motion at the samples' times, linear between them.
             let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
@@ -413,7 +213,8 @@ pub fn run(machine: &Machine, args: &SimulateArgs) -> Result<u8> {
                 table.as_deref(),
                 &settings,
                 Some(&at),
-            )?
+            )
+            .map_err(stopped)?
         }
     };
     let given = reference.given();

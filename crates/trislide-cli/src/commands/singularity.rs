@@ -83,11 +83,15 @@ pub fn run(platform: &Platform, args: &SingularityArgs) -> Result<u8> {
         POSE_NAMES,
     )?);
     let s = singularity(platform, &pose)?;
-    let kind = kind_name(&s.kind);
+    let kind = trislide::answers::singularity_kind_name(&s.kind);
     let m = &s.weakest_motion;
     let mut out = io::stdout().lock();
     if args.json {
-        writeln!(out, "{:#}", report_json(platform, &pose, &s, &kind))?;
+        writeln!(
+            out,
+            "{:#}",
+            trislide::answers::singularity_report_json(platform, &pose, &s, &kind)
+        )?;
     } else {
         writeln!(out, "machine            {}", platform.name())?;
         writeln!(
@@ -121,22 +125,6 @@ pub fn run(platform: &Platform, args: &SingularityArgs) -> Result<u8> {
         )?;
     }
     Ok(u8::from(!matches!(s.kind, SingularityKind::Regular)))
-}
-
-fn screw_json(screw: &trislide::singularity::ScrewMotion) -> serde_json::Value {
-    use trislide::singularity::ScrewMotion;
-    match screw {
-        ScrewMotion::Translation { direction } => json!({
-            "kind": "translation",
-            "direction": [direction.x, direction.y, direction.z],
-        }),
-        ScrewMotion::Screw { axis, point, pitch } => json!({
-            "kind": "screw",
-            "axis": [axis.x, axis.y, axis.z],
-            "point_mm": [point.x * 1e3, point.y * 1e3, point.z * 1e3],
-            "pitch_mm_per_rad": pitch * 1e3,
-        }),
-    }
 }
 
 fn screw_text(screw: &trislide::singularity::ScrewMotion) -> String {
@@ -332,53 +320,10 @@ fn singularity_map(platform: &Platform, args: &SingularityArgs) -> Result<u8> {
     Ok(0)
 }
 
-/// The kind of singularity as `trislide singularity --json` names it.
-fn kind_name(kind: &trislide::singularity::SingularityKind) -> String {
-    use trislide::singularity::SingularityKind;
-    match kind {
-        SingularityKind::Regular => "regular".to_string(),
-        SingularityKind::NearParallel => "near_parallel".to_string(),
-        SingularityKind::Parallel => "parallel".to_string(),
-        SingularityKind::Serial(legs) => format!(
-            "serial (legs {})",
-            legs.iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
 /// The singularity report of one pose as `trislide singularity POSE --json` prints it.
 ///
 /// # Errors
 /// For a pose the library rejects (not finite).
 pub fn pose_json(platform: &Platform, pose: &Pose) -> Result<serde_json::Value> {
-    let s = trislide::singularity::singularity(platform, pose)?;
-    Ok(report_json(platform, pose, &s, &kind_name(&s.kind)))
-}
-
-fn report_json(
-    platform: &Platform,
-    pose: &Pose,
-    s: &trislide::singularity::SingularityReport,
-    kind: &str,
-) -> serde_json::Value {
-    let m = &s.weakest_motion;
-    json!({
-        "machine": platform.name(),
-        "pose": report::pose_json(pose),
-        "kind": kind,
-        "determinant": s.determinant,
-        "condition": s.condition,
-        "inverse_condition": s.inverse_condition,
-        "smallest_singular_value": s.smallest_singular_value,
-        "weakest_motion": {
-            "v": [m.linear.x, m.linear.y, m.linear.z],
-            "omega": [m.angular.x, m.angular.y, m.angular.z],
-        },
-        "weakest_rates_mm_s": s.weakest_rates.map(|r| r * 1000.0),
-        "weakest_screw": screw_json(&s.weakest_screw),
-        "nullity": s.nullity,
-    })
+    Ok(trislide::answers::singularity_json(platform, pose)?)
 }

@@ -10,13 +10,13 @@ use clap::{Args, Subcommand};
 use serde_json::{Value, json};
 use trislide::math::Vector3;
 use trislide::workspace::{
-    Axis, AxisExtent, SampledWorkspace, SingleAxisRanges, constant_orientation_workspace,
-    dexterity_map, orientation_workspace, single_axis_ranges,
+    Axis, SampledWorkspace, constant_orientation_workspace, dexterity_map, orientation_workspace,
+    single_axis_ranges,
 };
 use trislide::{Platform, Pose};
 
 use crate::shared::parse_n;
-use crate::shared::report::{progress_bar, violation_json};
+use crate::shared::report::progress_bar;
 
 /// Examples shown after `--help`.
 pub const EXAMPLES: &str = "\
@@ -160,29 +160,7 @@ fn unit(axis: Axis) -> &'static str {
     if axis.is_angle() { "deg" } else { "mm" }
 }
 
-/// The ranges as JSON: `{"axes": {"x": {"plus", "minus", "plus_limit", "minus_limit", ..}}}`.
-#[must_use]
-pub fn ranges_json(platform: &Platform, ranges: &SingleAxisRanges) -> Value {
-    let mut axes = serde_json::Map::new();
-    for r in &ranges.axes {
-        let k = scale(r.axis);
-        let stops = |e: &AxisExtent| e.stopped_by.iter().map(violation_json).collect::<Vec<_>>();
-        axes.insert(
-            r.axis.name().into(),
-            json!({
-                "plus": r.plus.extent * k,
-                "minus": r.minus.extent * k,
-                "plus_limit": r.plus.stop_code(),
-                "minus_limit": r.minus.stop_code(),
-                "span": r.span() * k,
-                "unit": unit(r.axis),
-                "plus_stopped_by": stops(&r.plus),
-                "minus_stopped_by": stops(&r.minus),
-            }),
-        );
-    }
-    json!({"machine": platform.name(), "axes": axes})
-}
+pub use trislide::answers::ranges_json;
 
 fn ranges(platform: &Platform, as_json: bool) -> Result<u8> {
     let ranges = single_axis_ranges(platform);

@@ -1124,20 +1124,7 @@ pub fn echo_poses(
     Ok(report)
 }
 
-/// Largest change of any joint (mm) from one row to the next for which a batch FK row starts
-/// from the previous row's pose rather than from the guess.
-pub const WARM_START_MM: f64 = 10.0;
-
-/// Whether a batch FK row whose joints are `next` continues from the previous solved row's
-/// `previous` (every joint within [`WARM_START_MM`]), rather than starting from the guess.
-#[must_use]
-pub fn continues(previous: &JointVector, next: &JointVector) -> bool {
-    previous
-        .to_mm()
-        .iter()
-        .zip(next.to_mm())
-        .all(|(a, b)| (a - b).abs() <= WARM_START_MM)
-}
+pub use trislide::batch::{WARM_START_MM, continues};
 
 /// How a batch FK solves: the first guess and Newton's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -127,24 +127,7 @@ fn add_term(motion: &mut Motion, spec: &str) -> Result<()> {
     Ok(())
 }
 
-/// The pose-rate columns of a trajectory CSV (mm/s, deg/s).
-pub const RATE_COLUMNS: [&str; 6] = [
-    "vx_mm_s",
-    "vy_mm_s",
-    "vz_mm_s",
-    "vroll_deg_s",
-    "vpitch_deg_s",
-    "vyaw_deg_s",
-];
-/// The pose-acceleration columns of a trajectory CSV (mm/s², deg/s²).
-pub const ACCELERATION_COLUMNS: [&str; 6] = [
-    "ax_mm_s2",
-    "ay_mm_s2",
-    "az_mm_s2",
-    "aroll_deg_s2",
-    "apitch_deg_s2",
-    "ayaw_deg_s2",
-];
+pub use trislide::batch::{ACCELERATION_COLUMNS, RATE_COLUMNS};
 
 /// The turntable columns of a trajectory CSV: its angle, and optionally its rate and
 /// acceleration (°, °/s, °/s²).

@@ -6,55 +6,8 @@ use std::io::{self, IsTerminal};
 use serde_json::{Value, json};
 use trislide::{ForwardKinematics, InverseKinematics, JointVector, Platform, Pose, Violation};
 
-/// The pose as a JSON object `{"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"}`.
-#[must_use]
-pub fn pose_json(pose: &Pose) -> Value {
-    pose_mm_deg_json(&pose.to_mm_deg())
-}
-
-/// `[x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg]` as the JSON object of [`pose_json`].
-#[must_use]
-pub fn pose_mm_deg_json(v: &[f64; 6]) -> Value {
-    json!({
-        "x_mm": v[0], "y_mm": v[1], "z_mm": v[2],
-        "roll_deg": v[3], "pitch_deg": v[4], "yaw_deg": v[5],
-    })
-}
-
-/// The joint vector as a JSON object `{"d1_mm", .., "l3_mm"}`.
-#[must_use]
-pub fn joints_json(q: &JointVector) -> Value {
-    let v = q.to_mm();
-    json!({
-        "d1_mm": v[0], "d2_mm": v[1], "d3_mm": v[2],
-        "l1_mm": v[3], "l2_mm": v[4], "l3_mm": v[5],
-    })
-}
-
-/// One violation as JSON: its code, leg(s), value, bound and excess in mm or degrees.
-#[must_use]
-pub fn violation_json(v: &Violation) -> Value {
-    let (value, bound, excess, unit) = v.in_display_units();
-    json!({
-        "limit": v.code(),
-        "leg": v.leg,
-        "other_leg": v.other_leg,
-        "value": value,
-        "bound": bound,
-        "excess": excess,
-        "unit": unit,
-        "message": v.to_string(),
-    })
-}
-
-/// The violations as one CSV cell: `code=excess unit` joined by `;` (for example
-/// `d2_max=3.25mm;cone1=1.2deg`, the excess rounded to 1e-6), empty when there are none.
-#[must_use]
-pub fn violations_cell(violations: &[Violation]) -> String {
-    let mut cell = Vec::new();
-    write_violations_cell(&mut cell, violations);
-    String::from_utf8_lossy(&cell).into_owned()
-}
+pub use trislide::answers::{joints_json, pose_json, pose_mm_deg_json, violation_json};
+pub use trislide::batch::violations_cell;
 
 /// Appends [`violations_cell`] to `out`, without the formatting machinery: the code from its
 /// pieces, the excess as `Display` writes it.
@@ -626,6 +579,10 @@ mod tests {
                 let excess = (excess * 1e6).round() / 1e6;
                 expected.push_str(&format!("{}={excess}{unit}", v.code()));
             }
+            // The fast writer gives the library's cell, byte for byte.
+            let mut cell = Vec::new();
+            write_violations_cell(&mut cell, &violations);
+            assert_eq!(String::from_utf8(cell).unwrap(), expected);
             assert_eq!(violations_cell(&violations), expected);
         }
     }

@@ -9,80 +9,19 @@ use clap::Args;
 use trislide::Machine;
 use trislide::drive::{DriveOptions, SetPoint, status};
 
-/// One vehicle sample: time (s), specific force (m/s²), angular velocity (deg/s).
-pub type VehicleSample = (f64, [f64; 3], [f64; 3]);
+pub use trislide::drive::offline::{SCENARIOS, VehicleSample, vehicle_at};
 
-/// The built-in scenarios' names.
-pub const SCENARIOS: [&str; 5] = [
-    "braking",
-    "accelerating",
-    "cornering",
-    "sustained-turn",
-    "drive",
-];
-
-/// A built-in vehicle scenario at 100 Hz: `braking` (a stop from 100 km/h at 0.8 g with a
-/// 0.3 s onset), `accelerating` (0.3 g for 6 s), `cornering` (a 0.5 g left turn with its yaw
-/// rate), `sustained-turn` (a 30°/s turn for 20 s: the disorientation profile; the canals
-/// stop signalling it after some 10-20 s), or `drive` (all of them in a row).
+/// A built-in vehicle scenario ([`trislide::drive::offline::scenario`]).
 ///
 /// # Errors
-/// For an unknown name.
+/// For an unknown name (`--scenario`).
 pub fn scenario(name: &str) -> Result<Vec<VehicleSample>> {
-    let g = trislide::dynamics::STANDARD_GRAVITY;
-    let ramp = |t: f64, start: f64, end: f64, rise: f64| -> f64 {
-        let up = ((t - start) / rise).clamp(0.0, 1.0);
-        let down = ((end - t) / rise).clamp(0.0, 1.0);
-        let s = up.min(down);
-        s * s * (3.0 - 2.0 * s)
-    };
-    type Profile = (f64, Box<dyn Fn(f64) -> VehicleSample>);
-    let profile = |name: &str| -> Option<Profile> {
-        Some(match name {
-            "braking" => (
-                8.0,
-                Box::new(move |t| (t, [-0.8 * g * ramp(t, 1.0, 4.54, 0.3), 0.0, g], [0.0; 3])),
-            ),
-            "accelerating" => (
-                9.0,
-                Box::new(move |t| (t, [0.3 * g * ramp(t, 1.0, 7.0, 0.5), 0.0, g], [0.0; 3])),
-            ),
-            "cornering" => (10.0, {
-                Box::new(move |t| {
-                    let s = ramp(t, 1.0, 7.0, 1.0);
-                    // 0.5 g at 25 m/s: yaw rate a/v.
-                    (
-                        t,
-                        [0.0, 0.5 * g * s, g],
-                        [0.0, 0.0, (0.5 * g / 25.0 * s).to_degrees()],
-                    )
-                })
-            }),
-            "sustained-turn" => (
-                26.0,
-                Box::new(move |t| (t, [0.0, 0.0, g], [0.0, 0.0, 30.0 * ramp(t, 1.0, 21.0, 1.0)])),
-            ),
-            _ => return None,
-        })
-    };
-    let names: Vec<&str> = if name == "drive" {
-        SCENARIOS[..4].to_vec()
-    } else {
-        vec![name]
-    };
-    let mut out = Vec::new();
-    let mut offset = 0.0;
-    for n in names {
-        let (length, f) = profile(n)
-            .ok_or_else(|| anyhow!("--scenario: '{n}' is not one of {}", SCENARIOS.join(", ")))?;
-        let count = (length * 100.0) as usize;
-        for k in 0..count {
-            let (t, fs, w) = f(k as f64 / 100.0);
-            out.push((offset + t, fs, w));
-        }
-        offset += length;
-    }
-    Ok(out)
+    trislide::drive::offline::scenario(name).map_err(|_| {
+        anyhow!(
+            "--scenario: '{name}' is not one of {}",
+            SCENARIOS.join(", ")
+        )
+    })
 }
 
 /// Reads a vehicle CSV (`t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s`); bad rows
@@ -145,24 +84,6 @@ pub fn read_vehicle(
     Ok((out, bad))
 }
 
-/// The vehicle sample at time `t`, linear between samples and held at the ends.
-pub fn vehicle_at(samples: &[VehicleSample], t: f64) -> ([f64; 3], [f64; 3]) {
-    let k = samples.partition_point(|s| s.0 <= t);
-    if k == 0 {
-        return (samples[0].1, samples[0].2);
-    }
-    if k >= samples.len() {
-        let last = samples[samples.len() - 1];
-        return (last.1, last.2);
-    }
-    let (a, b) = (samples[k - 1], samples[k]);
-    let f = (t - a.0) / (b.0 - a.0);
-    (
-        std::array::from_fn(|i| a.1[i] + (b.1[i] - a.1[i]) * f),
-        std::array::from_fn(|i| a.2[i] + (b.2[i] - a.2[i]) * f),
-    )
-}
-
 /// Options shared by `cue` and `drive`.
 #[derive(Debug, Args)]
 pub struct DriveSettings {
@@ -193,16 +114,13 @@ impl DriveSettings {
                 self.rate
             );
         }
-        let mut o = DriveOptions::with_ratings(machine.ratings);
-        o.period = 1.0 / self.rate;
-        o.ramp = self.ramp;
-        o.watchdog = self.watchdog;
-        o.turntable = self.turntable || machine.turntable.is_some();
-        if let Some(t) = machine.turntable {
-            o.turntable_limits = t.limits;
-        }
-        o.cueing = machine.cueing;
-        Ok(o)
+        Ok(trislide::drive::offline::drive_options(
+            machine,
+            self.rate,
+            self.ramp,
+            self.watchdog,
+            self.turntable,
+        )?)
     }
 }
 

@@ -11,5 +11,5 @@ pub mod workspace;
 
 pub use taguchi::{
     AnovaRow, ContinuousOptimum, Effect, Experiment, Factor, Outcome, Plan, Response, Run,
-    SignalToNoise, eta, optimise, recentre, run_experiment, validate_plan,
+    SignalToNoise, eta, optimise, recentre, run_experiment, run_rounds, validate_plan,
 };

@@ -566,6 +566,26 @@ pub fn recentre(plan: &Plan, experiment: &Experiment) -> Plan {
     next
 }
 
+/// `count` rounds of the plan's experiment, each on the plan [`recentre`]d on the previous
+/// round's best levels: the plan and the experiment of every round.
+///
+/// # Errors
+/// The round (from 1) that failed, and why (no run of it is a valid machine).
+pub fn run_rounds(
+    plan: &Plan,
+    count: usize,
+) -> core::result::Result<Vec<(Plan, Experiment)>, (usize, Error)> {
+    let mut plan = plan.clone();
+    let mut rounds = Vec::with_capacity(count);
+    for round in 1..=count {
+        let experiment = run_experiment(&plan).map_err(|e| (round, e))?;
+        let next = recentre(&plan, &experiment);
+        rounds.push((plan, experiment));
+        plan = next;
+    }
+    Ok(rounds)
+}
+
 /// The best design found by a continuous optimiser over the factor box.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContinuousOptimum {

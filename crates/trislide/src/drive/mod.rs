@@ -8,6 +8,7 @@
 //! `trislide::drive::status`, ...).
 
 pub mod cueing;
+pub mod offline;
 pub mod output;
 pub mod perception;
 pub mod profile;

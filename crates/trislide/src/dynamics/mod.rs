@@ -6,9 +6,11 @@
 //! The items of [`model`], [`state`] and [`inverse`] are re-exported here
 //! (`trislide::dynamics::inverse_dynamics`, `trislide::dynamics::MassProperties`, ...).
 
+pub mod batch;
 pub mod inverse;
 pub mod model;
 pub mod motion;
+pub mod run;
 pub mod simulation;
 pub mod state;
 
