@@ -15,7 +15,10 @@ poses home-relative (x, y, z mm, roll, pitch, yaw deg), joint vectors
 True
 
 Batch calls take (N, 6) arrays (any sequence of numbers; float64 C-contiguous arrays are
-used without a copy), release the GIL and run on every core. Bad input raises
+used without a copy), release the GIL and run on every core. An array is always rows of
+values: a (6, 6) array is six poses (or joint vectors), one per row, never six columns; pass
+``a.T`` for values held in columns (a (6, N) array with N other than 6 is refused with that
+hint). Bad input raises
 :class:`InvalidInput` or :class:`InvalidMachine` (both ``ValueError``); an unreachable pose
 is not an error, it comes back with ``reachable`` false and its violated limits.
 """
@@ -84,14 +87,19 @@ def _number(value: Any, what: str, error: type = InvalidInput, unit: str = "a nu
 
 
 def _rows(value: Any, what: str, width: int = 6) -> "tuple[np.ndarray, bool]":
-    """(N, width) rows from (width,) or (N, width) input, and whether it was one row."""
+    """(N, width) rows from (width,) or (N, width) input, and whether it was one row. A
+    (width, width) array is rows (never transposed: the shape cannot tell)."""
     array = _float_array(value, what)
     if array.ndim == 1 and array.shape[0] == width:
         return array.reshape(1, width), True
     if array.ndim == 2 and array.shape[1] == width:
         return array, False
+    hint = ""
+    if array.ndim == 2 and array.shape[0] == width:
+        hint = f" (values in columns? pass the transpose, shape ({array.shape[1]}, {width}))"
     raise InvalidInput(
-        f"{what}: expected shape ({width},) or (N, {width}), got {array.shape}"
+        f"{what}: expected shape ({width},) or (N, {width}), one row each, got "
+        f"{array.shape}{hint}"
     )
 
 
@@ -323,8 +331,10 @@ class Machine:
     :meth:`from_toml_str` or :meth:`from_geometry`. Machines are immutable, compare equal
     when their descriptions are equal, and pickle (by their description text).
 
-    Export to MuJoCo, Pinocchio and ROS with :meth:`to_mjcf`, :meth:`to_urdf` and
-    :meth:`loops_yaml`.
+    Arrays of poses, joint vectors, rates and accelerations are rows: shape (N, 6), or (6,)
+    for one. A (6, 6) array is six rows, never six columns (the shape cannot tell which is
+    meant; pass ``a.T`` for values in columns). Export to MuJoCo, Pinocchio and ROS with
+    :meth:`to_mjcf`, :meth:`to_urdf` and :meth:`loops_yaml`.
     """
 
     __slots__ = ("_core",)
