@@ -65,7 +65,7 @@ pub struct ModelArgs {
     #[arg(long)]
     pub kinematic_only: bool,
     /// Leave the description's friction out of the model (by default the actuated joints
-    /// carry it: MJCF damping and frictionloss, URDF <dynamics>).
+    /// carry it: MJCF damping and frictionloss, URDF `<dynamics>`).
     #[arg(long)]
     pub no_friction: bool,
     /// A further keyframe NAME=X,Y,Z,ROLL,PITCH,YAW (mm, degrees, home-relative); repeat for
