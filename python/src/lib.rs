@@ -1,6 +1,6 @@
 //! `trislide._trislide`: the Rust core of the Python package.
 //!
-//! The Python layer (`python/trislide/__init__.py`) checks and converts the user's arrays
+//! The Python layer (`python/python/trislide/__init__.py`) checks and converts the user's arrays
 //! (any sequence becomes a C-contiguous `float64` array of the right shape, or
 //! `trislide.InvalidInput`), and wraps the answers in small result objects; everything here
 //! takes those arrays without copying them, releases the GIL and runs the batch on every core
@@ -17,14 +17,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 use rayon::prelude::*;
+use trislide::batch::{continues, violations_cell};
+use trislide::export::ExportOptions;
 use trislide::kinematics::rows::{IkRowsOut, RowProblem, inverse_kinematics_rows};
 use trislide::kinematics::tracking::{TrackOptions, Tracker};
 use trislide::motion::{PoseSample, estimate_derivatives};
 use trislide::{
     FkOptions, JointVector, Machine, Platform, Pose, SymmetricGeometry, inverse_kinematics,
 };
-use trislide_cli::shared::batch::continues;
-use trislide_cli::shared::report::violations_cell;
 
 create_exception!(
     trislide,
@@ -59,8 +59,18 @@ fn library_error(e: &trislide::Error) -> PyErr {
     }
 }
 
-fn anyhow_error(e: &anyhow::Error) -> PyErr {
-    InvalidInput::new_err(format!("{e:#}"))
+/// The library's error with the inputs it names (`what`) in the Python arguments' words:
+/// `names` maps the library's name to the argument's (`("rate", "rate_hz")`).
+fn named_error(e: &trislide::Error, names: &[(&str, &str)]) -> PyErr {
+    match e {
+        trislide::Error::InvalidInput { what, reason } => {
+            match names.iter().find(|(library, _)| library == what) {
+                Some((_, python)) => invalid_input(format!("{python}: {reason}")),
+                None => invalid_input(format!("{what}: {reason}")),
+            }
+        }
+        other => library_error(other),
+    }
 }
 
 /// The rows of an (N, width) C-contiguous array, or an error naming `what`.
@@ -271,9 +281,50 @@ impl PyMachine {
         Ok(array1(py, ik.joints.to_mm().to_vec()))
     }
 
+    /// `trislide export mjcf`: the MJCF model as text, the same bytes as the command with the
+    /// same options. `keyframes` are (name, pose mm and degrees) pairs beyond `home`.
+    #[pyo3(signature = (keyframes, timestep_s, kinematic_only, friction))]
+    fn to_mjcf(
+        &self,
+        keyframes: Vec<(String, [f64; 6])>,
+        timestep_s: f64,
+        kinematic_only: bool,
+        friction: bool,
+    ) -> PyResult<String> {
+        let mut frames = Vec::with_capacity(keyframes.len());
+        for (name, pose) in keyframes {
+            let what = format!("keyframes['{name}']");
+            check_finite(&pose, 6, &what, &POSE_NAMES)?;
+            frames.push((name, Pose::from_mm_deg(pose)));
+        }
+        let options = ExportOptions {
+            kinematic_only,
+            keyframes: frames,
+            timestep: timestep_s,
+            friction,
+        };
+        trislide::export::mjcf(&self.machine, &options).map_err(|e| export_error(&e))
+    }
+
+    /// `trislide export urdf`: the URDF open tree as text (the loops are [`Self::loops_yaml`]).
+    #[pyo3(signature = (kinematic_only, friction))]
+    fn to_urdf(&self, kinematic_only: bool, friction: bool) -> PyResult<String> {
+        let options = ExportOptions {
+            kinematic_only,
+            friction,
+            ..ExportOptions::default()
+        };
+        trislide::export::urdf(&self.machine, &options).map_err(|e| export_error(&e))
+    }
+
+    /// The YAML beside the URDF: the loops and the actuated joints.
+    fn loops_yaml(&self) -> String {
+        trislide::export::loops_yaml(&self.machine)
+    }
+
     /// `trislide describe --json`, as JSON text.
     fn describe_json(&self) -> PyResult<String> {
-        trislide_cli::commands::describe::json(&self.machine)
+        trislide::answers::describe_json(&self.machine)
             .map(|v| v.to_string())
             .map_err(|e| library_error(&e))
     }
@@ -573,9 +624,9 @@ impl PyMachine {
     /// `trislide singularity POSE --json`, as JSON text.
     fn singularity_json(&self, pose: [f64; 6]) -> PyResult<String> {
         check_finite(&pose, 6, "pose", &POSE_NAMES)?;
-        trislide_cli::commands::singularity::pose_json(self.platform(), &Pose::from_mm_deg(pose))
+        trislide::answers::singularity_json(self.platform(), &Pose::from_mm_deg(pose))
             .map(|v| v.to_string())
-            .map_err(|e| anyhow_error(&e))
+            .map_err(|e| library_error(&e))
     }
 
     /// `trislide workspace --json` (the single-axis ranges), as JSON text.
@@ -583,7 +634,7 @@ impl PyMachine {
         let platform = self.platform();
         py.detach(|| {
             let ranges = trislide::workspace::single_axis_ranges(platform);
-            trislide_cli::commands::workspace::ranges_json(platform, &ranges).to_string()
+            trislide::answers::ranges_json(platform, &ranges).to_string()
         })
     }
 
@@ -641,7 +692,7 @@ impl PyMachine {
         let platform = self.platform();
         let machine = &self.machine;
         let solved = py.detach(|| {
-            trislide_cli::commands::dynamics::solve_rows(
+            trislide::dynamics::batch::solve_rows(
                 platform,
                 &model,
                 &machine.ratings,
@@ -727,7 +778,7 @@ impl PyMachine {
         step_s: f64,
         duration_s: Option<f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        use trislide_cli::commands::simulate::{Reference, Settings, Simulated, simulate_machine};
+        use trislide::dynamics::run::{Reference, Settings, Simulated, simulate_machine};
         const CONTROLLERS: [&str; 4] = ["feedforward", "pd", "computed-torque", "efforts"];
         if !CONTROLLERS.contains(&controller) {
             return Err(invalid_input(format!(
@@ -820,7 +871,7 @@ impl PyMachine {
                 };
                 simulate_machine(machine, &reference, table.as_deref(), &settings)
             })
-            .map_err(|e| anyhow_error(&e))?;
+            .map_err(|e| named_error(&e, &[("step", "step_s"), ("reference", "t_s and poses")]))?;
         let times: Vec<f64> = simulated.iter().map(|s| s.t).collect();
         let poses_out: Vec<f64> = simulated.iter().flat_map(|s| s.pose.to_mm_deg()).collect();
         let joints: Vec<f64> = simulated.iter().flat_map(|s| s.joints.to_mm()).collect();
@@ -863,7 +914,7 @@ impl PyMachine {
         if values.is_empty() {
             return Err(invalid_input("vehicle: no samples"));
         }
-        let samples: Vec<trislide_cli::shared::vehicle::VehicleSample> = values
+        let samples: Vec<trislide::drive::offline::VehicleSample> = values
             .chunks_exact(7)
             .map(|r| (r[0], [r[1], r[2], r[3]], [r[4], r[5], r[6]]))
             .collect();
@@ -882,19 +933,18 @@ impl PyMachine {
                 )));
             }
         }
-        let settings = trislide_cli::shared::vehicle::DriveSettings {
-            rate: rate_hz,
-            ramp: ramp_s,
-            watchdog: watchdog_s,
+        let options = trislide::drive::offline::drive_options(
+            &self.machine,
+            rate_hz,
+            ramp_s,
+            watchdog_s,
             turntable,
-        };
-        let options = settings
-            .options(&self.machine)
-            .map_err(|e| invalid_input(format!("{e:#}").replace("--rate", "rate_hz")))?;
+        )
+        .map_err(|e| named_error(&e, &[("rate", "rate_hz")]))?;
         let machine = &self.machine;
         let (points, torque) = py
-            .detach(|| trislide_cli::commands::cue::cue_samples(machine, &samples, &options))
-            .map_err(|e| anyhow_error(&e))?;
+            .detach(|| trislide::drive::offline::cue_samples(machine, &samples, &options))
+            .map_err(|e| library_error(&e))?;
         let times: Vec<f64> = points.iter().map(|p| p.t).collect();
         let poses: Vec<f64> = points.iter().flat_map(|p| p.pose.to_mm_deg()).collect();
         let joints: Vec<f64> = points.iter().flat_map(|p| p.joints.to_mm()).collect();
@@ -934,6 +984,26 @@ impl PyMachine {
     }
 }
 
+/// An export's error in the Python arguments' words: `keyframe NAME` is `keyframes['NAME']`,
+/// the timestep `timestep_s`, the `--kinematic-only` flag `kinematic_only=True`.
+fn export_error(e: &trislide::Error) -> PyErr {
+    match e {
+        trislide::Error::InvalidInput { what, reason } => {
+            let what = match what.strip_prefix("keyframe ") {
+                Some(name) => format!("keyframes['{name}']"),
+                None if what == "timestep" => "timestep_s".to_owned(),
+                None => what.clone(),
+            };
+            invalid_input(format!("{what}: {reason}"))
+        }
+        trislide::Error::InvalidDescription { origin, reason } => InvalidMachine::new_err(format!(
+            "{origin}: {}",
+            reason.replace("--kinematic-only", "kinematic_only=True")
+        )),
+        other => library_error(other),
+    }
+}
+
 /// The samples of a motion given as arrays: times (N,) s, poses (N, 6) mm and degrees,
 /// optional pose rates (mm/s, deg/s) and accelerations (mm/s², deg/s²), estimated as the
 /// CLI estimates a trajectory's when absent (SI in the samples).
@@ -964,7 +1034,7 @@ fn pose_samples(
             times[k]
         )));
     }
-    use trislide_cli::shared::motion::{ACCELERATION_COLUMNS, RATE_COLUMNS};
+    use trislide::batch::{ACCELERATION_COLUMNS, RATE_COLUMNS};
     let given = |array: Option<&PyReadonlyArray2<'_, f64>>,
                  what: &str,
                  names: &[&str]|
@@ -1234,8 +1304,8 @@ fn design_json(
             "rounds: must be between 1 and 100, got {rounds}"
         )));
     }
-    let done = trislide_cli::commands::design::run_rounds(loaded, rounds, origin)
-        .map_err(|e| anyhow_error(&e))?;
+    let done = trislide::design::run_rounds(&loaded.plan, rounds)
+        .map_err(|(round, e)| invalid_input(format!("{origin}: round {round}: {e}")))?;
     let continuous = match (optimise, done.last()) {
         (true, Some((plan, experiment))) => Some(
             trislide::design::optimise(plan, experiment)
@@ -1243,14 +1313,15 @@ fn design_json(
         ),
         _ => None,
     };
-    Ok(trislide_cli::commands::design::result_json(loaded, &done, continuous.as_ref()).to_string())
+    Ok(trislide::answers::design_json(loaded, &done, continuous.as_ref()).to_string())
 }
 
 /// A built-in vehicle scenario of `trislide cue --scenario NAME` as rows (N, 7): t_s,
 /// fx, fy, fz m/s², wx, wy, wz deg/s.
 #[pyfunction]
 fn vehicle_scenario<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let samples = trislide_cli::shared::vehicle::scenario(name).map_err(|e| anyhow_error(&e))?;
+    let samples = trislide::drive::offline::scenario(name)
+        .map_err(|e| named_error(&e, &[("scenario", "name")]))?;
     let values: Vec<f64> = samples
         .iter()
         .flat_map(|(t, f, w)| std::iter::once(*t).chain(*f).chain(*w))
