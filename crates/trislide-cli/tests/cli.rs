@@ -901,3 +901,80 @@ fn describe_toml_writes_the_same_machine() {
         assert_eq!(stdout(&twice), stdout(&written));
     }
 }
+
+/// `ik --columns`: the named outputs only, in the order named, each the library's value
+/// for the row; a bad row keeps its place with its error; unknown, repeated and JSON-bound
+/// names refused (exit 2).
+#[test]
+fn ik_batch_writes_only_the_columns_asked_for() {
+    let out = trislide(
+        &[
+            "ik",
+            "-i",
+            "-",
+            "--columns",
+            "margin_mm,reachable,cone_deg,joints,tilt_deg",
+        ],
+        Some(POSES),
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let mut reader = csv::Reader::from_reader(out.stdout.as_slice());
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let mut expected: Vec<String> = ["d1", "d2", "d3", "l1", "l2", "l3"]
+        .iter()
+        .map(|j| format!("{j}_margin_mm"))
+        .collect();
+    expected.push("reachable".into());
+    expected.extend((1..=3).map(|i| format!("cone{i}_deg")));
+    expected.extend(["d1_mm", "d2_mm", "d3_mm", "l1_mm", "l2_mm", "l3_mm"].map(String::from));
+    expected.extend((1..=3).map(|i| format!("tilt{i}_deg")));
+    assert_eq!(header, expected);
+    let machine = Platform::paper_optimum();
+    let poses: Vec<&str> = POSES.lines().skip(1).filter(|l| !l.starts_with('#')).collect();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), poses.len());
+    for (row, pose) in rows.iter().zip(&poses) {
+        let numbers: Result<Vec<f64>, _> = pose.split(',').map(str::parse::<f64>).collect();
+        let Some(numbers) = numbers.ok().filter(|n| n.len() == 6) else {
+            assert_eq!(&row[6], "false");
+            assert!(
+                row.iter().enumerate().all(|(k, v)| k == 6 || v.is_empty()),
+                "{row:?}"
+            );
+            continue;
+        };
+        let ik =
+            inverse_kinematics(&machine, &Pose::from_mm_deg(numbers.try_into().unwrap())).unwrap();
+        let value = |k: usize| row[k].parse::<f64>().unwrap();
+        for i in 0..3 {
+            assert_eq!(value(i), ik.slide_margin[i] * 1000.0);
+            assert_eq!(value(3 + i), ik.leg_margin[i] * 1000.0);
+            assert_eq!(value(7 + i), ik.legs[i].cone_angle().to_degrees());
+            assert_eq!(value(16 + i), ik.legs[i].tilt().to_degrees());
+        }
+        assert_eq!(&row[6], if ik.is_reachable() { "true" } else { "false" });
+        for (j, want) in ik.joints.to_mm().iter().enumerate() {
+            assert_eq!(value(10 + j), *want);
+        }
+    }
+    // The default columns, named, are today's CSV byte for byte.
+    let named = trislide(
+        &["ik", "-i", "-", "--columns", "joints,reachable,violations"],
+        Some(POSES),
+    );
+    let plain = trislide(&["ik", "-i", "-"], Some(POSES));
+    assert_eq!(named.stdout, plain.stdout);
+    for (columns, says) in [
+        ("joint", "'joint' is not an output of ik"),
+        ("joints,joints", "'joints' is named twice"),
+    ] {
+        let out = trislide(&["ik", "-i", "-", "--columns", columns], Some(POSES));
+        assert_eq!(out.status.code(), Some(2));
+        assert!(stderr(&out).contains(says), "{}", stderr(&out));
+    }
+    let out = trislide(
+        &["ik", "-i", "-", "--columns", "joints", "--json"],
+        Some(POSES),
+    );
+    assert_eq!(out.status.code(), Some(2));
+}

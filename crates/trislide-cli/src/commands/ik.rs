@@ -19,12 +19,14 @@ Examples:
   trislide ik -20,10,30,2,-3,15
   trislide ik 10,0,0,0,5,0 --json
   trislide ik --input poses.csv --output joints.csv
+  trislide ik --input poses.csv --columns joints,reachable,tilt_deg
 
 Batch input has the header x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg (other columns are
 ignored; '#' starts a comment line). The output has one row per input row, with the header
-d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,reachable,violations; a bad row keeps its place, with
-empty joint values and its error in the violations column, and is also reported on stderr
-with its line number.";
+d1_mm,d2_mm,d3_mm,l1_mm,l2_mm,l3_mm,reachable,violations (--columns chooses others: joints,
+reachable, violations, tilt_deg, cone_deg, margin_mm, in the order given); a bad row keeps its
+place, with empty values and its error in the violations column, and is also reported on
+stderr with its line number.";
 
 /// Options of `trislide ik`.
 #[derive(Debug, Args)]
@@ -51,6 +53,19 @@ pub struct IkArgs {
     #[arg(long)]
     pub json: bool,
 
+    /// The batch CSV's columns, in this order: any of joints (d1_mm..l3_mm), reachable,
+    /// violations, tilt_deg (tilt1_deg..), cone_deg (cone1_deg..), margin_mm
+    /// (d1_margin_mm..l3_margin_mm). Only those are computed and written; reachability is
+    /// decided on every limit either way [default: joints,reachable,violations]
+    #[arg(
+        long,
+        value_name = "NAMES",
+        value_delimiter = ',',
+        requires = "input",
+        conflicts_with = "json"
+    )]
+    pub columns: Option<Vec<String>>,
+
     /// `--verbose`: every problem row on standard error.
     #[command(flatten)]
     pub verbosity: Verbosity,
@@ -65,14 +80,28 @@ pub fn run(platform: &Platform, args: &IkArgs) -> Result<u8> {
         let (reader, name) = open_input(input)?;
         let writer = report::open_output(args.output.as_deref())?;
         let mut diagnostics = args.verbosity.diagnostics();
-        let report = batch::ik_batch(
-            platform,
-            reader,
-            &name,
-            writer,
-            format_of(args.json),
-            &mut diagnostics,
-        )?;
+        let report = match &args.columns {
+            Some(names) => {
+                let outputs = batch::IkOutput::parse_list(names)
+                    .map_err(|e| anyhow::anyhow!("--columns: {e}"))?;
+                batch::ik_batch_columns(
+                    platform,
+                    reader,
+                    &name,
+                    writer,
+                    &outputs,
+                    &mut diagnostics,
+                )?
+            }
+            None => batch::ik_batch(
+                platform,
+                reader,
+                &name,
+                writer,
+                format_of(args.json),
+                &mut diagnostics,
+            )?,
+        };
         report.summarise(&name, ("reachable", "unreachable"), &mut diagnostics);
         return Ok(report.exit_status());
     }

@@ -12,7 +12,8 @@ use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use trislide::tracking::{TrackOptions, Tracker};
 use trislide::{
-    Error, FkOptions, JointVector, LimitKind, Platform, Pose, Violation, inverse_kinematics,
+    Error, FkOptions, InverseKinematics, JointVector, LimitKind, Platform, Pose, Violation,
+    inverse_kinematics,
 };
 
 use crate::shared::diagnostics::Diagnostics;
@@ -32,6 +33,88 @@ pub const IK_OUTPUT_HEADER: [&str; 8] = [
     "reachable",
     "violations",
 ];
+
+/// One output a batch IK's CSV can be asked for (`trislide ik --columns`), by the names of
+/// the Python package's `Machine.ik` outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IkOutput {
+    /// `d1_mm..l3_mm`: the joint vector, mm.
+    Joints,
+    /// `reachable`: whether every limit holds (decided on every limit whichever columns are
+    /// asked for).
+    Reachable,
+    /// `violations`: the violated limits (`code=excess;...`), or the row's error.
+    Violations,
+    /// `tilt1_deg..tilt3_deg`: each leg's tilt about its slideway, degrees.
+    Tilt,
+    /// `cone1_deg..cone3_deg`: each leg's angle to its spherical joint's cone axis, degrees.
+    Cone,
+    /// `d1_margin_mm..l3_margin_mm`: each joint's distance to the nearer end of its range, mm
+    /// (negative outside).
+    Margin,
+}
+
+impl IkOutput {
+    /// Every output with its name, in the Python package's order.
+    pub const ALL: [(&'static str, Self); 6] = [
+        ("joints", Self::Joints),
+        ("reachable", Self::Reachable),
+        ("violations", Self::Violations),
+        ("tilt_deg", Self::Tilt),
+        ("cone_deg", Self::Cone),
+        ("margin_mm", Self::Margin),
+    ];
+
+    /// The columns of today's CSV: joints, reachability, violations.
+    pub const DEFAULT: [Self; 3] = [Self::Joints, Self::Reachable, Self::Violations];
+
+    /// The outputs named in `names`, in that order; the message names an unknown or repeated
+    /// one.
+    ///
+    /// # Errors
+    /// A name not in [`IkOutput::ALL`], a name given twice, or no name.
+    pub fn parse_list(names: &[String]) -> Result<Vec<Self>, String> {
+        let known: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
+        let mut chosen = Vec::new();
+        for name in names {
+            let name = name.trim();
+            let Some((_, output)) = Self::ALL.iter().find(|(n, _)| *n == name) else {
+                return Err(format!(
+                    "'{name}' is not an output of ik; expected names from {}",
+                    known.join(", ")
+                ));
+            };
+            if chosen.contains(output) {
+                return Err(format!("'{name}' is named twice"));
+            }
+            chosen.push(*output);
+        }
+        if chosen.is_empty() {
+            return Err(format!("name at least one of {}", known.join(", ")));
+        }
+        Ok(chosen)
+    }
+
+    /// This output's CSV columns.
+    #[must_use]
+    pub fn header(self) -> &'static [&'static str] {
+        match self {
+            Self::Joints => &IK_OUTPUT_HEADER[..6],
+            Self::Reachable => &IK_OUTPUT_HEADER[6..7],
+            Self::Violations => &IK_OUTPUT_HEADER[7..],
+            Self::Tilt => &["tilt1_deg", "tilt2_deg", "tilt3_deg"],
+            Self::Cone => &["cone1_deg", "cone2_deg", "cone3_deg"],
+            Self::Margin => &[
+                "d1_margin_mm",
+                "d2_margin_mm",
+                "d3_margin_mm",
+                "l1_margin_mm",
+                "l2_margin_mm",
+                "l3_margin_mm",
+            ],
+        }
+    }
+}
 
 /// Header of a batch FK output (`residual` in mm; `other_mode` true when the pose is in
 /// another assembly mode than the machine's own, empty when no pose was found).
@@ -598,6 +681,8 @@ struct IkJob<'a> {
     columns: Columns,
     format: OutputFormat,
     input_name: &'a str,
+    /// The CSV's outputs when they are not [`IkOutput::DEFAULT`].
+    outputs: Option<Vec<IkOutput>>,
 }
 
 /// Solves and formats the rows of one part (run on a worker thread).
@@ -608,6 +693,7 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
         columns,
         format,
         input_name,
+        outputs,
     } = job;
     let (platform, format, input_name) = (*platform, *format, *input_name);
     let mut buffer = Digits::default();
@@ -622,6 +708,19 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
             Ok((pose, ik)) => {
                 let out = &mut part.bytes;
                 match format {
+                    OutputFormat::Csv if outputs.is_some() => {
+                        let chosen = outputs.as_deref().unwrap_or(&[]);
+                        write_chosen(out, chosen, &ik, &mut buffer);
+                        if !ik.is_reachable() {
+                            let violations = &ik.violations;
+                            part.problem(|| {
+                                format!(
+                                    "{input_name} line {line}: unreachable: {}",
+                                    violations_cell(violations)
+                                )
+                            });
+                        }
+                    }
                     OutputFormat::Csv => {
                         for v in ik.joints.to_mm() {
                             push_float(out, v, &mut buffer);
@@ -666,6 +765,10 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
             Err(message) => {
                 let out = &mut part.bytes;
                 match format {
+                    OutputFormat::Csv if outputs.is_some() => {
+                        let chosen = outputs.as_deref().unwrap_or(&[]);
+                        write_chosen_error(out, chosen, &message);
+                    }
                     OutputFormat::Csv => {
                         out.extend_from_slice(b",,,,,,false,");
                         push_field(out, &format!("error: {message}"));
@@ -684,6 +787,65 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
             }
         }
     });
+}
+
+/// One CSV row of the chosen outputs of a solved pose.
+fn write_chosen(
+    out: &mut Vec<u8>,
+    chosen: &[IkOutput],
+    ik: &InverseKinematics,
+    digits: &mut Digits,
+) {
+    for (k, output) in chosen.iter().enumerate() {
+        if k > 0 {
+            out.push(b',');
+        }
+        let mut numbers = |values: &[f64], out: &mut Vec<u8>| {
+            for (j, v) in values.iter().enumerate() {
+                if j > 0 {
+                    out.push(b',');
+                }
+                push_float(out, *v, digits);
+            }
+        };
+        match output {
+            IkOutput::Joints => numbers(&ik.joints.to_mm(), out),
+            IkOutput::Reachable => {
+                out.extend_from_slice(if ik.is_reachable() { b"true" } else { b"false" });
+            }
+            IkOutput::Violations => write_violations_cell(out, &ik.violations),
+            IkOutput::Tilt => numbers(&ik.legs.map(|l| l.tilt().to_degrees()), out),
+            IkOutput::Cone => numbers(&ik.legs.map(|l| l.cone_angle().to_degrees()), out),
+            IkOutput::Margin => {
+                let m: [f64; 6] = std::array::from_fn(|j| {
+                    1000.0
+                        * if j < 3 {
+                            ik.slide_margin[j]
+                        } else {
+                            ik.leg_margin[j - 3]
+                        }
+                });
+                numbers(&m, out);
+            }
+        }
+    }
+    out.push(b'\n');
+}
+
+/// One CSV row of the chosen outputs of a row that could not be solved: empty values,
+/// `reachable` false, the error in `violations`.
+fn write_chosen_error(out: &mut Vec<u8>, chosen: &[IkOutput], message: &str) {
+    for (k, output) in chosen.iter().enumerate() {
+        if k > 0 {
+            out.push(b',');
+        }
+        match output {
+            IkOutput::Reachable => out.extend_from_slice(b"false"),
+            IkOutput::Violations => push_field(out, &format!("error: {message}")),
+            other => out.extend(std::iter::repeat_n(b',', other.header().len() - 1)),
+        }
+    }
+    out.push(b'\n');
 }
 
 /// Batch inverse kinematics: reads poses (header [`POSE_COLUMNS`], mm and degrees, other
@@ -722,11 +884,41 @@ pub fn ik_batch(
         input_name,
         output,
         format,
+        None,
         diagnostics,
     )
 }
 
-/// [`ik_batch`] with its input cut in chunks and parts of the given sizes.
+/// [`ik_batch`] to CSV with the columns of `outputs`, in that order (`trislide ik --columns`):
+/// only those written; reachability is still decided on every limit, and each unreachable
+/// or bad row is reported to `diagnostics` as [`ik_batch`] does.
+///
+/// # Errors
+/// As [`ik_batch`].
+pub fn ik_batch_columns(
+    platform: &Platform,
+    input: impl BufRead,
+    input_name: &str,
+    output: impl Write,
+    outputs: &[IkOutput],
+    diagnostics: &mut Diagnostics,
+) -> Result<BatchReport> {
+    let chosen = (outputs != IkOutput::DEFAULT).then(|| outputs.to_vec());
+    ik_batch_sized(
+        SIZES,
+        platform,
+        input,
+        input_name,
+        output,
+        OutputFormat::Csv,
+        chosen,
+        diagnostics,
+    )
+}
+
+/// [`ik_batch`] with its input cut in chunks and parts of the given sizes, and the CSV's
+/// outputs when they are not the default.
+#[allow(clippy::too_many_arguments)]
 fn ik_batch_sized(
     sizes: Sizes,
     platform: &Platform,
@@ -734,12 +926,20 @@ fn ik_batch_sized(
     input_name: &str,
     mut output: impl Write,
     format: OutputFormat,
+    outputs: Option<Vec<IkOutput>>,
     diagnostics: &mut Diagnostics,
 ) -> Result<BatchReport> {
     let mut reader = LineReader::new(input);
     let columns = find_columns(&mut reader, POSE_COLUMNS, input_name)?;
     if format == OutputFormat::Csv {
-        writeln!(output, "{}", IK_OUTPUT_HEADER.join(","))?;
+        let header: Vec<&str> = match &outputs {
+            Some(chosen) => chosen
+                .iter()
+                .flat_map(|o| o.header().iter().copied())
+                .collect(),
+            None => IK_OUTPUT_HEADER.to_vec(),
+        };
+        writeln!(output, "{}", header.join(","))?;
     }
     let job = IkJob {
         platform,
@@ -747,6 +947,7 @@ fn ik_batch_sized(
         columns,
         format,
         input_name,
+        outputs,
     };
     let report = run_parallel(
         sizes,
@@ -1448,6 +1649,7 @@ mod tests {
                     "t",
                     &mut out,
                     format,
+                    None,
                     &mut diagnostics,
                 )
                 .unwrap()
