@@ -130,6 +130,17 @@ fn array1<T: numpy::Element>(py: Python<'_>, values: Vec<T>) -> Bound<'_, PyArra
     Array1::from_vec(values).into_pyarray(py)
 }
 
+/// The slice an output's write guard holds, when the output was asked for.
+fn writable<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    guard: &'a mut Option<numpy::PyReadwriteArray<'_, T, D>>,
+) -> PyResult<Option<&'a mut [T]>> {
+    guard
+        .as_mut()
+        .map(|g| g.as_slice_mut())
+        .transpose()
+        .map_err(|e| invalid_input(format!("internal: {e}")))
+}
+
 /// `buffer` (rows `width` wide) cut into `tasks` parts of [`ROWS_PER_TASK`] rows, or `tasks`
 /// absences when the output is not asked for.
 fn parts<T>(buffer: Option<&mut [T]>, width: usize, tasks: usize) -> Vec<Option<&mut [T]>> {
@@ -371,33 +382,12 @@ impl PyMachine {
             let mut cone_guard = cone.as_ref().map(|a| a.readwrite());
             let mut margin_guard = margin.as_ref().map(|a| a.readwrite());
             let mut reachable_guard = reachable.as_ref().map(|a| a.readwrite());
-            let contiguous = |e: numpy::AsSliceError| invalid_input(format!("internal: {e}"));
             let out = IkRowsOut {
-                joints_mm: joints_guard
-                    .as_mut()
-                    .map(|g| g.as_slice_mut())
-                    .transpose()
-                    .map_err(contiguous)?,
-                tilt_deg: tilt_guard
-                    .as_mut()
-                    .map(|g| g.as_slice_mut())
-                    .transpose()
-                    .map_err(contiguous)?,
-                cone_deg: cone_guard
-                    .as_mut()
-                    .map(|g| g.as_slice_mut())
-                    .transpose()
-                    .map_err(contiguous)?,
-                margin_mm: margin_guard
-                    .as_mut()
-                    .map(|g| g.as_slice_mut())
-                    .transpose()
-                    .map_err(contiguous)?,
-                reachable: reachable_guard
-                    .as_mut()
-                    .map(|g| g.as_slice_mut())
-                    .transpose()
-                    .map_err(contiguous)?,
+                joints_mm: writable(&mut joints_guard)?,
+                tilt_deg: writable(&mut tilt_guard)?,
+                cone_deg: writable(&mut cone_guard)?,
+                margin_mm: writable(&mut margin_guard)?,
+                reachable: writable(&mut reachable_guard)?,
             };
             py.detach(|| solve_ik_rows(platform, values, out))
         };

@@ -930,7 +930,11 @@ fn ik_batch_writes_only_the_columns_asked_for() {
     expected.extend((1..=3).map(|i| format!("tilt{i}_deg")));
     assert_eq!(header, expected);
     let machine = Platform::paper_optimum();
-    let poses: Vec<&str> = POSES.lines().skip(1).filter(|l| !l.starts_with('#')).collect();
+    let poses: Vec<&str> = POSES
+        .lines()
+        .skip(1)
+        .filter(|l| !l.starts_with('#'))
+        .collect();
     let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), poses.len());
     for (row, pose) in rows.iter().zip(&poses) {
