@@ -272,7 +272,8 @@ impl Evaluator {
         Self { terms }
     }
 
-    /// `(p(z), p'(z), Σ |c_k| |z|^k)`.
+    /// `(p(z), p'(z), Σ |c_k| |z|^k)`. Plain multiplications and additions, never fused,
+    /// so that every build (with FMA or not) finds the same roots to the last bit.
     fn evaluate(&self, z: C) -> (C, C, Real) {
         let w = z * z;
         let (s, t) = (f64x4::splat(2.0 * w.re), f64x4::splat(-w.norm_sqr()));
@@ -283,16 +284,16 @@ impl Evaluator {
             return (C::new(0.0, 0.0), C::new(0.0, 0.0), 0.0);
         };
         for (k, m) in rest.iter().rev() {
-            let b = t.mul_add(b2, s.mul_add(b1, *k));
+            let b = *k + s * b1 + t * b2;
             b2 = b1;
             b1 = b;
-            bound = bound.mul_add(squared, *m);
+            bound = bound * squared + *m;
         }
         let re = (b1 * f64x4::splat(w.re) + *k0 + t * b2).to_array();
         let im = (b1 * f64x4::splat(w.im)).to_array();
         let value = |lane: usize| C::new(re[lane], im[lane]);
         let (a, b, da, db) = (value(0), value(1), value(2), value(3));
-        let bound = bound.mul_add(squared, *m0).to_array();
+        let bound = (bound * squared + *m0).to_array();
         let bound = bound[0] + r2.sqrt() * bound[1];
         (a + z * b, z * da * 2.0 + b + w * db * 2.0, bound)
     }
@@ -422,11 +423,16 @@ fn polynomial_roots(c: &[Real]) -> Vec<C> {
             for ((at, r), m) in index.iter().zip(&re4).zip(&im4) {
                 let (dx, dy) = (xr - *r, xi - *m);
                 let w = (at.simd_ne(me) & at.simd_lt(count))
-                    .select(f64x4::ONE / dx.mul_add(dx, dy * dy), f64x4::ZERO);
-                sr = dx.mul_add(w, sr);
-                si = dy.mul_add(w, si);
+                    .select(f64x4::ONE / (dx * dx + dy * dy), f64x4::ZERO);
+                sr += dx * w;
+                si += dy * w;
             }
-            let (sr, si) = (sr.reduce_add(), -si.reduce_add());
+            // Added up in a fixed order: the same bits with two SSE halves or one AVX register.
+            let (sr, si) = (sr.to_array(), si.to_array());
+            let (sr, si) = (
+                sr[0] + sr[1] + sr[2] + sr[3],
+                -(si[0] + si[1] + si[2] + si[3]),
+            );
             let step = ratio / (C::new(1.0, 0.0) - ratio * C::new(sr, si));
             if step.re.is_finite() && step.im.is_finite() {
                 re[i] -= step.re;
