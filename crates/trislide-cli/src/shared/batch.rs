@@ -707,21 +707,14 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
         match result {
             Ok((pose, ik)) => {
                 let out = &mut part.bytes;
-                match format {
-                    OutputFormat::Csv if outputs.is_some() => {
-                        let chosen = outputs.as_deref().unwrap_or(&[]);
+                // Whether this arm reported an unreachable row itself (the plain CSV quotes
+                // the cell it wrote); the others are reported below.
+                let reported = match (format, outputs.as_deref()) {
+                    (OutputFormat::Csv, Some(chosen)) => {
                         write_chosen(out, chosen, &ik, &mut buffer);
-                        if !ik.is_reachable() {
-                            let violations = &ik.violations;
-                            part.problem(|| {
-                                format!(
-                                    "{input_name} line {line}: unreachable: {}",
-                                    violations_cell(violations)
-                                )
-                            });
-                        }
+                        false
                     }
-                    OutputFormat::Csv => {
+                    (OutputFormat::Csv, None) => {
                         for v in ik.joints.to_mm() {
                             push_float(out, v, &mut buffer);
                             out.push(b',');
@@ -742,20 +735,22 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
                                 part.messages.push(message);
                             }
                         }
+                        true
                     }
-                    OutputFormat::JsonLines => {
+                    (OutputFormat::JsonLines, _) => {
                         write_ik_json(out, machine_json, &pose, &ik, Some(line), &mut buffer.zmij);
                         out.push(b'\n');
-                        if !ik.is_reachable() {
-                            let violations = &ik.violations;
-                            part.problem(|| {
-                                format!(
-                                    "{input_name} line {line}: unreachable: {}",
-                                    violations_cell(violations)
-                                )
-                            });
-                        }
+                        false
                     }
+                };
+                if !ik.is_reachable() && !reported {
+                    let violations = &ik.violations;
+                    part.problem(|| {
+                        format!(
+                            "{input_name} line {line}: unreachable: {}",
+                            violations_cell(violations)
+                        )
+                    });
                 }
                 if !ik.is_reachable() {
                     part.failed += 1;
@@ -764,17 +759,14 @@ fn ik_part(job: &IkJob, bytes: &[u8], first_line: u64, part: &mut Part) {
             }
             Err(message) => {
                 let out = &mut part.bytes;
-                match format {
-                    OutputFormat::Csv if outputs.is_some() => {
-                        let chosen = outputs.as_deref().unwrap_or(&[]);
-                        write_chosen_error(out, chosen, &message);
-                    }
-                    OutputFormat::Csv => {
+                match (format, outputs.as_deref()) {
+                    (OutputFormat::Csv, Some(chosen)) => write_chosen_error(out, chosen, &message),
+                    (OutputFormat::Csv, None) => {
                         out.extend_from_slice(b",,,,,,false,");
                         push_field(out, &format!("error: {message}"));
                         out.push(b'\n');
                     }
-                    OutputFormat::JsonLines => {
+                    (OutputFormat::JsonLines, _) => {
                         let value = serde_json::json!({
                             "line": line, "reachable": false, "error": message,
                         });
