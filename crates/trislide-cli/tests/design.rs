@@ -164,6 +164,50 @@ fn pictures_are_svg_or_png() {
     );
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    // The same figure as SVG gives the picture's size; the PNG decodes to it, drawn on white,
+    // with the home cell's green (the largest margin) and the edge cells' red among its pixels.
+    let svg_slices = dir.join("slices.svg");
+    let out = trislide(&[
+        "workspace",
+        "volume",
+        "--resolution",
+        "20",
+        "--plot",
+        svg_slices.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = std::fs::read_to_string(&svg_slices).unwrap();
+    let attribute = |name: &str| -> u32 {
+        let start = text.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+        text[start..].split('"').next().unwrap().parse().unwrap()
+    };
+    let decoder = png::Decoder::new(std::io::Cursor::new(&bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    assert_eq!(
+        (info.width, info.height),
+        (attribute("width"), attribute("height"))
+    );
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let rgb: Vec<[u8; 3]> = pixels[..info.buffer_size()]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let white = rgb.iter().filter(|p| **p == [255, 255, 255]).count();
+    assert!(
+        white > rgb.len() / 3,
+        "{white} white pixels of {}",
+        rgb.len()
+    );
+    assert!(
+        rgb.iter().any(|p| p[1] > 180 && p[0] < 60 && p[2] < 80),
+        "no green"
+    );
+    assert!(
+        rgb.iter().any(|p| p[0] > 230 && p[1] < 60 && p[2] < 80),
+        "no red"
+    );
     let out = trislide(&[
         "workspace",
         "dexterity",

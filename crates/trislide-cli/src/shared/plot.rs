@@ -77,15 +77,31 @@ pub fn render(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<()>
             root.present().map_err(|e| fail(&e))?;
         }
         Some("png") => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            figure.draw(&root)?;
-            root.present().map_err(|e| fail(&e))?;
+            let mut rgb = vec![0; 3 * size.0 as usize * size.1 as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                figure.draw(&root)?;
+                root.present().map_err(|e| fail(&e))?;
+            }
+            write_png(path, size, &rgb).map_err(|e| fail(&e))?;
         }
         _ => bail!(
             "{}: a picture's file name must end in .svg or .png",
             path.display()
         ),
     }
+    Ok(())
+}
+
+/// Writes 8-bit RGB pixels (`size` = width, height; rows from the top) as a PNG file.
+fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<()> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut encoder = png::Encoder::new(file, size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
     Ok(())
 }
 
