@@ -67,7 +67,8 @@ fn packets(game: &str, k: u32) -> Vec<Vec<u8>> {
         "codemasters" => {
             let mut p = vec![0u8; 264];
             put(&mut p, 0, &[10.0 + k as f32 / 60.0]);
-            put(&mut p, 4 * 11, &[1.0, 0.0, 0.0]);
+            // Level at heading 0: the right axis is −X, the forward axis +Z.
+            put(&mut p, 4 * 11, &[-1.0, 0.0, 0.0]);
             put(&mut p, 4 * 14, &[0.0, 0.0, 1.0]);
             put(&mut p, 4 * 34, &[0.0, -0.8]);
             vec![p]

@@ -314,12 +314,12 @@ fn f1_motion_and_motion_ex() {
 fn codemasters(time: f32, psi: f32, pitch: f32, g: [f32; 2]) -> Vec<u8> {
     let mut p = vec![0u8; 264];
     put(&mut p, 0, &[time]);
-    // The games' world: X right, Y up, Z forward (left-handed); the car's forward axis turns
-    // towards −X as it turns left.
+    // The games' world: X left, Y up, Z forward at heading 0 (right-handed); the car's
+    // forward axis turns towards +X as it turns left; the roll vector is its right axis.
     let (s, c) = psi.sin_cos();
     let (sp, cp) = pitch.sin_cos();
-    put(&mut p, 4 * 11, &[c, 0.0, s]);
-    put(&mut p, 4 * 14, &[-s * cp, sp, c * cp]);
+    put(&mut p, 4 * 11, &[-c, 0.0, s]);
+    put(&mut p, 4 * 14, &[s * cp, sp, c * cp]);
     put(&mut p, 4 * 34, &g);
     p
 }
@@ -327,13 +327,13 @@ fn codemasters(time: f32, psi: f32, pitch: f32, g: [f32; 2]) -> Vec<u8> {
 #[test]
 fn codemasters_extradata_3() {
     let mut d = Decoder::new(Game::Codemasters, G);
-    // The first packet: no rate yet. Level, 0.3 g accelerating, 0.2 g to the right.
+    // The first packet: no rate yet. Level, 0.3 g accelerating, 0.2 g to the left.
     let (f, w) = motion(
         d.decode(&codemasters(10.0, 0.5, 0.0, [0.2, 0.3]))
             .unwrap()
             .unwrap(),
     );
-    assert!(close(f, [0.3 * G, -0.2 * G, G]), "{f:?}");
+    assert!(close(f, [0.3 * G, 0.2 * G, G]), "{f:?}");
     assert!(close(w, [0.0; 3]));
     // Turning left at 0.4 rad/s for 10 ms.
     let (_, w) = motion(
@@ -461,7 +461,7 @@ fn packet(game: Game, t: f32, accel: [f32; 2], yaw_rate: f32, heading: f32) -> V
         }
         Game::Codemasters => {
             let g = G as f32;
-            vec![codemasters(t, heading, 0.0, [-ay / g, ax / g])]
+            vec![codemasters(t, heading, 0.0, [ay / g, ax / g])]
         }
         Game::XPlane => {
             let g = G as f32;
@@ -693,4 +693,99 @@ fn a_standing_f1_car_stays_at_home() {
             "{format}: {worst_mm} mm, {worst_deg}°"
         );
     }
+}
+
+/// Pearson's correlation of two series.
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
+}
+
+/// A centred moving average over `2 half + 1` samples (shorter at the ends).
+fn smooth(x: &[f64], half: usize) -> Vec<f64> {
+    (0..x.len())
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(half), (k + half + 1).min(x.len()));
+            x[a..b].iter().sum::<f64>() / (b - a) as f64
+        })
+        .collect()
+}
+
+#[test]
+fn a_recorded_dirt_rally_stage_decodes_into_its_own_motion() {
+    // 30 s of a DiRT Rally 2.0 stage as the game sent it (tests/fixtures/games: a pcap on
+    // Ethernet, IPv4, UDP; each payload the 264-byte array). Its senses are checked against
+    // the car's own motion in the same packets: the speed's rate of change (field 7) against
+    // the longitudinal specific force; the front wheels' speed difference against the yaw
+    // rate (from the decoder's own attitudes), which only the world's right handedness gets
+    // right; the speed times that yaw rate against the lateral specific force; and the
+    // vertical, which a mirrored world turns upside down.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/fixtures/games/dirt-rally-2-noorinbee.pcap");
+    let bytes = std::fs::read(path).unwrap();
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    let mut decoder = Decoder::new(Game::Codemasters, G);
+    let (mut t, mut speed, mut fx, mut fy, mut fz, mut wz) =
+        (vec![], vec![], vec![], vec![], vec![], vec![]);
+    // The front wheels' speeds, right less left (fields 28 and 27, m/s).
+    let mut front = vec![];
+    let mut at = 24;
+    while at < bytes.len() {
+        let length = word(at + 8) as usize;
+        let payload = &bytes[at + 16 + 42..at + 16 + length];
+        let field = |k: usize| {
+            f64::from(f32::from_le_bytes(
+                payload[4 * k..4 * k + 4].try_into().unwrap(),
+            ))
+        };
+        let (f, w) = motion(decoder.decode(payload).unwrap().unwrap());
+        t.push(field(0));
+        speed.push(field(7));
+        fx.push(f[0]);
+        fy.push(f[1]);
+        fz.push(f[2]);
+        wz.push(w[2]);
+        front.push(field(28) - field(27));
+        at += 16 + length;
+    }
+    let n = t.len();
+    assert!(n > 1700, "{n} packets");
+    let rate: Vec<f64> = (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            (speed[b] - speed[a]) / (t[b] - t[a])
+        })
+        .collect();
+    let centripetal: Vec<f64> = (0..n).map(|k| speed[k] * wz[k]).collect();
+    let longitudinal = correlation(&smooth(&rate, 7), &smooth(&fx, 7));
+    let lateral = correlation(&smooth(&centripetal, 7), &smooth(&fy, 7));
+    // The handedness by itself: turning left (ω_z > 0) the right wheels are the outer ones
+    // and run faster, by the yaw rate times the track (about 1.5 m). On gravel the wheels
+    // slip, so it holds in most samples of a turn (a mirrored world: in few), and on average.
+    let (yaw, wheels) = (smooth(&wz, 7), smooth(&front, 7));
+    let turns: Vec<(f64, f64)> = yaw
+        .iter()
+        .zip(&wheels)
+        .filter(|(w, _)| w.abs() > 0.2)
+        .map(|(w, d)| (*w, *d))
+        .collect();
+    let outer = turns.iter().filter(|(w, d)| w * d > 0.0).count() as f64 / turns.len() as f64;
+    let track = turns.iter().map(|(w, d)| w * d).sum::<f64>()
+        / turns.iter().map(|(w, _)| w * w).sum::<f64>();
+    assert!(longitudinal > 0.9, "longitudinal {longitudinal}");
+    assert!(lateral > 0.5, "lateral {lateral}");
+    assert!(turns.len() > 300, "{} samples turning", turns.len());
+    assert!(
+        outer > 0.75,
+        "the outer front wheel faster in {outer} of the turns"
+    );
+    assert!((1.0..2.5).contains(&track), "track {track} m");
+    // The vertical is gravity's share on the car's up axis: near g, never upside down.
+    let mean_fz = fz.iter().sum::<f64>() / n as f64;
+    assert!((mean_fz - G).abs() < 0.3, "mean fz {mean_fz}");
+    assert!(fz.iter().all(|f| *f > 0.5 * G), "the car upside down");
 }

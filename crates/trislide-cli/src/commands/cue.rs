@@ -1,4 +1,5 @@
-//! `trislide cue`: motion cueing offline, from vehicle motion (a CSV or a built-in scenario)
+//! `trislide cue`: motion cueing offline, from vehicle motion (a CSV, a built-in scenario, or a
+//! game's telemetry recorded in a packet capture, `shared::capture`)
 //! through the washout or the predictive cueing (`--cueing mpc`, with `--preview` the recorded
 //! future as its reference), the limiter and the actuator limits to set-points; the summary
 //! judges them by what the rider perceives (`trislide::drive::offline::judge`).
@@ -10,6 +11,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use trislide::Machine;
+use trislide::drive::telemetry::Game;
 use trislide::drive::{SetPoint, status};
 
 use crate::shared::diagnostics::Verbosity;
@@ -24,6 +26,7 @@ pub const EXAMPLES: &str = "Examples:
   trislide cue --scenario sustained-turn --turntable --json
   trislide cue --scenario braking --cueing mpc --json
   trislide cue --scenario drive --cueing mpc --preview -o setpoints.csv
+  trislide cue --packets stage.pcap --game codemasters --port 20777 --json
 
 Input columns: t_s,fx_mps2,fy_mps2,fz_mps2,wx_deg_s,wy_deg_s,wz_deg_s (specific force at the
 driver's head, vehicle frame x forward, y left, z up: fz = +9.81 at rest). Output columns:
@@ -39,8 +42,21 @@ pub struct CueArgs {
     #[arg(long, short = 'i', value_name = "CSV", conflicts_with = "scenario")]
     pub input: Option<PathBuf>,
     /// A built-in scenario instead: braking, accelerating, cornering, sustained-turn, drive.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", conflicts_with = "packets")]
     pub scenario: Option<String>,
+    /// Or a game's telemetry recorded in a packet capture (pcap or pcapng: `tcpdump -i any -w
+    /// drive.pcap udp port 20777`, or Wireshark's), decoded as `drive --game` decodes it live;
+    /// needs --game.
+    #[arg(long, value_name = "FILE", conflicts_with = "input", requires = "game")]
+    pub packets: Option<PathBuf>,
+    /// The game whose packets --packets holds (any case): lfs, forza, beamng, f1,
+    /// codemasters, xplane.
+    #[arg(long, value_name = "NAME", requires = "packets")]
+    pub game: Option<String>,
+    /// With --packets: only the UDP datagrams sent to this port (the port the game sends to);
+    /// the rest are counted.
+    #[arg(long, value_name = "PORT", requires = "packets")]
+    pub port: Option<u16>,
     /// Write the set-points to this CSV file ('-' for standard output). Without it they go to
     /// standard output (the summary to standard error), unless --json.
     #[arg(long, short = 'o', value_name = "FILE")]
@@ -84,12 +100,55 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
         anyhow::bail!("--preview: needs --cueing mpc (the washout has no horizon)");
     }
     let mut diagnostics = args.verbosity.diagnostics();
-    let (samples, bad) = match (&args.input, &args.scenario) {
-        (Some(path), _) => read_vehicle(path, &mut diagnostics)?,
-        (None, Some(name)) => (scenario(name)?, 0),
-        (None, None) => (scenario("drive")?, 0),
+    let mut capture = None;
+    let (samples, bad) = match (&args.input, &args.scenario, &args.packets) {
+        (Some(path), _, _) => read_vehicle(path, &mut diagnostics)?,
+        (None, _, Some(path)) => {
+            let name = args.game.as_deref().unwrap_or_default();
+            let game = Game::parse(name).ok_or_else(|| {
+                anyhow::anyhow!("--game: '{name}' is not one of {}", Game::NAMES.join(", "))
+            })?;
+            let (samples, counts) = crate::shared::capture::read_capture(
+                path,
+                game,
+                args.port,
+                machine.cueing.gravity,
+                &mut diagnostics,
+            )?;
+            capture = Some((game, counts));
+            (samples, 0)
+        }
+        (None, Some(name), None) => (scenario(name)?, 0),
+        (None, None, None) => (scenario("drive")?, 0),
     };
     diagnostics.note_hidden();
+    if let Some((game, counts)) = &capture
+        && !args.json
+    {
+        eprintln!(
+            "read {} frames: {} {} datagrams taken, {} samples over {:.1} s; {} refused ({}); {} frames without a UDP datagram{}",
+            counts.frames,
+            counts.accepted,
+            game.title(),
+            samples.len(),
+            samples.last().map_or(0.0, |s| s.0),
+            counts.rejected_total(),
+            counts.rejected_text(),
+            counts.not_udp,
+            args.port.map_or(String::new(), |p| format!(
+                ", {} datagrams to another port than {p}",
+                counts.other_port
+            )),
+        );
+    }
+    if let Some((_, counts)) = &capture
+        && let Some(why) = &counts.cut_short
+    {
+        eprintln!(
+            "trislide: {}: the capture stops being readable {why}; cued what came before",
+            args.packets.as_deref().unwrap_or(Path::new("")).display()
+        );
+    }
     let started = std::time::Instant::now();
     let run = trislide::drive::offline::cue_run(machine, &samples, &options, args.preview)?;
     let seconds = started.elapsed().as_secs_f64();
@@ -192,6 +251,17 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
                 "unreachable_setpoints": judged.as_ref().map(|j| j.unreachable),
                 "peak_tilt_deg": judged.as_ref().map(|j| j.peak_tilt.to_degrees()),
                 "mpc": mpc,
+                "packets": capture.as_ref().map(|(game, c)| json!({
+                    "game": game.name(),
+                    "frames": c.frames,
+                    "accepted": c.accepted,
+                    "samples": samples.len(),
+                    "duration_s": samples.last().map_or(0.0, |s| s.0),
+                    "rejected": c.rejected,
+                    "not_udp": c.not_udp,
+                    "other_port": c.other_port,
+                    "cut_short": c.cut_short,
+                })),
             })
         )?;
     } else {

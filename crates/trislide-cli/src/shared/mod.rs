@@ -1,6 +1,6 @@
 //! What several commands use: the machine they work on, the parsers of the command line's
 //! number tuples, where input comes from and output goes, batch CSV processing, the JSON and
-//! text reports, plots, motions, vehicle input, the UDP packets, the motion controllers' outputs, the rig file and the wiring test of `drive`, what the machine cannot give a training profile, the 3D page with its API, and the feeder of `drive --view`'s live page. No command module
+//! text reports, plots, motions, vehicle input (a CSV, or a game's packets recorded in a capture), the UDP packets, the motion controllers' outputs, the rig file and the wiring test of `drive`, what the machine cannot give a training profile, the 3D page with its API, and the feeder of `drive --view`'s live page. No command module
 //! imports another; each imports from here.
 
 use std::fs::File;
@@ -12,6 +12,7 @@ use anyhow::{Context, Result};
 use crate::shared::batch::OutputFormat;
 
 pub mod batch;
+pub mod capture;
 pub mod controllers;
 pub mod diagnostics;
 pub mod live;

@@ -2,21 +2,26 @@
 //! DiRT Rally, DiRT Rally 2.0, DiRT 4, GRID. 66 f32 (264 bytes), field `i` at byte `4 i`: 0 run
 //! time (s), 4-6 world position, 7 speed, 8-10 world velocity, 11-13 the car's unit right
 //! axis ("roll vector") and 14-16 its unit forward axis ("pitch vector") in the world, ...,
-//! 34 lateral and 35 longitudinal g-force (g), ...
+//! 25-28 the wheels' speeds (rear left, rear right, front left, front right), ..., 34 lateral
+//! and 35 longitudinal g-force (g), ...
 //!
-//! No official layout exists; the fields are the community loggers'. The world is taken as
-//! the games' left-handed Y-up frame (X right, Y up, Z forward at heading 0), read into a
-//! right-handed one as (Z, −X, Y); the car's up axis is then forward × left. The array has no
-//! vertical g-force and no angular velocity: the vertical specific force is gravity's share on
-//! the car's up axis, and the angular velocity the rotation between the last two packets'
-//! attitudes over their run-time difference (zero for the first packet or after a gap over
-//! 0.2 s).
+//! No official layout exists; the fields are the community loggers'. Their senses are taken
+//! from a recorded stage (`tests/fixtures/games`, DiRT Rally 2.0): the world is right-handed
+//! and Y-up, X to the left and Z forward at heading 0 (read as (Z, X, Y): forward, left, up),
+//! for in it the forward axis turns towards +X exactly when the right wheels run faster than
+//! the left, the outer wheels of a left turn; the roll vector is then the car's right axis
+//! (forward × roll vector points down), and the car's up axis is forward × left. The lateral
+//! g-force is the acceleration to the car's left (it follows the speed times that yaw rate),
+//! the longitudinal positive accelerating (it follows the speed's rate of change), as
+//! Codemasters' F1 games give them. The array has no vertical g-force and no angular
+//! velocity: the vertical specific force is gravity's share on the car's up axis, and the
+//! angular velocity the rotation between the last two packets' attitudes over their run-time
+//! difference (zero for the first packet or after a gap over 0.2 s).
 //!
 //! Which packets are the array: 264 bytes, the run time advancing (a restarted stage is taken
 //! once the stream stops), the right and forward axes unit directions at right angles
-//! (within 0.05), and the angular velocity they give within range. The g-forces are taken as a g-meter reads
-//! them, longitudinal positive accelerating, lateral positive to the right:
-//! `f = (g long, −g lat, g u_z)`.
+//! (within 0.05), and the angular velocity they give within range. The specific force:
+//! `f = (g long, g lat, g u_z)`.
 
 use super::{Header, Rejection, f32_at, vehicle};
 use crate::drive::Input;
@@ -33,13 +38,13 @@ pub struct State {
 }
 
 fn world(bytes: &[u8], field: usize) -> Vector3 {
-    // Left-handed (X right, Y up, Z forward) to right-handed (forward, left, up).
+    // The world's X left, Y up, Z forward at heading 0, as (forward, left, up).
     let (x, y, z) = (
         f32_at(bytes, 4 * field),
         f32_at(bytes, 4 * field + 4),
         f32_at(bytes, 4 * field + 8),
     );
-    Vector3::new(z, -x, y)
+    Vector3::new(z, x, y)
 }
 
 /// The attitude from the right and forward axes, made orthonormal (Gram-Schmidt on the
@@ -92,7 +97,7 @@ pub fn decode(state: &mut State, bytes: &[u8], gravity: Real) -> Result<Option<I
     let (lateral, longitudinal) = (f32_at(bytes, 4 * 34), f32_at(bytes, 4 * 35));
     let f = Vector3::new(
         longitudinal * gravity,
-        -lateral * gravity,
+        lateral * gravity,
         r[(2, 2)] * gravity,
     );
     let input = vehicle(f, omega)?;
