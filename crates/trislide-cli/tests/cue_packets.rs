@@ -238,7 +238,8 @@ fn every_link_layer_tcpdump_writes_gives_the_same_samples() {
         f.extend_from_slice(&ip);
         f
     };
-    let layers: [(u32, &str, &dyn Fn(Vec<u8>) -> Vec<u8>); 4] = [
+    type Wrap<'a> = &'a dyn Fn(Vec<u8>) -> Vec<u8>;
+    let layers: [(u32, &str, Wrap); 4] = [
         (113, "sll", &sll),
         (276, "sll2", &sll2),
         (0, "null", &null),

@@ -233,7 +233,7 @@ fn pcapng_frames(bytes: &[u8], mut each: impl FnMut(Frame<'_>)) -> Result<(), St
         let cut = || format!("a pcapng block cut short at byte {at}");
         let kind = order.u32(bytes, at).ok_or_else(cut)?;
         let length = order.u32(bytes, at + 4).ok_or_else(cut)? as usize;
-        if length < 12 || length % 4 != 0 {
+        if length < 12 || !length.is_multiple_of(4) {
             return Err(format!("a pcapng block of length {length} at byte {at}"));
         }
         let block = bytes
