@@ -93,6 +93,14 @@ fn ip_udp(payload: &[u8], port: u16) -> Vec<u8> {
     out
 }
 
+/// `cue --packets` of the recording as `game`'s, with `extra` arguments.
+fn cue_recording(game: &str, extra: &[&str]) -> Output {
+    let path = recording();
+    let mut args = vec!["cue", "--packets", path.to_str().unwrap(), "--game", game];
+    args.extend_from_slice(extra);
+    trislide(&args)
+}
+
 fn cue(path: &Path, extra: &[&str]) -> Value {
     let mut args = vec![
         "cue",
@@ -151,15 +159,7 @@ fn the_hardest_braking_pitches_the_platform_nose_down() {
     assert!(hardest < -2.0, "{hardest} g");
     let at = records[k].0 - records[0].0;
     let setpoints = temp("stage.csv");
-    let out = trislide(&[
-        "cue",
-        "--packets",
-        recording().to_str().unwrap(),
-        "--game",
-        "codemasters",
-        "-o",
-        setpoints.to_str().unwrap(),
-    ]);
+    let out = cue_recording("codemasters", &["-o", setpoints.to_str().unwrap()]);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -319,27 +319,13 @@ fn a_pcapng_capture_with_other_traffic_keeps_only_the_games_datagrams() {
 #[test]
 fn what_is_not_the_games_capture_is_said() {
     // The wrong game: nothing taken, each reason counted.
-    let out = trislide(&[
-        "cue",
-        "--packets",
-        recording().to_str().unwrap(),
-        "--game",
-        "lfs",
-    ]);
+    let out = cue_recording("lfs", &[]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("no Live for Speed motion"), "{stderr}");
     assert!(stderr.contains("refused"), "{stderr}");
     // Another port: nothing left.
-    let out = trislide(&[
-        "cue",
-        "--packets",
-        recording().to_str().unwrap(),
-        "--game",
-        "codemasters",
-        "--port",
-        "9999",
-    ]);
+    let out = cue_recording("codemasters", &["--port", "9999"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("to another port than 9999"));
     // A file that is no capture, a capture cut short, an unknown game, no game.

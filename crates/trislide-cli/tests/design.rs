@@ -132,6 +132,18 @@ fn bad_plans_are_clear_errors() {
 }
 
 /// The pictures are written as the extension says, and a wrong extension is bad input.
+/// `workspace KIND --resolution 20 --plot PATH`.
+fn workspace_plot(kind: &str, path: &std::path::Path) -> Output {
+    trislide(&[
+        "workspace",
+        kind,
+        "--resolution",
+        "20",
+        "--plot",
+        path.to_str().unwrap(),
+    ])
+}
+
 #[test]
 fn pictures_are_svg_or_png() {
     let dir = std::env::temp_dir().join(format!("trislide-plots-{}", std::process::id()));
@@ -148,14 +160,7 @@ fn pictures_are_svg_or_png() {
     );
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("<svg") && text.contains("platform_height"));
-    let out = trislide(&[
-        "workspace",
-        "volume",
-        "--resolution",
-        "20",
-        "--plot",
-        png.to_str().unwrap(),
-    ]);
+    let out = workspace_plot("volume", &png);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -167,14 +172,7 @@ fn pictures_are_svg_or_png() {
     // The same figure as SVG gives the picture's size; the PNG decodes to it, drawn on white,
     // with the home cell's green (the largest margin) and the edge cells' red among its pixels.
     let svg_slices = dir.join("slices.svg");
-    let out = trislide(&[
-        "workspace",
-        "volume",
-        "--resolution",
-        "20",
-        "--plot",
-        svg_slices.to_str().unwrap(),
-    ]);
+    let out = workspace_plot("volume", &svg_slices);
     assert_eq!(out.status.code(), Some(0));
     let text = std::fs::read_to_string(&svg_slices).unwrap();
     let attribute = |name: &str| -> u32 {
@@ -208,14 +206,7 @@ fn pictures_are_svg_or_png() {
         rgb.iter().any(|p| p[0] > 230 && p[1] < 60 && p[2] < 80),
         "no red"
     );
-    let out = trislide(&[
-        "workspace",
-        "dexterity",
-        "--resolution",
-        "20",
-        "--plot",
-        dex.to_str().unwrap(),
-    ]);
+    let out = workspace_plot("dexterity", &dex);
     assert_eq!(out.status.code(), Some(0));
     assert!(std::fs::read_to_string(&dex).unwrap().contains("<svg"));
     let out = trislide(&["design", &paper_plan(), "--plot", "effects.jpg"]);
