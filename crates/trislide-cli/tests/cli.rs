@@ -19,7 +19,12 @@ fn trislide(args: &[&str], stdin: Option<&str>) -> Output {
     {
         let mut input = child.stdin.take().expect("stdin");
         if let Some(text) = stdin {
-            input.write_all(text.as_bytes()).expect("write stdin");
+            // A command that refuses its arguments exits without reading its input: the pipe
+            // may then close before all of it is written.
+            match input.write_all(text.as_bytes()) {
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+                other => other.expect("write stdin"),
+            }
         }
     }
     child.wait_with_output().expect("trislide finishes")

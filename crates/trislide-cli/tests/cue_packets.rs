@@ -101,6 +101,11 @@ fn cue_recording(game: &str, extra: &[&str]) -> Output {
     trislide(&args)
 }
 
+/// `cue --packets PATH --game GAME`.
+fn cue_path(path: &Path, game: &str) -> Output {
+    trislide(&["cue", "--packets", path.to_str().unwrap(), "--game", game])
+}
+
 fn cue(path: &Path, extra: &[&str]) -> Value {
     let mut args = vec![
         "cue",
@@ -327,7 +332,11 @@ fn what_is_not_the_games_capture_is_said() {
     // Another port: nothing left.
     let out = cue_recording("codemasters", &["--port", "9999"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("to another port than 9999"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("to a port other than 9999 (1") && stderr.contains("to port 20777)"),
+        "{stderr}"
+    );
     // A file that is no capture, a capture cut short, an unknown game, no game.
     let csv = temp("not.pcap");
     std::fs::write(&csv, "t_s,fx_mps2\n0,0\n").unwrap();
@@ -366,10 +375,77 @@ fn what_is_not_the_games_capture_is_said() {
         stderr.contains("cut.pcap") && stderr.contains("stops being readable"),
         "{stderr}"
     );
+    // Cut within its first record: no frame, and why.
+    let first = temp("first.pcap");
+    std::fs::write(&first, &bytes[..140]).unwrap();
+    let out = cue_path(&first, "codemasters");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("in its 0 frames") && stderr.contains("stops being readable"),
+        "{stderr}"
+    );
     let out = trislide(&["cue", "--packets", cut.to_str().unwrap(), "--game", "dirt"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("'dirt' is not one of"));
     let out = trislide(&["cue", "--packets", cut.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--game"));
+}
+
+#[test]
+fn a_gap_in_the_stream_parks_the_machine_as_it_would_live() {
+    // Three seconds of the stage's packets left out (from 10 s): the watchdog parks the
+    // machine in the gap, and the packets after it engage it again.
+    let records = records();
+    let t0 = records[0].0;
+    let kept: Vec<(f64, Vec<u8>)> = records
+        .iter()
+        .filter(|(t, _)| !(10.0..13.0).contains(&(t - t0)))
+        .map(|(t, p)| {
+            let mut f = vec![0u8; 12];
+            f.extend_from_slice(&[0x08, 0x00]);
+            f.extend_from_slice(&ip_udp(p, 20777));
+            (*t, f)
+        })
+        .collect();
+    let path = temp("gap.pcap");
+    std::fs::write(&path, pcap(1, &kept)).unwrap();
+    let setpoints = temp("gap.csv");
+    let out = cue(&path, &["-o", setpoints.to_str().unwrap()]);
+    let gap = out["packets"]["largest_gap_s"].as_f64().unwrap();
+    assert!((3.0..3.1).contains(&gap), "{gap}");
+    let text = std::fs::read_to_string(&setpoints).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let status = header.iter().position(|c| *c == "status").unwrap();
+    let at = |from: f64, to: f64| -> Vec<String> {
+        text.lines()
+            .skip(1)
+            .filter_map(|l| {
+                let v: Vec<&str> = l.split(',').collect();
+                let t: f64 = v[0].parse().unwrap();
+                (from..to).contains(&t).then(|| v[status].to_owned())
+            })
+            .collect()
+    };
+    assert!(at(8.0, 9.9).iter().all(|s| s.contains("engaged")));
+    let gap_ticks = at(10.2, 12.9);
+    assert!(gap_ticks.iter().all(|s| !s.contains("engaged")), "the gap");
+    assert!(gap_ticks.iter().any(|s| s.contains("watchdog")), "the gap");
+    assert!(
+        at(20.0, 25.0).iter().all(|s| s.contains("engaged")),
+        "after the gap"
+    );
+    // In the text summary, the gap is said.
+    let out = trislide(&[
+        "cue",
+        "--packets",
+        path.to_str().unwrap(),
+        "--game",
+        "codemasters",
+        "-o",
+        setpoints.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("longer than the watchdog"), "{stderr}");
 }

@@ -125,18 +125,25 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
     if let Some((game, counts)) = &capture
         && !args.json
     {
+        let gap = largest_gap(&samples);
         eprintln!(
-            "read {} frames: {} {} datagrams taken, {} samples over {:.1} s; {} refused ({}); {} frames without a UDP datagram{}",
+            "read {} frames: {} {} datagrams taken, {} samples over {:.1} s (the largest gap {:.3} s{}); {} refused ({}); {} frames without a UDP datagram{}",
             counts.frames,
             counts.accepted,
             game.title(),
             samples.len(),
             samples.last().map_or(0.0, |s| s.0),
+            gap,
+            if gap > options.watchdog {
+                ", longer than the watchdog: the machine parked there as it would live"
+            } else {
+                ""
+            },
             counts.rejected_total(),
             counts.rejected_text(),
             counts.not_udp,
             args.port.map_or(String::new(), |p| format!(
-                ", {} datagrams to another port than {p}",
+                ", {} datagrams to a port other than {p}",
                 counts.other_port
             )),
         );
@@ -150,7 +157,13 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
         );
     }
     let started = std::time::Instant::now();
-    let run = trislide::drive::offline::cue_run(machine, &samples, &options, args.preview)?;
+    // A capture is a stream: fed as the live loop feeds its packets, so that its gaps meet
+    // the watchdog as they would live.
+    let run = if capture.is_some() {
+        trislide::drive::offline::cue_arrivals(machine, &samples, &options, args.preview)?
+    } else {
+        trislide::drive::offline::cue_run(machine, &samples, &options, args.preview)?
+    };
     let seconds = started.elapsed().as_secs_f64();
     let (points, torque) = (&run.points, &run.torque);
     let judged = trislide::drive::offline::judge(
@@ -257,6 +270,7 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
                     "accepted": c.accepted,
                     "samples": samples.len(),
                     "duration_s": samples.last().map_or(0.0, |s| s.0),
+                    "largest_gap_s": largest_gap(&samples),
                     "rejected": c.rejected,
                     "not_udp": c.not_udp,
                     "other_port": c.other_port,
@@ -266,7 +280,7 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
         )?;
     } else {
         eprintln!(
-            "cued {} ticks at {} Hz on {}: peak x {:.1} y {:.1} z {:.1} mm, roll {:.2} pitch {:.2} yaw {:.2}°; workspace-limited {} ticks, speed {} , acceleration {}",
+            "cued {} ticks at {} Hz on {}: peak x {:.1} y {:.1} z {:.1} mm, roll {:.2} pitch {:.2} yaw {:.2}°; workspace-limited {} ticks, speed {}, acceleration {}",
             points.len(),
             1.0 / options.period,
             machine.platform.name(),
@@ -294,6 +308,14 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
         }
     }
     Ok(if bad > 0 { 2 } else { 0 })
+}
+
+/// The longest time between two successive samples, s.
+fn largest_gap(samples: &[VehicleSample]) -> f64 {
+    samples
+        .windows(2)
+        .map(|w| w[1].0 - w[0].0)
+        .fold(0.0, f64::max)
 }
 
 fn plot(

@@ -18,7 +18,8 @@
 //! a game's datagram sits behind. The tests write their pcapng files with pcap-file.
 //!
 //! The samples' times are the capture times less the first sample's; two samples captured at
-//! the same time keep the later. A file that stops being readable before its end (a capture
+//! the same time keep the later (`cue` feeds them as the live loop feeds its packets:
+//! `trislide::drive::offline::cue_arrivals`). A file that stops being readable before its end (a capture
 //! stopped while writing a frame) gives the frames before that, and says where it stopped.
 
 use std::collections::BTreeMap;
@@ -40,8 +41,10 @@ pub struct CaptureCounts {
     /// short by the capture's snap length, link layers other than those read, packets
     /// without a time.
     pub not_udp: usize,
-    /// UDP datagrams sent to another port than the one asked for.
+    /// UDP datagrams sent to a port other than the one asked for.
     pub other_port: usize,
+    /// The ports those went to, with their counts.
+    pub other_ports: BTreeMap<u16, usize>,
     /// Datagrams the game's decoder took.
     pub accepted: usize,
     /// Datagrams the decoder refused, by [`trislide::drive::telemetry::Rejection::name`].
@@ -351,6 +354,7 @@ pub fn read_capture(
         };
         if port.is_some_and(|p| p != to) {
             counts.other_port += 1;
+            *counts.other_ports.entry(to).or_default() += 1;
             return;
         }
         let t = frame.time - *start.get_or_insert(frame.time);
@@ -372,10 +376,10 @@ pub fn read_capture(
             Err(reason) => {
                 *counts.rejected.entry(reason.name()).or_default() += 1;
                 diagnostics.report(format_args!(
-                    "{origin} frame {}: {} datagram of {} bytes to port {to} refused ({}): expected {}",
+                    "{origin} frame {}: a datagram of {} bytes to port {to} is not {}'s ({}: {})",
                     counts.frames,
-                    game.name(),
                     payload.len(),
+                    game.title(),
                     reason.name(),
                     reason.expected(game),
                 ));
@@ -385,17 +389,29 @@ pub fn read_capture(
     .map(|why| format!("after frame {}: {why}", counts.frames));
     counts.cut_short = cut_short;
     let Some(first) = samples.first().map(|s| s.0) else {
+        let ports = counts
+            .other_ports
+            .iter()
+            .map(|(p, n)| format!("{n} to port {p}"))
+            .collect::<Vec<_>>()
+            .join(", ");
         bail!(
-            "{origin}: no {} motion in its {} frames ({} UDP datagrams{}, {} refused: {})",
+            "{origin}: no {} motion in its {} frames ({} UDP datagrams{}, {} refused: {}){}",
             game.title(),
             counts.frames,
             counts.frames - counts.not_udp,
             port.map_or(String::new(), |p| format!(
-                ", {} to another port than {p}",
+                ", {} to a port other than {p} ({ports})",
                 counts.other_port
             )),
             counts.rejected_total(),
             counts.rejected_text(),
+            counts
+                .cut_short
+                .as_ref()
+                .map_or(String::new(), |why| format!(
+                    "; the capture stops being readable {why}"
+                )),
         );
     };
     for s in &mut samples {

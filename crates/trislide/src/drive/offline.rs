@@ -1,7 +1,9 @@
 //! Motion cueing offline, as `trislide cue` and `Machine.cue` run it: a vehicle's motion
 //! (the built-in scenarios, or samples) through the set-point generator one tick at a time
 //! (the washout, or the predictive cueing, with the recorded future as its reference when
-//! previewed), the turntable's torque, and [`judge`]: what the rider perceives of the
+//! previewed), the samples interpolated at each tick ([`cue_run`]) or, for a recorded game
+//! stream, each given to the tick it arrives at as the live loop gives its packets
+//! ([`cue_arrivals`]), the turntable's torque, and [`judge`]: what the rider perceives of the
 //! set-points against what the vehicle's driver perceives.
 //!
 //! [`judge`] works from the set-points alone: the head's position and attitude at each tick
@@ -233,6 +235,42 @@ pub fn cue_run(
     options: &DriveOptions,
     preview: bool,
 ) -> Result<CueRun> {
+    run(machine, samples, options, preview, Feed::Interpolated)
+}
+
+/// [`cue_run`] of samples as they arrived (a recorded game stream), fed as the live loop
+/// feeds its packets: each sample to the first tick at or after its time and held until the
+/// next, no input on the ticks between, so that a gap in the stream longer than the
+/// watchdog ([`DriveOptions::watchdog`]) parks the machine as it would live (and the next
+/// sample engages it again).
+///
+/// # Errors
+/// As [`cue_samples`].
+pub fn cue_arrivals(
+    machine: &Machine,
+    samples: &[VehicleSample],
+    options: &DriveOptions,
+    preview: bool,
+) -> Result<CueRun> {
+    run(machine, samples, options, preview, Feed::Arrivals)
+}
+
+/// How a run's samples reach the set-point generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Feed {
+    /// Every tick, the samples interpolated linearly at its time.
+    Interpolated,
+    /// Each sample once, at the first tick at or after its time.
+    Arrivals,
+}
+
+fn run(
+    machine: &Machine,
+    samples: &[VehicleSample],
+    options: &DriveOptions,
+    preview: bool,
+    feed: Feed,
+) -> Result<CueRun> {
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         return Err(Error::InvalidInput {
             what: "vehicle".into(),
@@ -254,12 +292,25 @@ pub fn cue_run(
     let _ = preview;
     let ticks = ((end - start) / options.period).floor() as usize + 1;
     let mut points = Vec::with_capacity(ticks);
+    let mut next = 0;
     for k in 0..ticks {
         let t = start + k as f64 * options.period;
-        let (f, w) = vehicle_at(samples, t);
+        let input = match feed {
+            Feed::Interpolated => Some(vehicle_at(samples, t)),
+            Feed::Arrivals => {
+                // The newest sample that arrived since the last tick (at this tick's time,
+                // to the rounding of the tick's time).
+                let mut arrived = None;
+                while next < samples.len() && samples[next].0 <= t + 1e-9 {
+                    arrived = Some((samples[next].1, samples[next].2));
+                    next += 1;
+                }
+                arrived
+            }
+        };
         points.push(driver.tick(
             t - start,
-            Some(Input::Vehicle {
+            input.map(|(f, w)| Input::Vehicle {
                 specific_force: f,
                 angular_velocity: w.map(f64::to_radians),
             }),

@@ -10,9 +10,10 @@
 //! Sylvester determinant) leaves one polynomial in `t_1` of degree at most 16. Its coefficients
 //! are found by evaluating that determinant at the 17th roots of unity (half of them, the rest
 //! by conjugate symmetry, the coefficients being real) and interpolating (a discrete Fourier
-//! transform). Its roots come from the Aberth-Ehrlich iteration (starts on circles from the
-//! Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style split whose four
-//! recurrences run in the lanes of one `f64x4`, the sum over the other roots four at a time;
+//! transform). Its roots come from the Aberth-Ehrlich iteration (on the stack; starts on
+//! circles from the Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style
+//! split whose four recurrences run in the lanes of one `f64x4`, the sum over the other roots
+//! four at a time;
 //! a root far from the real axis stops once its step is small against its distance from
 //! it, since it is only ever dropped); near-real
 //! roots are candidates, and so is the mean of each cluster of near-real roots (a multiple
@@ -26,7 +27,7 @@
 //! way back).
 
 use nalgebra::Complex;
-use wide::f64x4;
+use wide::{f64x2, f64x4};
 
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
@@ -240,36 +241,69 @@ fn determinant(a: &mut [[C; 6]; 6]) -> C {
     det
 }
 
+/// The most roots [`polynomial_roots`] finds: the resultant's degree.
+const MAX_DEGREE: usize = 16;
+
+/// Up to [`MAX_DEGREE`] complex numbers, on the stack.
+#[derive(Clone, Copy)]
+struct Roots {
+    z: [C; MAX_DEGREE],
+    len: usize,
+}
+
+impl Roots {
+    const EMPTY: Self = Self {
+        z: [C::new(0.0, 0.0); MAX_DEGREE],
+        len: 0,
+    };
+
+    /// Appends `z` (nothing beyond [`MAX_DEGREE`]).
+    fn push(&mut self, z: C) {
+        if let Some(slot) = self.z.get_mut(self.len) {
+            *slot = z;
+            self.len += 1;
+        }
+    }
+
+    fn as_slice(&self) -> &[C] {
+        &self.z[..self.len]
+    }
+}
+
+/// The most powers of `w = z²` an [`Evaluator`] holds: `MAX_DEGREE / 2 + 1`, and one more for
+/// the derivatives' padding.
+const MAX_TERMS: usize = MAX_DEGREE / 2 + 2;
+
 /// A real polynomial prepared for evaluating `p`, `p'` and the rounding bound
 /// `Σ |c_k| |z|^k` at complex points quickly: split into even and odd parts,
 /// `p(z) = A(z²) + z B(z²)`, so that `p' = 2z A'(z²) + B(z²) + 2z² B'(z²)`, and the four
-/// polynomials `A, B, A', B'` (and the two bound sums) are run through Clenshaw's recurrence
-/// side by side: six short independent chains instead of two long
-/// ones, which is what the time of an evaluation depends on.
+/// polynomials `A, B, A'`, `B'` run through Clenshaw's recurrence side by side in the lanes of
+/// one `f64x4` (the two bound sums in an `f64x2`): six short independent chains instead of two
+/// long ones, which is what the time of an evaluation depends on.
 struct Evaluator {
-    /// Per power `j` of `w = z²`, the coefficients of `A, B, A', B'` in four lanes, and
-    /// `|a_j|`, `|b_j|` in the first two lanes of the second.
-    terms: Vec<(f64x4, f64x4)>,
+    /// Per power `j` of `w = z²`, the coefficients of `A, B, A', B'`, and `|a_j|`, `|b_j|`.
+    terms: [(f64x4, f64x2); MAX_TERMS],
+    len: usize,
 }
 
 impl Evaluator {
+    /// The evaluator of `Σ c_k z^k` (at most `MAX_DEGREE + 1` coefficients, low to high).
     fn new(c: &[Real]) -> Self {
-        let m = c.len().div_ceil(2) + 1;
+        let len = (c.len().div_ceil(2) + 1).min(MAX_TERMS);
         let at = |k: usize| c.get(k).copied().unwrap_or(0.0);
-        let terms = (0..m)
-            .map(|j| {
-                (
-                    f64x4::from([
-                        at(2 * j),
-                        at(2 * j + 1),
-                        (j + 1) as Real * at(2 * j + 2),
-                        (j + 1) as Real * at(2 * j + 3),
-                    ]),
-                    f64x4::from([at(2 * j).abs(), at(2 * j + 1).abs(), 0.0, 0.0]),
-                )
-            })
-            .collect();
-        Self { terms }
+        let mut terms = [(f64x4::ZERO, f64x2::ZERO); MAX_TERMS];
+        for (j, term) in terms.iter_mut().enumerate().take(len) {
+            *term = (
+                f64x4::from([
+                    at(2 * j),
+                    at(2 * j + 1),
+                    (j + 1) as Real * at(2 * j + 2),
+                    (j + 1) as Real * at(2 * j + 3),
+                ]),
+                f64x2::from([at(2 * j).abs(), at(2 * j + 1).abs()]),
+            );
+        }
+        Self { terms, len }
     }
 
     /// `(p(z), p'(z), Σ |c_k| |z|^k)`. Plain multiplications and additions, never fused,
@@ -278,9 +312,9 @@ impl Evaluator {
         let w = z * z;
         let (s, t) = (f64x4::splat(2.0 * w.re), f64x4::splat(-w.norm_sqr()));
         let r2 = z.norm_sqr();
-        let squared = f64x4::splat(r2);
-        let (mut b1, mut b2, mut bound) = (f64x4::ZERO, f64x4::ZERO, f64x4::ZERO);
-        let Some(((k0, m0), rest)) = self.terms.split_first() else {
+        let squared = f64x2::splat(r2);
+        let (mut b1, mut b2, mut bound) = (f64x4::ZERO, f64x4::ZERO, f64x2::ZERO);
+        let Some(((k0, m0), rest)) = self.terms[..self.len].split_first() else {
             return (C::new(0.0, 0.0), C::new(0.0, 0.0), 0.0);
         };
         for (k, m) in rest.iter().rev() {
@@ -301,39 +335,42 @@ impl Evaluator {
 
 /// Starting points for [`polynomial_roots`]: circles whose radii come from the upper convex
 /// hull of `(k, ln |c_k|)` (the Newton polygon; Bini 1996), so that roots of very different
-/// sizes each get a start of their own size.
-fn initial_roots(c: &[Real]) -> Vec<C> {
+/// sizes each get a start of their own size; on each circle the points are one turn apart.
+fn initial_roots(c: &[Real]) -> Roots {
     let n = c.len() - 1;
-    let points: Vec<(usize, Real)> = c
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| **v != 0.0)
-        .map(|(k, v)| (k, v.abs().ln()))
-        .collect();
-    let mut hull: Vec<(usize, Real)> = Vec::with_capacity(points.len());
-    for &p in &points {
-        while hull.len() >= 2 {
-            let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+    let mut hull = [(0usize, 0.0); MAX_DEGREE + 1];
+    let mut len = 0;
+    for (k, v) in c.iter().enumerate() {
+        if *v == 0.0 {
+            continue;
+        }
+        let p = (k, v.abs().ln());
+        while len >= 2 {
+            let (a, b) = (hull[len - 2], hull[len - 1]);
             // Drop b when it lies on or below the chord from a to p.
             let cross = (b.0 - a.0) as Real * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0) as Real;
             if cross >= 0.0 {
-                hull.pop();
+                len -= 1;
             } else {
                 break;
             }
         }
-        hull.push(p);
+        if let Some(slot) = hull.get_mut(len) {
+            *slot = p;
+            len += 1;
+        }
     }
-    let mut roots = Vec::with_capacity(n);
-    for (segment, pair) in hull.windows(2).enumerate() {
+    let mut roots = Roots::EMPTY;
+    for (segment, pair) in hull[..len].windows(2).enumerate() {
         let ((a, la), (b, lb)) = (pair[0], pair[1]);
         let count = b - a;
         let radius = ((la - lb) / count as Real).exp();
-        for j in 0..count {
-            let angle = std::f64::consts::TAU * (j as Real / count as Real)
-                + std::f64::consts::TAU * segment as Real / n as Real
-                + 0.4;
-            roots.push(C::from_polar(radius, angle));
+        let first = std::f64::consts::TAU * segment as Real / n as Real + 0.4;
+        let turn = C::from_polar(1.0, std::f64::consts::TAU / count as Real);
+        let mut z = C::from_polar(radius, first);
+        for _ in 0..count {
+            roots.push(z);
+            z *= turn;
         }
     }
     roots
@@ -351,10 +388,10 @@ const COMPLEX_WIDTH: Real = 0.5;
 /// ... and stops moving once its step is below this fraction of its imaginary part.
 const COMPLEX_STEP: Real = 1e-3;
 
-/// Every complex root of `Σ c_k z^k` (coefficients from low to high degree, the last one not
-/// zero) by the Aberth-Ehrlich iteration (Gauss-Seidel form: each approximation moves by
-/// `p / (p' - p Σ_j 1/(z_i - z_j))` using the others' newest values). A root stops moving once
-/// `|p(z)| ≤ 8 ε Σ |c_k| |z|^k` or its step is below [`STEP_TOLERANCE`].
+/// Where the lanes past the last root sit: so far away that their terms of the sum over the
+/// other roots (about `1 / FAR`) vanish against any root's, and their squares still finite.
+const FAR: Real = 1e150;
+
 /// Lane `i % 4` of group `i / 4` set to `v`.
 fn set_lane(groups: &mut [f64x4], i: usize, v: Real) {
     if let Some(group) = groups.get_mut(i / 4) {
@@ -364,41 +401,40 @@ fn set_lane(groups: &mut [f64x4], i: usize, v: Real) {
     }
 }
 
-fn polynomial_roots(c: &[Real]) -> Vec<C> {
+/// Every complex root of `Σ c_k z^k` (coefficients from low to high degree, the last one not
+/// zero, at most [`MAX_DEGREE`] of them) by the Aberth-Ehrlich iteration (Gauss-Seidel form:
+/// each approximation moves by `p / (p' - p Σ_j 1/(z_i - z_j))` using the others' newest
+/// values). A root stops moving once `|p(z)| ≤ 8 ε Σ |c_k| |z|^k` or its step is below
+/// [`STEP_TOLERANCE`].
+fn polynomial_roots(c: &[Real]) -> Roots {
+    let mut roots = Roots::EMPTY;
     let mut low = 0;
     while low < c.len() && c[low] == 0.0 {
+        roots.push(C::new(0.0, 0.0));
         low += 1;
     }
-    let mut roots = vec![C::new(0.0, 0.0); low];
     let c = &c[low..];
     if c.len() < 2 {
         return roots;
     }
-    let z = initial_roots(c);
-    let n = z.len();
-    // The approximations in lanes of four (padded): the sum over the others runs four at a
-    // time, the padding and the root itself masked out.
-    let groups = n.div_ceil(4);
-    let mut re: Vec<Real> = vec![0.0; 4 * groups];
-    let mut im: Vec<Real> = vec![0.0; 4 * groups];
-    for (k, z) in z.iter().enumerate() {
+    let start = initial_roots(c);
+    let n = start.len;
+    // The approximations, and in lanes of four: the sum over the others runs four at a time,
+    // the lanes past the last root far away, the root itself masked out of its own group.
+    let mut re = [FAR; MAX_DEGREE];
+    let mut im = [0.0; MAX_DEGREE];
+    for (k, z) in start.as_slice().iter().enumerate() {
         (re[k], im[k]) = (z.re, z.im);
     }
-    let lanes = |v: &[Real]| -> Vec<f64x4> {
-        v.chunks_exact(4)
-            .map(|c| f64x4::from([c[0], c[1], c[2], c[3]]))
-            .collect()
+    let groups = n.div_ceil(4);
+    let lanes = |v: &[Real; MAX_DEGREE]| -> [f64x4; MAX_DEGREE / 4] {
+        std::array::from_fn(|g| f64x4::from([v[4 * g], v[4 * g + 1], v[4 * g + 2], v[4 * g + 3]]))
     };
     let (mut re4, mut im4) = (lanes(&re), lanes(&im));
-    let index: Vec<f64x4> = (0..groups)
-        .map(|g| {
-            let k = (4 * g) as Real;
-            f64x4::from([k, k + 1.0, k + 2.0, k + 3.0])
-        })
-        .collect();
-    let count = f64x4::splat(n as Real);
+    let lane = f64x4::from([0.0, 1.0, 2.0, 3.0]);
+    let others: [f64x4; 4] = std::array::from_fn(|k| lane.simd_ne(f64x4::splat(k as Real)));
     let evaluator = Evaluator::new(c);
-    let mut done = vec![false; n];
+    let mut done = [false; MAX_DEGREE];
     for _ in 0..500 {
         let mut moving = false;
         for i in 0..n {
@@ -414,16 +450,17 @@ fn polynomial_roots(c: &[Real]) -> Vec<C> {
             moving = true;
             let ratio = p / dp;
             // Σ_{j ≠ i} 1 / (z_i - z_j), four at a time.
-            let (xr, xi, me) = (
-                f64x4::splat(zi.re),
-                f64x4::splat(zi.im),
-                f64x4::splat(i as Real),
-            );
+            let (xr, xi) = (f64x4::splat(zi.re), f64x4::splat(zi.im));
+            let (own, own_lane) = (i / 4, i % 4);
             let (mut sr, mut si) = (f64x4::ZERO, f64x4::ZERO);
-            for ((at, r), m) in index.iter().zip(&re4).zip(&im4) {
+            for (g, (r, m)) in re4.iter().zip(&im4).enumerate().take(groups) {
                 let (dx, dy) = (xr - *r, xi - *m);
-                let w = (at.simd_ne(me) & at.simd_lt(count))
-                    .select(f64x4::ONE / (dx * dx + dy * dy), f64x4::ZERO);
+                let inverse = f64x4::ONE / (dx * dx + dy * dy);
+                let w = if g == own {
+                    others[own_lane].select(inverse, f64x4::ZERO)
+                } else {
+                    inverse
+                };
                 sr += dx * w;
                 si += dy * w;
             }
@@ -459,8 +496,9 @@ fn polynomial_roots(c: &[Real]) -> Vec<C> {
             break;
         }
     }
-    let z: Vec<C> = (0..n).map(|i| C::new(re[i], im[i])).collect();
-    roots.extend(z);
+    for k in 0..n {
+        roots.push(C::new(re[k], im[k]));
+    }
     roots
 }
 
@@ -479,7 +517,8 @@ fn real_roots(c: &[Real]) -> Vec<Real> {
     while degree > 0 && c[degree].abs() <= 1e-11 * scale {
         degree -= 1;
     }
-    let all = polynomial_roots(&c[..=degree]);
+    let found = polynomial_roots(&c[..=degree]);
+    let all = found.as_slice();
     let near_real = |z: &&C, width: Real| z.im.abs() <= width * (1.0 + z.re.abs());
     let mut roots: Vec<Real> = all
         .iter()
@@ -491,11 +530,11 @@ fn real_roots(c: &[Real]) -> Vec<Real> {
     // member: add the mean of each cluster of near-real roots as a further candidate.
     // (Simple real roots come out with imaginary parts at rounding level, so only a cluster
     // with a visibly complex member counts.)
-    let mut cluster: Vec<C> = all
-        .iter()
-        .copied()
-        .filter(|z| near_real(&z, 5e-2))
-        .collect();
+    let mut near = Roots::EMPTY;
+    for z in all.iter().filter(|z| near_real(z, 5e-2)) {
+        near.push(*z);
+    }
+    let cluster = &mut near.z[..near.len];
     cluster.sort_by(|a, b| a.re.total_cmp(&b.re));
     let mut start = 0;
     for k in 1..=cluster.len() {
