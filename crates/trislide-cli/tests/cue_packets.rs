@@ -94,6 +94,14 @@ fn ip_udp(payload: &[u8], port: u16) -> Vec<u8> {
 }
 
 /// `cue --packets` of the recording as `game`'s, with `extra` arguments.
+/// An Ethernet frame (zero addresses) around an IPv4 packet.
+fn ethernet(ip: &[u8]) -> Vec<u8> {
+    let mut f = vec![0u8; 12];
+    f.extend_from_slice(&[0x08, 0x00]);
+    f.extend_from_slice(ip);
+    f
+}
+
 fn cue_recording(game: &str, extra: &[&str]) -> Output {
     let path = recording();
     let mut args = vec!["cue", "--packets", path.to_str().unwrap(), "--game", game];
@@ -213,12 +221,7 @@ fn every_link_layer_tcpdump_writes_gives_the_same_samples() {
         let path = temp("ethernet.pcap");
         let frames: Vec<(f64, Vec<u8>)> = records
             .iter()
-            .map(|(t, p)| {
-                let mut f = vec![0u8; 12];
-                f.extend_from_slice(&[0x08, 0x00]);
-                f.extend_from_slice(&ip_udp(p, 20777));
-                (*t, f)
-            })
+            .map(|(t, p)| (*t, ethernet(&ip_udp(p, 20777))))
             .collect();
         std::fs::write(&path, pcap(1, &frames)).unwrap();
         cue(&path, &[])
@@ -402,12 +405,7 @@ fn a_gap_in_the_stream_parks_the_machine_as_it_would_live() {
     let kept: Vec<(f64, Vec<u8>)> = records
         .iter()
         .filter(|(t, _)| !(10.0..13.0).contains(&(t - t0)))
-        .map(|(t, p)| {
-            let mut f = vec![0u8; 12];
-            f.extend_from_slice(&[0x08, 0x00]);
-            f.extend_from_slice(&ip_udp(p, 20777));
-            (*t, f)
-        })
+        .map(|(t, p)| (*t, ethernet(&ip_udp(p, 20777))))
         .collect();
     let path = temp("gap.pcap");
     std::fs::write(&path, pcap(1, &kept)).unwrap();
