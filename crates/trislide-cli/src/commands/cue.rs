@@ -11,7 +11,6 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use trislide::Machine;
-use trislide::drive::telemetry::Game;
 use trislide::drive::{SetPoint, status};
 
 use crate::shared::diagnostics::Verbosity;
@@ -104,10 +103,8 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
     let (samples, bad) = match (&args.input, &args.scenario, &args.packets) {
         (Some(path), _, _) => read_vehicle(path, &mut diagnostics)?,
         (None, _, Some(path)) => {
-            let name = args.game.as_deref().unwrap_or_default();
-            let game = Game::parse(name).ok_or_else(|| {
-                anyhow::anyhow!("--game: '{name}' is not one of {}", Game::NAMES.join(", "))
-            })?;
+            let game =
+                crate::shared::vehicle::game_named(args.game.as_deref().unwrap_or_default())?;
             let (samples, counts) = crate::shared::capture::read_capture(
                 path,
                 game,
@@ -122,10 +119,10 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
         (None, None, None) => (scenario("drive")?, 0),
     };
     diagnostics.note_hidden();
+    let gap = largest_gap(&samples);
     if let Some((game, counts)) = &capture
         && !args.json
     {
-        let gap = largest_gap(&samples);
         eprintln!(
             "read {} frames: {} {} datagrams taken, {} samples over {:.1} s (the largest gap {:.3} s{}); {} refused ({}); {} frames without a UDP datagram{}",
             counts.frames,
@@ -270,7 +267,7 @@ pub fn run(machine: &Machine, args: &CueArgs) -> Result<u8> {
                     "accepted": c.accepted,
                     "samples": samples.len(),
                     "duration_s": samples.last().map_or(0.0, |s| s.0),
-                    "largest_gap_s": largest_gap(&samples),
+                    "largest_gap_s": gap,
                     "rejected": c.rejected,
                     "not_udp": c.not_udp,
                     "other_port": c.other_port,

@@ -425,14 +425,11 @@ fn resolve(machine: &Machine, platform_given: bool, args: &DriveArgs) -> Result<
         _ => machine.clone(),
     };
     rig.apply_cueing(&mut machine)?;
-    let game =
-        match &args.game {
-            Some(name) => Some(Game::parse(name).ok_or_else(|| {
-                anyhow!("--game: '{name}' is not one of {}", Game::NAMES.join(", "))
-            })?),
-            None if args.profile.is_some() || args.test.is_some() => None,
-            None => rig.game,
-        };
+    let game = match &args.game {
+        Some(name) => Some(crate::shared::vehicle::game_named(name)?),
+        None if args.profile.is_some() || args.test.is_some() => None,
+        None => rig.game,
+    };
     let address = |flag: &Option<String>,
                    what: &str,
                    file: Option<SocketAddr>|

@@ -165,35 +165,44 @@ struct Order {
 }
 
 impl Order {
+    /// `N` bytes at `at`, little-endian first.
+    fn bytes<const N: usize>(self, data: &[u8], at: usize) -> Option<[u8; N]> {
+        let mut b: [u8; N] = data.get(at..at + N)?.try_into().ok()?;
+        if self.big {
+            b.reverse();
+        }
+        Some(b)
+    }
+
     fn u16(self, data: &[u8], at: usize) -> Option<u16> {
-        let b: [u8; 2] = data.get(at..at + 2)?.try_into().ok()?;
-        Some(if self.big {
-            u16::from_be_bytes(b)
-        } else {
-            u16::from_le_bytes(b)
-        })
+        self.bytes(data, at).map(u16::from_le_bytes)
     }
 
     fn u32(self, data: &[u8], at: usize) -> Option<u32> {
-        let b: [u8; 4] = data.get(at..at + 4)?.try_into().ok()?;
-        Some(if self.big {
-            u32::from_be_bytes(b)
-        } else {
-            u32::from_le_bytes(b)
-        })
+        self.bytes(data, at).map(u32::from_le_bytes)
     }
 }
 
-/// The frames of a classic pcap file to `each`; `Err` with where it stopped being readable.
-fn pcap_frames(bytes: &[u8], mut each: impl FnMut(Frame<'_>)) -> Result<(), String> {
-    let magic = u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
-    let (order, fraction) = match magic {
+/// A classic pcap file's byte order and timestamp unit (s) from its magic number, or `None`
+/// for another file.
+fn pcap_format(bytes: &[u8]) -> Option<(Order, f64)> {
+    let magic = u32::from_le_bytes(bytes.get(..4)?.try_into().ok()?);
+    Some(match magic {
         0xA1B2_C3D4 => (Order { big: false }, 1e-6),
         0xA1B2_3C4D => (Order { big: false }, 1e-9),
         0xD4C3_B2A1 => (Order { big: true }, 1e-6),
         0x4D3C_B2A1 => (Order { big: true }, 1e-9),
-        _ => return Err("not a pcap file".into()),
-    };
+        _ => return None,
+    })
+}
+
+/// The frames of a classic pcap file (of [`pcap_format`]'s `order` and timestamp unit
+/// `fraction`) to `each`; `Err` with where it stopped being readable.
+fn pcap_frames(
+    bytes: &[u8],
+    (order, fraction): (Order, f64),
+    mut each: impl FnMut(Frame<'_>),
+) -> Result<(), String> {
     let link = order.u32(bytes, 20).ok_or("a pcap file header cut short")? & 0xFFFF;
     let mut at = 24;
     while at < bytes.len() {
@@ -311,19 +320,12 @@ fn pcapng_frames(bytes: &[u8], mut each: impl FnMut(Frame<'_>)) -> Result<(), St
 fn frames(path: &Path, each: impl FnMut(Frame<'_>)) -> Result<Option<String>> {
     let origin = path.display();
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {origin}"))?;
-    let stopped = match bytes.get(..4) {
-        Some([0x0A, 0x0D, 0x0D, 0x0A]) => pcapng_frames(&bytes, each),
-        Some(m)
-            if matches!(
-                u32::from_le_bytes([m[0], m[1], m[2], m[3]]),
-                0xA1B2_C3D4 | 0xA1B2_3C4D | 0xD4C3_B2A1 | 0x4D3C_B2A1
-            ) && bytes.len() >= 24 =>
-        {
-            pcap_frames(&bytes, each)
-        }
-        _ => bail!(
-            "{origin}: not a packet capture (pcap or pcapng, as tcpdump -w or Wireshark write)"
-        ),
+    let stopped = if bytes.starts_with(&[0x0A, 0x0D, 0x0D, 0x0A]) {
+        pcapng_frames(&bytes, each)
+    } else if let Some(format) = pcap_format(&bytes).filter(|_| bytes.len() >= 24) {
+        pcap_frames(&bytes, format, each)
+    } else {
+        bail!("{origin}: not a packet capture (pcap or pcapng, as tcpdump -w or Wireshark write)")
     };
     Ok(stopped.err())
 }

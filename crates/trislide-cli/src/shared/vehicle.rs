@@ -84,6 +84,16 @@ pub fn read_vehicle(
     Ok((out, bad))
 }
 
+/// The game of a `--game` name (any case), or an error listing the names.
+///
+/// # Errors
+/// For a name that is no game's.
+pub fn game_named(name: &str) -> Result<trislide::drive::telemetry::Game> {
+    use trislide::drive::telemetry::Game;
+    Game::parse(name)
+        .ok_or_else(|| anyhow!("--game: '{name}' is not one of {}", Game::NAMES.join(", ")))
+}
+
 /// Options shared by `cue` and `drive`.
 #[derive(Debug, Args)]
 pub struct DriveSettings {
