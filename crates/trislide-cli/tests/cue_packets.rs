@@ -93,7 +93,6 @@ fn ip_udp(payload: &[u8], port: u16) -> Vec<u8> {
     out
 }
 
-/// `cue --packets` of the recording as `game`'s, with `extra` arguments.
 /// An Ethernet frame (zero addresses) around an IPv4 packet.
 fn ethernet(ip: &[u8]) -> Vec<u8> {
     let mut f = vec![0u8; 12];
@@ -102,6 +101,7 @@ fn ethernet(ip: &[u8]) -> Vec<u8> {
     f
 }
 
+/// `cue --packets` of the recording as `game`'s, with `extra` arguments.
 fn cue_recording(game: &str, extra: &[&str]) -> Output {
     let path = recording();
     let mut args = vec!["cue", "--packets", path.to_str().unwrap(), "--game", game];
@@ -446,4 +446,32 @@ fn a_gap_in_the_stream_parks_the_machine_as_it_would_live() {
     ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("longer than the watchdog"), "{stderr}");
+}
+
+#[test]
+fn the_predictive_cueing_keeps_a_rough_stage_within_the_ratings_without_the_limiter() {
+    // Eight seconds of the stage (gravel, braking at up to 2 g): the plans' motion is what
+    // the set-points do, so the set-point generator's limiter never has to act.
+    let records = records();
+    let start = records[0].0;
+    let cut: Vec<(f64, Vec<u8>)> = records
+        .iter()
+        .filter(|(t, _)| *t < start + 8.0)
+        .map(|(t, payload)| (*t, ethernet(&ip_udp(payload, 20777))))
+        .collect();
+    let path = temp("rough-eight-seconds.pcap");
+    std::fs::write(&path, pcap(1, &cut)).unwrap();
+    let out = cue(&path, &["--cueing", "mpc"]);
+    assert_eq!(out["mpc"]["failed"], 0, "{out}");
+    assert_eq!(out["unreachable_setpoints"], 0);
+    for key in [
+        "ticks_workspace_limited",
+        "ticks_speed_limited",
+        "ticks_acceleration_limited",
+    ] {
+        assert_eq!(out[key], 0, "{key}: {out}");
+    }
+    // And it moved: more than a fifth of some actuator's travel.
+    let used = out["travel_used"].as_object().unwrap();
+    assert!(used.values().any(|v| v.as_f64().unwrap() > 0.2), "{used:?}");
 }

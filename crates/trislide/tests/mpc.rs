@@ -4,7 +4,8 @@
 #![cfg(all(feature = "mpc", feature = "toml"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use trislide::drive::mpc::{MpcOptions, MpcParams, Solving};
+use trislide::drive::cueing::Cue;
+use trislide::drive::mpc::{MpcCueing, MpcOptions, MpcParams, Solving};
 use trislide::drive::offline::{CueRun, Judgement, cue_run, drive_options, judge, scenario};
 use trislide::drive::perception::PerceptionParams;
 use trislide::drive::{DriveOptions, SetPoint, status};
@@ -249,6 +250,53 @@ fn on_braking_the_mpc_feels_more_of_the_stop_within_the_limits() {
     reachable_and_level(&run, &mpc, &machine);
     assert!(mpc.specific_force.rms < washout.specific_force.rms);
     // (Its perceived pitch rate is larger than the washout's here: BENCHMARKS.md.)
+}
+
+#[test]
+fn the_tick_follows_each_plan_from_its_own_start_so_the_cue_is_the_integral_of_its_rates() {
+    // A plan asked for at t starts at t + 1/rate from the state the plan followed predicts
+    // there: handed over at that time, the pose continues with its rate (and the position
+    // steps are the trapezoid of the rates, exact for held accelerations). Handed over at
+    // once, the pose would jump ahead by a solve period's motion and stand still there.
+    let machine = Machine::paper_optimum();
+    let o = options(&machine, Some(Solving::Inline));
+    let mpc = o.mpc.unwrap();
+    let config = o.planner_config(&machine.platform, &mpc);
+    let mut cueing = MpcCueing::new(
+        &machine.platform,
+        config,
+        o.cueing,
+        o.period,
+        Solving::Inline,
+    )
+    .unwrap();
+    cueing.reset(0.0);
+    let dt = o.period;
+    let mut previous: Option<Cue> = None;
+    let (mut worst, mut moved) = (0.0f64, 0.0f64);
+    for k in 0..2000 {
+        let t = k as f64 * dt;
+        // Half a second at rest, then a hard stop held.
+        let f = if t < 0.5 {
+            [0.0, 0.0, G]
+        } else {
+            [-0.8 * G, 0.0, G]
+        };
+        let cue = cueing.step(t, f, [0.0; 3]);
+        if let Some(p) = previous {
+            let (a, b) = (p.pose.to_array(), cue.pose.to_array());
+            for i in 0..6 {
+                let step = b[i] - a[i];
+                let trapezoid = 0.5 * (p.rates[i] + cue.rates[i]) * dt;
+                worst = worst.max((step - trapezoid).abs());
+                moved = moved.max(step.abs());
+            }
+        }
+        previous = Some(cue);
+    }
+    assert_eq!(cueing.stats().failed, 0);
+    assert!(moved > 1e-5, "the platform moved at most {moved} a tick");
+    assert!(worst < 1e-9, "a position step off its rates by {worst}");
 }
 
 #[test]

@@ -35,8 +35,9 @@
 //!
 //! **Real time** ([`MpcCueing`]): a solve is asked for every `1 / [mpc] rate_hz` seconds, for
 //! a plan that starts one solve period later from the state the present plan predicts there;
-//! the tick follows the latest plan (its position, rate and acceleration, exact for the held
-//! accelerations) and never waits. A solve not back when the next is due counts as late, one
+//! the tick follows each plan from that start (its position, rate and acceleration, exact for
+//! the held accelerations), so that pose and rates run on across the hand-over, and never
+//! waits. A solve not back when the next is due counts as late, one
 //! that fails as failed; the tick continues on the previous plan, and after
 //! [`FALLBACK_SOLVES`] bad solves in a row (or at the end of a plan) it falls back to the
 //! classical washout, which runs beside it all along, until the driver parks. Offline
@@ -1058,7 +1059,10 @@ pub struct MpcCueing {
     tick_channels: Channels,
     ahead_channels: Channels,
     error: [Real; ERROR_STATES],
+    /// The plan the tick follows.
     plan: Option<Plan>,
+    /// A finished plan that starts later than now: followed from its `t0` on.
+    next_plan: Option<Plan>,
     next_request: Real,
     pending: bool,
     bad_in_a_row: u32,
@@ -1137,6 +1141,7 @@ impl MpcCueing {
             ahead_channels: Channels::new(&config.perception, 1.0 / params.rate),
             error: [0.0; ERROR_STATES],
             plan: None,
+            next_plan: None,
             next_request: 0.0,
             pending: false,
             bad_in_a_row: 0,
@@ -1167,6 +1172,7 @@ impl MpcCueing {
         self.washout.reset();
         self.error = [0.0; ERROR_STATES];
         self.plan = None;
+        self.next_plan = None;
         self.next_request = now;
         self.bad_in_a_row = 0;
         self.fallen_back = false;
@@ -1191,14 +1197,24 @@ impl MpcCueing {
         self.stats.iterations += u64::from(outcome.iterations);
         self.stats.linearisations += u64::from(outcome.linearisations);
         match outcome.plan {
+            // Followed from its own start: until then the plan it was predicted from.
             Some(plan) => {
-                self.plan = Some(plan);
+                self.next_plan = Some(plan);
                 self.bad_in_a_row = 0;
             }
             None => {
                 self.stats.failed += 1;
                 self.bad(now);
             }
+        }
+    }
+
+    /// The finished plan becomes the one followed once its start time has come. It starts
+    /// from the state the plan it replaces predicted at that time, so the pose and rates
+    /// continue there; a plan that came late starts where it finds the tick.
+    fn follow_next_plan_from(&mut self, now: Real) {
+        if self.next_plan.as_ref().is_some_and(|p| now + 1e-9 >= p.t0) {
+            self.plan = self.next_plan.take();
         }
     }
 
@@ -1232,6 +1248,7 @@ impl MpcCueing {
                 self.take(o, now);
             }
         }
+        self.follow_next_plan_from(now);
         // A solve due: for a plan that starts one solve period from now.
         if !self.fallen_back && now + 1e-12 >= self.next_request {
             let ahead = 1.0 / self.params.rate;
@@ -1240,10 +1257,10 @@ impl MpcCueing {
                 self.bad(now);
             } else {
                 let t0 = now + ahead;
-                let (position, rate, acceleration) = self
-                    .plan
-                    .as_ref()
-                    .map_or(([0.0; 7], [0.0; 7], [0.0; 7]), |p| p.at(t0));
+                // The newest plan: the one followed at t0.
+                let newest = self.next_plan.as_ref().or(self.plan.as_ref());
+                let (position, rate, acceleration) =
+                    newest.map_or(([0.0; 7], [0.0; 7], [0.0; 7]), |p| p.at(t0));
                 let mut error = self.error;
                 let u_p =
                     platform_signals(&self.head, self.gravity, &position, &rate, &acceleration);
@@ -1253,10 +1270,8 @@ impl MpcCueing {
                 let n = self.params.steps();
                 let linearise_about = (0..=n)
                     .map(|k| {
-                        let p = self
-                            .plan
-                            .as_ref()
-                            .map_or([0.0; 7], |p| p.at(t0 + k as Real * self.params.step).0);
+                        let p =
+                            newest.map_or([0.0; 7], |p| p.at(t0 + k as Real * self.params.step).0);
                         std::array::from_fn(|i| p[i])
                     })
                     .collect();
@@ -1274,6 +1289,7 @@ impl MpcCueing {
                         let outcome = planner.solve(&request);
                         self.pending = true;
                         self.take(outcome, now);
+                        self.follow_next_plan_from(now);
                     }
                     Worker::Thread { requests, .. } => {
                         if requests.try_send(request).is_ok() {
