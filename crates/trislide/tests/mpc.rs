@@ -324,8 +324,8 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 }
 
 /// Not a check: prints the comparison for `[mpc]` values in the environment
-/// (`MPC_HORIZON`, `MPC_STEP`, `MPC_W` per (°/s)²: one or `x,y,z`, `MPC_SCENARIOS`), for
-/// tuning by hand.
+/// (`MPC_HORIZON`, `MPC_STEP`, `MPC_W` per (°/s)²: one or `x,y,z`, `MPC_SCENARIOS`, and
+/// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
 #[test]
 #[ignore = "prints a comparison for tuning; run with --ignored --nocapture"]
 fn compare() {
@@ -350,7 +350,16 @@ fn compare() {
             machine.mpc.angular_velocity_weight = w.map(|v| v / 1f64.to_radians().powi(2));
         }
         let samples = scenario(name).unwrap();
-        for (mpc, preview) in [(false, false), (true, false), (true, true)] {
+        let runs = std::env::var("MPC_RUNS").unwrap_or_else(|_| "washout,mpc,preview".into());
+        let runs = [
+            ("washout", false, false),
+            ("mpc", true, false),
+            ("preview", true, true),
+        ]
+        .into_iter()
+        .filter(|(run, ..)| runs.split(',').any(|r| r == *run))
+        .map(|(_, mpc, preview)| (mpc, preview));
+        for (mpc, preview) in runs {
             let o = options(&machine, mpc.then_some(Solving::Inline));
             let started = std::time::Instant::now();
             let run = cue_run(&machine, &samples, &o, preview).unwrap();
