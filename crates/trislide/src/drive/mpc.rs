@@ -28,8 +28,8 @@
 //! **The solver** is Clarabel (an interior-point QP solver), kept between solves with the
 //! problem's sparsity fixed, so that each solve only updates the constraint matrix and its
 //! bounds (Clarabel's data updates, which keep the symbolic factorisation), and solves to a
-//! duality gap of 1e-4 (absolute and relative) and a feasibility of 1e-6 with one step of
-//! iterative refinement: tighter changes no perceived error in its third decimal. An
+//! duality gap of 1e-4 (absolute and relative) and a feasibility of 1e-6 without iterative
+//! refinement: tighter, or with refinement, changes no perceived error in its second decimal. An
 //! interior-point method does not start from the previous iterate: the warm start is the
 //! linearisation about the previous plan.
 //!
@@ -959,7 +959,7 @@ impl Planner {
                 .tol_gap_abs(1e-4)
                 .tol_gap_rel(1e-4)
                 .tol_feas(1e-6)
-                .iterative_refinement_max_iter(1)
+                .iterative_refinement_enable(false)
                 .build()
                 .ok()?;
             let cones = [
