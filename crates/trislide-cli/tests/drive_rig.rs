@@ -478,7 +478,7 @@ fn addresses_names_rates_and_the_check() {
     let stdout = checked(&["drive", "--rig", predictive, "--check"]);
     assert!(stdout.contains("cueing: mpc;"), "{stdout}");
     assert!(
-        stdout.contains("mpc: horizon_s 2.4, step_s 0.2"),
+        stdout.contains("mpc: horizon_s 2.4, step_s 0.2, step_growth 1.25 (6 steps)"),
         "{stdout}"
     );
     let stdout = checked(&[

@@ -1,5 +1,5 @@
-//! One predictive-cueing solve: the default `[mpc]` (3 s horizon in 0.2 s steps), and 2 s
-//! horizons in 0.2 and 0.25 s steps, on the
+//! One predictive-cueing solve: 3 s horizons in 15 equal steps of 0.2 s and in 8 or 7 steps
+//! growing from 0.2 or 0.1 s (`step_growth`), and 2 s horizons in 0.2 and 0.25 s steps, on the
 //! paper's optimum, mid-braking (the vehicle at −0.8 g held over the horizon), the solver
 //! kept from the previous solve as the real-time loop keeps it.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
@@ -10,10 +10,18 @@ use trislide::drive::mpc::{MpcOptions, Planner, Request, Solving};
 use trislide::drive::offline::drive_options;
 
 fn solve(c: &mut Criterion) {
-    for (horizon, step) in [(3.0, 0.2), (2.0, 0.2), (2.0, 0.25)] {
+    for (horizon, step, growth) in [
+        (3.0, 0.2, 1.0),
+        (3.0, 0.2, 1.2),
+        (3.0, 0.2, 1.25),
+        (3.0, 0.1, 1.4),
+        (2.0, 0.2, 1.0),
+        (2.0, 0.25, 1.0),
+    ] {
         let mut machine = Machine::paper_optimum();
         machine.mpc.horizon = horizon;
         machine.mpc.step = step;
+        machine.mpc.step_growth = growth;
         one(c, &machine);
     }
 }
@@ -49,18 +57,28 @@ fn one(c: &mut Criterion, machine: &Machine) {
         request.rate = rate;
         request.linearise_about = (0..=n)
             .map(|i| {
-                let q = p.at(t + i as f64 * p.step).0;
+                let q = p.at(t + p.boundaries[i]).0;
                 std::array::from_fn(|j| q[j])
             })
             .collect();
         plan = Some(p);
     }
     assert!(plan.is_some());
-    let name = format!(
-        "mpc solve, {} s horizon, {} steps (braking)",
-        machine.mpc.horizon,
-        machine.mpc.steps()
-    );
+    let name = if machine.mpc.step_growth == 1.0 {
+        format!(
+            "mpc solve, {} s horizon, {} steps (braking)",
+            machine.mpc.horizon,
+            machine.mpc.steps()
+        )
+    } else {
+        format!(
+            "mpc solve, {} s horizon, {} steps from {} s growing {} (braking)",
+            machine.mpc.horizon,
+            machine.mpc.steps(),
+            machine.mpc.step,
+            machine.mpc.step_growth
+        )
+    };
     c.bench_function(&name, |b| {
         b.iter(|| {
             let outcome = planner.solve(std::hint::black_box(&request));

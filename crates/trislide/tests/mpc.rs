@@ -147,10 +147,92 @@ fn a_still_platform_is_judged_as_the_issue_measured_it() {
 }
 
 #[test]
+fn growing_steps_start_at_the_first_step_and_end_at_the_horizon() {
+    // Equal steps: round(horizon / step) of them, each the step.
+    let equal = MpcParams {
+        step_growth: 1.0,
+        ..MpcParams::default()
+    };
+    assert_eq!(equal.step_lengths(), vec![0.2; 15]);
+    // The defaults: seven steps growing by a quarter from about 0.2 s over the 3 s.
+    let lengths = MpcParams::default().step_lengths();
+    assert_eq!(lengths.len(), 7);
+    assert!(
+        (lengths[0] - 0.2).abs() < 0.002 && lengths[6] > 0.75,
+        "{lengths:?}"
+    );
+    // Growing: each step `growth` times the one before, all scaled to end at the horizon,
+    // the count the one whose unscaled lengths come nearest it.
+    for (step, growth, horizon) in [
+        (0.2, 1.25, 3.0),
+        (0.2, 1.2, 3.0),
+        (0.1, 1.4, 3.0),
+        (0.05, 2.0, 2.0),
+    ] {
+        let p = MpcParams {
+            step,
+            step_growth: growth,
+            horizon,
+            ..MpcParams::default()
+        };
+        let lengths = p.step_lengths();
+        let n = lengths.len();
+        assert_eq!(n, p.steps());
+        assert!((lengths.iter().sum::<f64>() - horizon).abs() < 1e-12);
+        for k in 1..n {
+            assert!((lengths[k] / lengths[k - 1] - growth).abs() < 1e-12);
+        }
+        let unscaled = |m: usize| step * (growth.powi(m as i32) - 1.0) / (growth - 1.0);
+        assert!(
+            (unscaled(n) - horizon).abs() <= (unscaled(n - 1) - horizon).abs()
+                && (unscaled(n) - horizon).abs() <= (unscaled(n + 1) - horizon).abs(),
+            "{step} {growth}: {n} steps"
+        );
+        assert!((lengths[0] / step - 1.0).abs() < 0.5 * (growth - 1.0));
+    }
+    assert_eq!(
+        MpcParams {
+            step: 0.2,
+            step_growth: 1.2,
+            ..MpcParams::default()
+        }
+        .steps(),
+        8
+    );
+}
+
+#[test]
+fn with_growing_steps_the_plans_follow_their_steps_and_keep_the_limits() {
+    // Eight steps growing from 0.2 s over the 3 s: the cue still follows each plan from its
+    // start (positions the trapezoid of the rates), every set-point within the limits.
+    let mut machine = Machine::paper_optimum();
+    machine.mpc.step_growth = 1.2;
+    let o = options(&machine, Some(Solving::Inline));
+    let samples = scenario("braking").unwrap();
+    let run = cue_run(&machine, &samples, &o, false).unwrap();
+    let j = judge(
+        &machine,
+        &PerceptionParams::default(),
+        &run.points,
+        &samples,
+        o.period,
+    )
+    .unwrap();
+    reachable_and_level(&run, &j, &machine);
+    let (_, washout) = cued("braking", false, false);
+    assert!(j.specific_force.rms < washout.specific_force.rms);
+    let plan_of_eight =
+        trislide::drive::mpc::Plan::at_rest(0.0, &machine.mpc.step_lengths(), [0.0; 7]);
+    assert_eq!(plan_of_eight.boundaries.len(), 9);
+    assert!((plan_of_eight.end() - 3.0).abs() < 1e-12);
+}
+
+#[test]
 fn the_mpc_table_reads_writes_and_names_its_keys() {
     let base = Machine::paper_optimum().to_toml();
-    let text =
-        format!("{base}\n[mpc]\nhorizon_s = 2.4\nangular_velocity_weight = [2.0, 2.0, 0.5]\n");
+    let text = format!(
+        "{base}\n[mpc]\nhorizon_s = 2.4\nstep_growth = 1.25\nangular_velocity_weight = [2.0, 2.0, 0.5]\n"
+    );
     let m = Machine::from_toml_str(&text).unwrap();
     assert_eq!(m.mpc.horizon, 2.4);
     assert!((m.mpc.angular_velocity_weight[2] - 0.5 / 1f64.to_radians().powi(2)).abs() < 1e-6);
@@ -162,6 +244,8 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
     );
     let again = Machine::from_toml_str(&written).unwrap();
     assert_eq!(again.mpc.horizon, m.mpc.horizon);
+    assert_eq!(m.mpc.step_growth, 1.25);
+    assert_eq!(again.mpc.step_growth, 1.25);
     assert!((again.mpc.angular_velocity_weight[0] - m.mpc.angular_velocity_weight[0]).abs() < 1e-9);
     // At the defaults, no [mpc] table is written.
     assert!(!Machine::paper_optimum().to_toml().contains("[mpc]"));
@@ -179,6 +263,16 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
             "mpc.specific_force_weight",
         ),
         ("iterations = 0", "mpc.iterations"),
+        ("step_growth = 0.9", "mpc.step_growth"),
+        ("step_growth = nan", "mpc.step_growth"),
+        (
+            "horizon_s = 0.4\nstep_s = 0.2\nstep_growth = 3.0",
+            "mpc.horizon_s",
+        ),
+        (
+            "step_s = 0.01\nstep_growth = 1.5\nrate_hz = 50.0",
+            "mpc.rate_hz",
+        ),
     ] {
         let text = format!("{base}\n[mpc]\n{table}\n");
         match Machine::from_toml_str(&text) {
@@ -324,7 +418,8 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 }
 
 /// Not a check: prints the comparison for `[mpc]` values in the environment
-/// (`MPC_HORIZON`, `MPC_STEP`, `MPC_W` per (°/s)²: one or `x,y,z`, `MPC_SCENARIOS`, and
+/// (`MPC_HORIZON`, `MPC_STEP`, `MPC_GROWTH`, `MPC_W` per (°/s)²: one or `x,y,z`,
+/// `MPC_SCENARIOS`, and
 /// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
 #[test]
 #[ignore = "prints a comparison for tuning; run with --ignored --nocapture"]
@@ -338,6 +433,9 @@ fn compare() {
         }
         if let Some(v) = env("MPC_STEP") {
             machine.mpc.step = v;
+        }
+        if let Some(v) = env("MPC_GROWTH") {
+            machine.mpc.step_growth = v;
         }
         // One weight for all three axes, or three (x,y,z), per (°/s)².
         if let Ok(text) = std::env::var("MPC_W") {

@@ -636,9 +636,11 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
         let p = &m.mpc;
         writeln!(
             out,
-            "mpc: horizon_s {}, step_s {}, rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)²",
+            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)²",
             p.horizon,
             p.step,
+            p.step_growth,
+            p.steps(),
             p.rate,
             p.specific_force_weight,
             p.angular_velocity_weight

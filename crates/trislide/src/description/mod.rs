@@ -306,6 +306,7 @@ fn mpc_on(
     let p = crate::drive::mpc::MpcParams {
         horizon: t.horizon_s.unwrap_or(d.horizon),
         step: t.step_s.unwrap_or(d.step),
+        step_growth: t.step_growth.unwrap_or(d.step_growth),
         rate: t.rate_hz.unwrap_or(d.rate),
         specific_force_weight: t.specific_force_weight.unwrap_or(d.specific_force_weight),
         angular_velocity_weight: t

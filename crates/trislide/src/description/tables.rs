@@ -216,6 +216,8 @@ pub(crate) struct MpcTable {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub step_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_growth: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_hz: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub specific_force_weight: Option<[f64; 3]>,

@@ -226,6 +226,7 @@ fn mpc(p: &crate::drive::mpc::MpcParams) -> Option<MpcTable> {
     Some(MpcTable {
         horizon_s: unless(p.horizon, d.horizon),
         step_s: unless(p.step, d.step),
+        step_growth: unless(p.step_growth, d.step_growth),
         rate_hz: unless(p.rate, d.rate),
         specific_force_weight: (p.specific_force_weight != d.specific_force_weight)
             .then_some(p.specific_force_weight),

@@ -4,14 +4,16 @@
 //!
 //! **The prediction model.** Each pose component (surge, sway, heave, roll, pitch, yaw, and
 //! the turntable's angle where yaw goes to one) is a double integrator whose input is its
-//! acceleration, held over each prediction step `h` (`[mpc] step_s`). The rider's specific
-//! force and angular velocity at the head (`[perception] head_mm`, arm `r` in `{P}`) are
-//! linear in that motion about the level pose: `f = a + α × r + g (-θ, φ, 0)`, `ω = (φ̇, θ̇,
-//! ψ̇ + Ω)` (small angles; the turntable's Coriolis and centripetal terms left out). Both the
-//! platform's and the vehicle's signals go through the same otolith and canal transfer
+//! acceleration, held over each prediction step `h` (`[mpc] step_s`; where the steps grow by
+//! `step_growth`, the first step's length: fine near the present, which the loop follows,
+//! coarse far off, each step's terms in the cost in proportion to its length). The rider's
+//! specific force and angular velocity at the head (`[perception] head_mm`, arm `r` in `{P}`)
+//! are linear in that motion about the level pose: `f = a + α × r + g (-θ, φ, 0)`, `ω = (φ̇,
+//! θ̇, ψ̇ + Ω)` (small angles; the turntable's Coriolis and centripetal terms left out). Both
+//! the platform's and the vehicle's signals go through the same otolith and canal transfer
 //! functions as [`crate::drive::perception`] (its [`PerceptionParams`]), discretised exactly
-//! for a held input at `h`; the model carries the filters' *difference* state, so that the
-//! cost is the perceived error, per channel: `Σ w_f (f̂ − f̂_vehicle)² + w_ω (ω̂ −
+//! for a held input at each step's `h`; the model carries the filters' *difference* state, so
+//! that the cost is the perceived error, per channel: `Σ w_f (f̂ − f̂_vehicle)² + w_ω (ω̂ −
 //! ω̂_vehicle)²`, plus weights on the accelerations and on the pose's distance from home.
 //!
 //! **The constraints are the machine's.** At each step of the horizon: every actuator's
@@ -69,8 +71,15 @@ pub const FALLBACK_SOLVES: u32 = 10;
 pub struct MpcParams {
     /// Prediction horizon, s (`horizon_s`, default 3).
     pub horizon: Real,
-    /// Prediction step `h`, s (`step_s`, default 0.2): the accelerations are held over it.
+    /// Prediction step `h`, s (`step_s`, default 0.2): the accelerations are held over it;
+    /// with `step_growth` above 1, the first step's length.
     pub step: Real,
+    /// Each step's length over the one before (`step_growth`, default 1.25; 1: equal steps).
+    /// Above 1 the steps grow geometrically from `step_s` and are scaled together so that they
+    /// end at `horizon_s` exactly: fine near the present, which the loop follows, coarse far
+    /// off (the defaults: 7 steps from 0.199 to 0.757 s, against 15 equal steps a solve in a
+    /// third of the time, the perceived errors within 1 %: BENCHMARKS.md).
+    pub step_growth: Real,
     /// Solves per second, Hz (`rate_hz`, default 50).
     pub rate: Real,
     /// Weight of the perceived specific-force error per axis x, y, z, per (m/s²)²
@@ -95,6 +104,7 @@ impl Default for MpcParams {
         Self {
             horizon: 3.0,
             step: 0.2,
+            step_growth: 1.25,
             rate: 50.0,
             specific_force_weight: [1.0; 3],
             angular_velocity_weight: [1.0 / per_deg2; 3],
@@ -106,10 +116,33 @@ impl Default for MpcParams {
 }
 
 impl MpcParams {
-    /// The number of prediction steps, `round(horizon / step)`.
+    /// The number of prediction steps: `round(horizon / step)` for equal steps; with a
+    /// growth `g`, the count whose geometric lengths `step · gᵏ` add up nearest the horizon.
     #[must_use]
     pub fn steps(&self) -> usize {
-        (self.horizon / self.step).round() as usize
+        if self.step_growth == 1.0 {
+            (self.horizon / self.step).round() as usize
+        } else {
+            let g = self.step_growth;
+            ((1.0 + self.horizon * (g - 1.0) / self.step).ln() / g.ln())
+                .round()
+                .max(1.0) as usize
+        }
+    }
+
+    /// The prediction steps' lengths, s: [`steps`](Self::steps) of `step` each, or growing by
+    /// `step_growth` and scaled to end at the horizon.
+    #[must_use]
+    pub fn step_lengths(&self) -> Vec<Real> {
+        let n = self.steps();
+        if self.step_growth == 1.0 {
+            return vec![self.step; n];
+        }
+        let lengths: Vec<Real> = (0..n)
+            .map(|k| self.step * self.step_growth.powi(k as i32))
+            .collect();
+        let scale = self.horizon / lengths.iter().sum::<Real>();
+        lengths.into_iter().map(|h| h * scale).collect()
     }
 
     /// Checks every value: a positive step, a horizon of 2 to 400 steps, a rate of 1 to
@@ -129,6 +162,12 @@ impl MpcParams {
             return bad(
                 "step_s",
                 format!("must be a positive number of seconds, got {}", self.step),
+            );
+        }
+        if !(self.step_growth.is_finite() && (1.0..=3.0).contains(&self.step_growth)) {
+            return bad(
+                "step_growth",
+                format!("must be 1 (equal steps) to 3, got {}", self.step_growth),
             );
         }
         if !(self.horizon.is_finite() && self.horizon >= 2.0 * self.step) {
@@ -158,14 +197,23 @@ impl MpcParams {
                 format!("must be 1 to 1000 Hz, got {}", self.rate),
             );
         }
-        if 1.0 / self.rate > self.step + 1e-12 {
+        if self.steps() < 2 {
+            return bad(
+                "horizon_s",
+                format!(
+                    "is one step of step_s {} growing by {}: at least two",
+                    self.step, self.step_growth
+                ),
+            );
+        }
+        let first = self.step_lengths()[0];
+        if 1.0 / self.rate > first + 1e-12 {
             return bad(
                 "rate_hz",
                 format!(
-                    "a solve every {} s is longer than step_s {}: at least {} Hz",
+                    "a solve every {} s is longer than the first step, {first} s: at least {} Hz",
                     1.0 / self.rate,
-                    self.step,
-                    1.0 / self.step
+                    1.0 / first
                 ),
             );
         }
@@ -224,14 +272,16 @@ pub struct PlannerConfig {
     pub gravity: Real,
 }
 
-/// One plan: the platform's motion over the horizon, from `t0` in steps of `step`, with the
+/// One plan: the platform's motion over the horizon, from `t0` in steps of `steps`, with the
 /// acceleration of each pose component (and the turntable's, index 6) held over each step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     /// Start time, s (the driver's clock).
     pub t0: Real,
-    /// Step, s.
-    pub step: Real,
+    /// The steps' lengths (N), s.
+    pub steps: Vec<Real>,
+    /// The step boundaries' times from `t0` (N + 1, from 0), s.
+    pub boundaries: Vec<Real>,
     /// Positions at the step boundaries (N + 1), m and rad.
     pub position: Vec<[Real; 7]>,
     /// Rates at the step boundaries (N + 1), m/s and rad/s.
@@ -241,22 +291,29 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// A plan at rest at `position` over `steps` steps.
+    /// A plan at rest at `position` over steps of these lengths (s).
     #[must_use]
-    pub fn at_rest(t0: Real, step: Real, steps: usize, position: [Real; 7]) -> Self {
+    pub fn at_rest(t0: Real, steps: &[Real], position: [Real; 7]) -> Self {
+        let n = steps.len();
+        let mut boundaries = Vec::with_capacity(n + 1);
+        boundaries.push(0.0);
+        for h in steps {
+            boundaries.push(boundaries[boundaries.len() - 1] + h);
+        }
         Self {
             t0,
-            step,
-            position: vec![position; steps + 1],
-            rate: vec![[0.0; 7]; steps + 1],
-            acceleration: vec![[0.0; 7]; steps],
+            steps: steps.to_vec(),
+            boundaries,
+            position: vec![position; n + 1],
+            rate: vec![[0.0; 7]; n + 1],
+            acceleration: vec![[0.0; 7]; n],
         }
     }
 
     /// The end of the plan, s.
     #[must_use]
     pub fn end(&self) -> Real {
-        self.t0 + self.step * self.acceleration.len() as Real
+        self.t0 + self.boundaries.last().copied().unwrap_or(0.0)
     }
 
     /// Position, rate and acceleration at time `t` (exact for the held accelerations; held
@@ -264,13 +321,14 @@ impl Plan {
     #[must_use]
     pub fn at(&self, t: Real) -> ([Real; 7], [Real; 7], [Real; 7]) {
         let n = self.acceleration.len();
-        let s = ((t - self.t0) / self.step).max(0.0);
-        if s >= n as Real || n == 0 {
+        let s = (t - self.t0).max(0.0);
+        if n == 0 || s >= self.boundaries[n] {
             let last = self.position.len() - 1;
             return (self.position[last], self.rate[last], [0.0; 7]);
         }
-        let k = (s.floor() as usize).min(n - 1);
-        let tau = (t - self.t0 - k as Real * self.step).max(0.0);
+        // The step holding `s`: the last boundary at or before it.
+        let k = (self.boundaries.partition_point(|b| *b <= s).max(1) - 1).min(n - 1);
+        let tau = (s - self.boundaries[k]).max(0.0);
         let (p, v, a) = (self.position[k], self.rate[k], self.acceleration[k]);
         (
             std::array::from_fn(|i| p[i] + v[i] * tau + 0.5 * a[i] * tau * tau),
@@ -511,7 +569,10 @@ pub struct Planner {
     config: PlannerConfig,
     dof: usize,
     steps: usize,
-    channels: Channels,
+    /// The steps' lengths, s.
+    lengths: Vec<Real>,
+    /// The perception channels discretised at each step's length.
+    channels: Vec<Channels>,
     range: [[Real; 2]; 6],
     solver: Option<clarabel::solver::DefaultSolver<Real>>,
     pattern: Option<(usize, usize)>,
@@ -566,14 +627,24 @@ impl Planner {
                 reason: "every speed, acceleration and the tilt must be positive and finite".into(),
             });
         }
-        let steps = config.params.steps();
-        let channels = Channels::new(&config.perception, config.params.step);
+        let lengths = config.params.step_lengths();
+        let steps = lengths.len();
+        let mut channels: Vec<Channels> = Vec::with_capacity(steps);
+        for (k, h) in lengths.iter().enumerate() {
+            let same = k > 0 && lengths[k - 1] == *h;
+            channels.push(if same {
+                channels[k - 1].clone()
+            } else {
+                Channels::new(&config.perception, *h)
+            });
+        }
         let range = platform.reading_ranges();
         Ok(Self {
             dof: if config.turntable.is_some() { 7 } else { 6 },
             platform,
             config,
             steps,
+            lengths,
             channels,
             range,
             solver: None,
@@ -690,7 +761,7 @@ impl Planner {
     fn plan_of(&self, request: &Request, x: &[Real]) -> Plan {
         let (d, n) = (self.dof, self.steps);
         let s = 3 * d + ERROR_STATES;
-        let mut plan = Plan::at_rest(request.t0, self.config.params.step, n, request.position);
+        let mut plan = Plan::at_rest(request.t0, &self.lengths, request.position);
         plan.rate[0] = request.rate;
         for k in 0..n {
             for i in 0..d {
@@ -710,7 +781,7 @@ impl Planner {
         };
         let (d, n) = (self.dof, self.steps);
         let p = self.config.params;
-        let h = p.step;
+        let lengths = &self.lengths;
         let g = self.config.gravity;
         let head = [
             self.config.perception.head.x,
@@ -743,7 +814,6 @@ impl Planner {
         };
         // Cost: ½ xᵀ P x (upper triangle).
         let mut cost = Triplets::default();
-        let ch = &self.channels;
         let weights: [Real; 6] = [
             p.specific_force_weight[0],
             p.specific_force_weight[1],
@@ -753,24 +823,27 @@ impl Planner {
             p.angular_velocity_weight[2],
         ];
         for k in 0..n {
+            // Each step's terms in proportion to its length (1 for equal steps).
+            let share = lengths[k] / p.step;
+            let ch = &self.channels[k];
             for i in 0..d {
                 let wu = if i < 6 {
                     p.input_weight[i]
                 } else {
                     p.input_weight[5]
                 };
-                cost.push(acc(k, i), acc(k, i), 2.0 * wu + 1e-9);
+                cost.push(acc(k, i), acc(k, i), 2.0 * share * wu + 1e-9);
             }
             for i in 0..d {
                 let wh = if i < 6 { p.home_weight[i] } else { 0.0 };
-                cost.push(k * s + d + i, k * s + d + i, 2.0 * wh + 1e-9);
+                cost.push(k * s + d + i, k * s + d + i, 2.0 * share * wh + 1e-9);
                 cost.push(k * s + 2 * d + i, k * s + 2 * d + i, 1e-9);
             }
             for c in 0..6 {
                 let (o, m) = (ch.offset[c], ch.c[c].len());
                 for a in 0..m {
                     for b in a..m {
-                        let v = 2.0 * weights[c] * ch.c[c][a] * ch.c[c][b]
+                        let v = 2.0 * share * weights[c] * ch.c[c][a] * ch.c[c][b]
                             + if a == b { 1e-9 } else { 0.0 };
                         let base = k * s + 3 * d + o;
                         cost.push(base + a, base + b, v);
@@ -794,6 +867,8 @@ impl Planner {
             b.push(r);
         }
         for k in 0..n {
+            let h = lengths[k];
+            let ch = &self.channels[k];
             for i in 0..d {
                 add_row(
                     &mut a,
@@ -1052,6 +1127,9 @@ enum Worker {
 pub struct MpcCueing {
     worker: Worker,
     params: MpcParams,
+    /// The prediction steps' lengths, and their boundaries from a plan's start, s.
+    lengths: Vec<Real>,
+    boundaries: Vec<Real>,
     head: [Real; 3],
     gravity: Real,
     turntable: bool,
@@ -1130,9 +1208,13 @@ impl MpcCueing {
             config.perception.head.y,
             config.perception.head.z,
         ];
+        let lengths = params.step_lengths();
+        let boundaries = Plan::at_rest(0.0, &lengths, [0.0; 7]).boundaries;
         Ok(Self {
             worker,
             params,
+            lengths,
+            boundaries,
             head,
             gravity: config.gravity,
             turntable,
@@ -1179,11 +1261,12 @@ impl MpcCueing {
     }
 
     fn reference(&self, t0: Real, f: &[Real; 3], w: &[Real; 3]) -> Vec<[Real; 6]> {
-        let (n, h) = (self.params.steps(), self.params.step);
+        let n = self.lengths.len();
         match &self.preview {
             Some(samples) => (0..n)
                 .map(|k| {
-                    let (fs, ws) = sample_at(samples, t0 + (k as Real + 0.5) * h);
+                    let mid = 0.5 * (self.boundaries[k] + self.boundaries[k + 1]);
+                    let (fs, ws) = sample_at(samples, t0 + mid);
                     vehicle_signals(&fs, &ws, self.gravity)
                 })
                 .collect(),
@@ -1267,11 +1350,11 @@ impl MpcCueing {
                 let u_v = vehicle_signals(&f, &w, self.gravity);
                 let u: [Real; 6] = std::array::from_fn(|c| u_p[c] - u_v[c]);
                 self.ahead_channels.advance(&mut error, &u);
-                let n = self.params.steps();
-                let linearise_about = (0..=n)
-                    .map(|k| {
-                        let p =
-                            newest.map_or([0.0; 7], |p| p.at(t0 + k as Real * self.params.step).0);
+                let linearise_about = self
+                    .boundaries
+                    .iter()
+                    .map(|b| {
+                        let p = newest.map_or([0.0; 7], |p| p.at(t0 + b).0);
                         std::array::from_fn(|i| p[i])
                     })
                     .collect();
