@@ -24,12 +24,15 @@ fn options(machine: &Machine, mpc: Option<Solving>) -> DriveOptions {
 }
 
 fn cued(name: &str, mpc: bool, preview: bool) -> (CueRun, Judgement) {
-    let machine = Machine::paper_optimum();
+    cued_on(&Machine::paper_optimum(), name, mpc, preview)
+}
+
+fn cued_on(machine: &Machine, name: &str, mpc: bool, preview: bool) -> (CueRun, Judgement) {
     let samples = scenario(name).unwrap();
-    let o = options(&machine, mpc.then_some(Solving::Inline));
-    let run = cue_run(&machine, &samples, &o, preview).unwrap();
+    let o = options(machine, mpc.then_some(Solving::Inline));
+    let run = cue_run(machine, &samples, &o, preview).unwrap();
     let j = judge(
-        &machine,
+        machine,
         &PerceptionParams::default(),
         &run.points,
         &samples,
@@ -202,25 +205,22 @@ fn growing_steps_start_at_the_first_step_and_end_at_the_horizon() {
 }
 
 #[test]
-fn with_growing_steps_the_plans_follow_their_steps_and_keep_the_limits() {
-    // Eight steps growing from 0.2 s over the 3 s: the cue still follows each plan from its
-    // start (positions the trapezoid of the rates), every set-point within the limits.
+fn with_other_steps_the_plans_keep_the_limits_and_cue_the_stop() {
+    // Fifteen equal steps, and eight growing from 0.2 s, over the 3 s: every set-point
+    // within the limits, the stop felt better than with the washout.
+    let (_, washout) = cued("braking", false, false);
+    for growth in [1.0, 1.2] {
+        let mut machine = Machine::paper_optimum();
+        machine.mpc.step_growth = growth;
+        let (run, j) = cued_on(&machine, "braking", true, false);
+        reachable_and_level(&run, &j, &machine);
+        assert!(
+            j.specific_force.rms < washout.specific_force.rms,
+            "{growth}"
+        );
+    }
     let mut machine = Machine::paper_optimum();
     machine.mpc.step_growth = 1.2;
-    let o = options(&machine, Some(Solving::Inline));
-    let samples = scenario("braking").unwrap();
-    let run = cue_run(&machine, &samples, &o, false).unwrap();
-    let j = judge(
-        &machine,
-        &PerceptionParams::default(),
-        &run.points,
-        &samples,
-        o.period,
-    )
-    .unwrap();
-    reachable_and_level(&run, &j, &machine);
-    let (_, washout) = cued("braking", false, false);
-    assert!(j.specific_force.rms < washout.specific_force.rms);
     let plan_of_eight =
         trislide::drive::mpc::Plan::at_rest(0.0, &machine.mpc.step_lengths(), [0.0; 7]);
     assert_eq!(plan_of_eight.boundaries.len(), 9);
@@ -352,8 +352,17 @@ fn the_tick_follows_each_plan_from_its_own_start_so_the_cue_is_the_integral_of_i
     // there: handed over at that time, the pose continues with its rate (and the position
     // steps are the trapezoid of the rates, exact for held accelerations). Handed over at
     // once, the pose would jump ahead by a solve period's motion and stand still there.
-    let machine = Machine::paper_optimum();
-    let o = options(&machine, Some(Solving::Inline));
+    for growth in [1.25, 1.0] {
+        let mut machine = Machine::paper_optimum();
+        machine.mpc.step_growth = growth;
+        follows_its_rates(&machine);
+    }
+}
+
+/// The predictive cueing of `machine` on a hard stop, tick by tick: each position step the
+/// trapezoid of the rates.
+fn follows_its_rates(machine: &Machine) {
+    let o = options(machine, Some(Solving::Inline));
     let mpc = o.mpc.unwrap();
     let config = o.planner_config(&machine.platform, &mpc);
     let mut cueing = MpcCueing::new(
