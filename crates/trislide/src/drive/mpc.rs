@@ -278,8 +278,6 @@ pub struct PlannerConfig {
 pub struct Plan {
     /// Start time, s (the driver's clock).
     pub t0: Real,
-    /// The steps' lengths (N), s.
-    pub steps: Vec<Real>,
     /// The step boundaries' times from `t0` (N + 1, from 0), s.
     pub boundaries: Vec<Real>,
     /// Positions at the step boundaries (N + 1), m and rad.
@@ -290,20 +288,24 @@ pub struct Plan {
     pub acceleration: Vec<[Real; 7]>,
 }
 
+/// The boundaries of steps of these lengths, from 0 (one more than the steps), s.
+fn boundaries(lengths: &[Real]) -> Vec<Real> {
+    std::iter::once(0.0)
+        .chain(lengths.iter().scan(0.0, |t, h| {
+            *t += h;
+            Some(*t)
+        }))
+        .collect()
+}
+
 impl Plan {
     /// A plan at rest at `position` over steps of these lengths (s).
     #[must_use]
     pub fn at_rest(t0: Real, steps: &[Real], position: [Real; 7]) -> Self {
         let n = steps.len();
-        let mut boundaries = Vec::with_capacity(n + 1);
-        boundaries.push(0.0);
-        for h in steps {
-            boundaries.push(boundaries[boundaries.len() - 1] + h);
-        }
         Self {
             t0,
-            steps: steps.to_vec(),
-            boundaries,
+            boundaries: boundaries(steps),
             position: vec![position; n + 1],
             rate: vec![[0.0; 7]; n + 1],
             acceleration: vec![[0.0; 7]; n],
@@ -568,7 +570,6 @@ pub struct Planner {
     platform: Platform,
     config: PlannerConfig,
     dof: usize,
-    steps: usize,
     /// The steps' lengths, s.
     lengths: Vec<Real>,
     /// The perception channels discretised at each step's length.
@@ -583,7 +584,7 @@ impl std::fmt::Debug for Planner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Planner")
             .field("config", &self.config)
-            .field("steps", &self.steps)
+            .field("steps", &self.lengths.len())
             .finish_non_exhaustive()
     }
 }
@@ -628,22 +629,15 @@ impl Planner {
             });
         }
         let lengths = config.params.step_lengths();
-        let steps = lengths.len();
-        let mut channels: Vec<Channels> = Vec::with_capacity(steps);
-        for (k, h) in lengths.iter().enumerate() {
-            let same = k > 0 && lengths[k - 1] == *h;
-            channels.push(if same {
-                channels[k - 1].clone()
-            } else {
-                Channels::new(&config.perception, *h)
-            });
-        }
+        let channels = lengths
+            .iter()
+            .map(|h| Channels::new(&config.perception, *h))
+            .collect();
         let range = platform.reading_ranges();
         Ok(Self {
             dof: if config.turntable.is_some() { 7 } else { 6 },
             platform,
             config,
-            steps,
             lengths,
             channels,
             range,
@@ -661,7 +655,7 @@ impl Planner {
     /// The number of prediction steps.
     #[must_use]
     pub fn steps(&self) -> usize {
-        self.steps
+        self.lengths.len()
     }
 
     /// The limited quantities at a pose: the six joints, then each leg's tilt and cone angle
@@ -759,7 +753,7 @@ impl Planner {
 
     /// The plan in the QP's solution.
     fn plan_of(&self, request: &Request, x: &[Real]) -> Plan {
-        let (d, n) = (self.dof, self.steps);
+        let (d, n) = (self.dof, self.lengths.len());
         let s = 3 * d + ERROR_STATES;
         let mut plan = Plan::at_rest(request.t0, &self.lengths, request.position);
         plan.rate[0] = request.rate;
@@ -779,7 +773,7 @@ impl Planner {
         use clarabel::solver::{
             DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
         };
-        let (d, n) = (self.dof, self.steps);
+        let (d, n) = (self.dof, self.lengths.len());
         let p = self.config.params;
         let lengths = &self.lengths;
         let g = self.config.gravity;
@@ -1127,8 +1121,7 @@ enum Worker {
 pub struct MpcCueing {
     worker: Worker,
     params: MpcParams,
-    /// The prediction steps' lengths, and their boundaries from a plan's start, s.
-    lengths: Vec<Real>,
+    /// The prediction steps' boundaries from a plan's start, s.
     boundaries: Vec<Real>,
     head: [Real; 3],
     gravity: Real,
@@ -1208,13 +1201,10 @@ impl MpcCueing {
             config.perception.head.y,
             config.perception.head.z,
         ];
-        let lengths = params.step_lengths();
-        let boundaries = Plan::at_rest(0.0, &lengths, [0.0; 7]).boundaries;
         Ok(Self {
             worker,
             params,
-            lengths,
-            boundaries,
+            boundaries: boundaries(&params.step_lengths()),
             head,
             gravity: config.gravity,
             turntable,
@@ -1261,7 +1251,7 @@ impl MpcCueing {
     }
 
     fn reference(&self, t0: Real, f: &[Real; 3], w: &[Real; 3]) -> Vec<[Real; 6]> {
-        let n = self.lengths.len();
+        let n = self.boundaries.len() - 1;
         match &self.preview {
             Some(samples) => (0..n)
                 .map(|k| {
