@@ -363,7 +363,8 @@ fn a_rig_file_maps_each_boards_channels_and_gains() {
 }
 
 /// `drive --rig rig.toml --test d2 --duration 6 --log LOG`: d2 spans at least 10 mm, the
-/// other five joints stay where home puts them; the summary says which axis moved.
+/// other five joints stay where home puts them (within 0.01 mm); the summary says which axis
+/// moved.
 #[test]
 fn the_wiring_test_moves_one_actuator_alone() {
     let rig = temp("wiring.toml");
@@ -406,8 +407,10 @@ fn the_wiring_test_moves_one_actuator_alone() {
     }
     let span = |k: usize| range[k][1] - range[k][0];
     assert!(span(1) >= 10.0, "d2 spans {} mm", span(1));
+    // The park at the end takes over the command's rate in pose space (no jolt), and the
+    // one-actuator curve bends away from that tangent: the others move by micrometres then.
     for k in [0, 2, 3, 4, 5] {
-        assert!(span(k) < 1e-3, "joint {k} moved {} mm", span(k));
+        assert!(span(k) < 0.01, "joint {k} moved {} mm", span(k));
     }
     let _ = std::fs::remove_file(log);
     let _ = std::fs::remove_file(rig);

@@ -168,3 +168,122 @@ fn engage_watchdog_and_park() {
         .fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(fastest < 0.5 * o.limits(3)[0], "{fastest}");
 }
+
+/// The largest jerk of the joint set-points (m/s³) over `points`, from third differences of
+/// their positions.
+fn largest_joint_jerk(points: &[trislide::drive::SetPoint], period: f64) -> f64 {
+    let q: Vec<[f64; 6]> = points.iter().map(|p| p.joints.to_array()).collect();
+    (3..q.len())
+        .flat_map(|n| {
+            let q = &q;
+            (0..6).map(move |k| {
+                (q[n][k] - 3.0 * q[n - 1][k] + 3.0 * q[n - 2][k] - q[n - 3][k]).abs()
+                    / period.powi(3)
+            })
+        })
+        .fold(0.0, f64::max)
+}
+
+/// How a park begins in [`a_park_from_motion_is_limited_in_jerk`].
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    /// A profile's references (surge and roll sines), parked on command.
+    Profile,
+    /// Vehicle motion through the washout (braking and a slalom), parked by the watchdog.
+    Washout,
+    /// Vehicle motion through the predictive cueing, parked on command.
+    Predictive,
+}
+
+/// A park that begins while the platform moves takes over its rate and acceleration: the
+/// joints' jerk where it begins is of the order of the motion's own (a park from the
+/// command at rest braked in one tick: 4 000 to 16 000 m/s³ here), and over the park too;
+/// the machine still ends at home at rest within the ramp.
+#[test]
+fn a_park_from_motion_is_limited_in_jerk() {
+    let machine = Platform::paper_optimum();
+    // Park at 3.14 s: surge at its fastest, roll accelerating; the vehicle mid-slalom.
+    let last_input = 3140;
+    for source in [Source::Profile, Source::Washout, Source::Predictive] {
+        let mut o = options();
+        if let Source::Predictive = source {
+            let m = trislide::Machine::paper_optimum();
+            o.mpc = Some(trislide::drive::mpc::MpcOptions {
+                params: m.mpc,
+                perception: m.perception,
+                solving: trislide::drive::mpc::Solving::Inline,
+            });
+        }
+        let input = |t: f64| match source {
+            Source::Profile => Input::Motion {
+                pose: Pose::new(
+                    0.06 * (3.0 * t).sin(),
+                    0.0,
+                    0.0,
+                    0.05 * (4.0 * t).sin(),
+                    0.0,
+                    0.0,
+                ),
+                turntable: [0.0; 2],
+            },
+            Source::Washout | Source::Predictive => Input::Vehicle {
+                specific_force: [-4.0, 3.0 * (2.0 * t).sin(), -9.80665],
+                angular_velocity: [0.0, 0.0, 0.3 * (2.0 * t).cos()],
+            },
+        };
+        let watchdog = matches!(source, Source::Washout);
+        let mut driver = Driver::new(&machine, o).unwrap();
+        let mut points = Vec::new();
+        for k in 0..last_input + 3000 {
+            let t = k as f64 * o.period;
+            let given = match k.cmp(&last_input) {
+                std::cmp::Ordering::Less => Some(input(t)),
+                std::cmp::Ordering::Equal if !watchdog => Some(Input::Park),
+                _ => None,
+            };
+            points.push(driver.tick(t, given));
+        }
+        check(&machine, &o, &points).unwrap();
+        let start = points
+            .iter()
+            .position(|p| p.status & status::PARKING != 0)
+            .unwrap();
+        let moving = &points[start - 1];
+        let fastest = moving
+            .rates
+            .to_array()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            moving.status & status::ENGAGED != 0 && fastest > 0.05,
+            "{source:?}: {fastest}"
+        );
+        let during = largest_joint_jerk(&points[2500..start], o.period);
+        let onset = largest_joint_jerk(&points[start - 3..start + 300], o.period);
+        let park = largest_joint_jerk(&points[start..], o.period);
+        // The washout's command is chased by the joints (not fed forward), as it was engaged.
+        let bound = match source {
+            Source::Washout => 2.0 * during,
+            Source::Profile | Source::Predictive => 50.0,
+        };
+        assert!(
+            onset < 50.0 && park < bound,
+            "{source:?}: jerk {during:.1} m/s³ engaged, {onset:.1} where the park begins, \
+             {park:.1} over the park"
+        );
+        let last = points.last().unwrap();
+        assert!(
+            last.status & status::PARKED != 0,
+            "{}",
+            status::describe(last.status)
+        );
+        assert!(last.pose.to_array().iter().all(|v| v.abs() < 1e-9));
+        let parked_at = points[start..]
+            .iter()
+            .position(|p| p.status & status::PARKED != 0);
+        assert!(
+            parked_at.unwrap() <= (o.ramp / o.period) as usize + 5,
+            "{source:?}"
+        );
+    }
+}

@@ -7,9 +7,10 @@
 //!    or a park / engage command; a non-finite input is ignored and flagged
 //!    ([`status::INPUT_INVALID`]);
 //! 2. runs the phase: parked at home → engaging (a quintic ramp from home to the cue over
-//!    [`DriveOptions::ramp`]) → engaged → parking (a quintic ramp from the last command back
-//!    to home), parking on command or when no valid input came for
-//!    [`DriveOptions::watchdog`] seconds;
+//!    [`DriveOptions::ramp`]) → engaged → parking (from the command's pose, rate and
+//!    acceleration back to home at rest over the same ramp: quintics that keep the
+//!    acceleration continuous, so a park from motion is limited in jerk), parking on command,
+//!    on a fault or when no valid input came for [`DriveOptions::watchdog`] seconds;
 //! 3. limits the command: pitch to ±[`DriveOptions::pitch_limit`] (so no Euler-angle
 //!    singularity at 90° reaches the output), then, when the pose is not reachable, back along
 //!    its own direction from home (`λ · pose` with the largest reachable `λ ∈ [0, 1]`,
@@ -21,8 +22,9 @@
 //!    acceleration, braking in time for its travel limits, so that every set-point keeps
 //!    them whatever the input does (a training profile's references, [`Input::Motion`], and
 //!    a predictive plan's command are followed at their own rates, in pose space, at the
-//!    joints and on the turntable, and so exactly where they keep within the limits; other
-//!    inputs are braked for as targets at rest);
+//!    joints and on the turntable, and so exactly where they keep within the limits; a park's
+//!    ramp is followed at its rate in pose space, and at the joints when what it took over
+//!    was; other inputs are braked for as targets at rest);
 //! 5. moves the turntable: engaged, towards its reference within its speed and acceleration
 //!    limits (a profile's at its own rate); otherwise to a stop at
 //!    [`DriveOptions::turntable_stop`] (the gentle stop, or the machine's maximum after
@@ -256,9 +258,13 @@ enum Phase {
         since: Real,
     },
     Engaged,
+    /// From the slew's state at `since` (its pose components, rates and accelerations, SI)
+    /// to home at rest, on [`parking_ramp`]; the joints fed the goals' rates when they were
+    /// before (a plan's or a profile's), else chasing them as the washout's.
     Parking {
         since: Real,
-        from: Pose,
+        from: [[Real; 6]; 3],
+        feed_joints: bool,
         watchdog: bool,
     },
 }
@@ -286,6 +292,10 @@ pub struct Driver<'a> {
     /// The slewed command's components and rates (SI).
     slew_pose: [Real; 6],
     slew_rate: [Real; 6],
+    /// The slew's acceleration over the last tick (SI).
+    slew_acceleration: [Real; 6],
+    /// The last tick's joint goals (SI).
+    last_goal: [Real; 6],
     /// Per pose component, `[speed, acceleration]` limits of the slew.
     slew: [[Real; 2]; 6],
     /// The predictive cueing, when selected.
@@ -310,6 +320,30 @@ fn stopping_speed(distance: Real, a_max: Real, period: Real) -> Real {
 fn smooth(tau: Real) -> Real {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+}
+
+/// How long a park takes to bring the command's acceleration at its start to zero, s (at
+/// most the ramp): short, so that an acceleration the park begins with moves the platform
+/// little (at most `0.017 a₀ T²`: 2.7 mm from 2.5 m/s²), while its jerk stays about `9 a₀ / T`.
+pub const PARK_ACCELERATION_RAMP: Real = 0.25;
+
+/// The park's path from a moving command, per pose component: starting at `x0` with rate
+/// `v0` and acceleration `a0` (`from`, SI) and ending at home (zero) at rest with no
+/// acceleration `duration` s later, evaluated `tau` s in. The sum of three quintics: the
+/// position's and the rate's over `duration`, the acceleration's over
+/// [`PARK_ACCELERATION_RAMP`] (each with zero position, rate and acceleration at its end), so
+/// position, rate and acceleration are continuous where the park takes over and its jerk is
+/// bounded (about `60 |x0| / T³ + 36 |v0| / T² + 9 |a0| / T_a` at most).
+fn parking_ramp(from: &[[Real; 6]; 3], tau: Real, duration: Real) -> [Real; 6] {
+    let s = (tau / duration).clamp(0.0, 1.0);
+    let (s2, s3) = (s * s, s * s * s);
+    let h0 = 1.0 - smooth(s);
+    let h1 = s - 6.0 * s3 + 8.0 * s2 * s2 - 3.0 * s3 * s2;
+    let ta = PARK_ACCELERATION_RAMP.min(duration);
+    let r = (tau / ta).clamp(0.0, 1.0);
+    let h2 = 0.5 * r * r * (1.0 - r).powi(3);
+    let [x0, v0, a0] = from;
+    std::array::from_fn(|k| x0[k] * h0 + v0[k] * duration * h1 + a0[k] * ta * ta * h2)
 }
 
 fn scale_pose(pose: &Pose, s: Real) -> Pose {
@@ -381,6 +415,8 @@ impl<'a> Driver<'a> {
             home,
             slew_pose: [0.0; 6],
             slew_rate: [0.0; 6],
+            slew_acceleration: [0.0; 6],
+            last_goal: home,
             slew,
         })
     }
@@ -444,6 +480,22 @@ impl<'a> Driver<'a> {
         }
     }
 
+    /// Park from the slew's state at time `since` (s): its pose, rate and acceleration are
+    /// where [`parking_ramp`] starts, so a moving command is brought home without a jump in
+    /// its rate or acceleration.
+    fn start_parking(&mut self, since: Real, watchdog: bool) {
+        // The slew's rate is its last tick's mean: at the tick's end it is half a tick's
+        // acceleration on.
+        let half = 0.5 * self.options.period;
+        let rate = std::array::from_fn(|k| self.slew_rate[k] + self.slew_acceleration[k] * half);
+        self.phase = Phase::Parking {
+            since,
+            from: [self.slew_pose, rate, self.slew_acceleration],
+            feed_joints: self.followed.is_some(),
+            watchdog,
+        };
+    }
+
     /// The predictive cueing's statistics, when it is selected.
     #[cfg(feature = "mpc")]
     #[must_use]
@@ -502,11 +554,7 @@ impl<'a> Driver<'a> {
                 self.last_valid = now;
                 if matches!(i, Input::Park) {
                     if !matches!(self.phase, Phase::Parked | Phase::Parking { .. }) {
-                        self.phase = Phase::Parking {
-                            since: now,
-                            from: self.command,
-                            watchdog: false,
-                        };
+                        self.start_parking(now - self.options.period, false);
                     }
                 } else {
                     self.latest = Some(i);
@@ -526,11 +574,7 @@ impl<'a> Driver<'a> {
         if matches!(self.phase, Phase::Engaging { .. } | Phase::Engaged)
             && now - self.last_valid > self.options.watchdog
         {
-            self.phase = Phase::Parking {
-                since: now,
-                from: self.command,
-                watchdog: true,
-            };
+            self.start_parking(now - self.options.period, true);
         }
         // The cue of the held input.
         let mut cue_turntable = self.turntable;
@@ -564,6 +608,9 @@ impl<'a> Driver<'a> {
             }
             _ => Pose::HOME,
         };
+        // The park's own rate (pose space, SI), fed forward like a plan's.
+        let mut parking_rate: Option<[Real; 6]> = None;
+        let mut feed_parking_joints = false;
         let target = match self.phase {
             Phase::Parked => {
                 word |= status::PARKED;
@@ -586,20 +633,29 @@ impl<'a> Driver<'a> {
             Phase::Parking {
                 since,
                 from,
+                feed_joints,
                 watchdog,
             } => {
                 if watchdog {
                     word |= status::WATCHDOG;
                 }
-                let s = smooth((now - since) / self.options.ramp);
-                if s >= 1.0 && self.rates.iter().all(|v| *v == 0.0) && self.joints == self.home {
+                let tau = now - since;
+                if tau >= self.options.ramp
+                    && self.rates.iter().all(|v| *v == 0.0)
+                    && self.joints == self.home
+                {
                     self.phase = Phase::Parked;
                     self.latest = None;
                     word |= status::PARKED;
                 } else {
                     word |= status::PARKING;
                 }
-                scale_pose(&from, 1.0 - s)
+                let ramp = |tau: Real| parking_ramp(&from, tau, self.options.ramp);
+                let t = self.options.period;
+                let (here, before) = (ramp(tau), ramp(tau - t));
+                parking_rate = Some(std::array::from_fn(|k| (here[k] - before[k]) / t));
+                feed_parking_joints = feed_joints;
+                Pose::from_array(here)
             }
         };
         // The turntable turns only while engaged, and stops smoothly otherwise.
@@ -648,10 +704,14 @@ impl<'a> Driver<'a> {
             let stop = |d: Real| stopping_speed(d, a_max, t);
             // A plan's or a profile's target moves: its own rate fed forward, braking for the
             // gap only.
-            let ahead = previous.map_or(0.0, |(last, _)| (target_array[k] - last[k]) / t);
+            let ahead = match parking_rate {
+                Some(rate) => rate[k],
+                None => previous.map_or(0.0, |(last, _)| (target_array[k] - last[k]) / t),
+            };
             let gap = to_go - ahead * t;
             let wanted = (ahead + (gap / t).clamp(-stop(-gap), stop(gap))).clamp(-v_max, v_max);
             let next = wanted.clamp(v - a_max * t, v + a_max * t);
+            self.slew_acceleration[k] = (next - v) / t;
             self.slew_rate[k] = next;
             slewed[k] = x + next * t;
             if (slewed[k] - target_array[k]).abs() < 1e-12 && next.abs() <= a_max * t {
@@ -679,7 +739,11 @@ impl<'a> Driver<'a> {
             // for).
             let to_goal = goal[k] - q;
             let stop = |d: Real| stopping_speed(d, a_max, t);
-            let ahead = previous.map_or(0.0, |(_, last)| (goal[k] - last[k]) / t);
+            let ahead = if feed_parking_joints {
+                (goal[k] - self.last_goal[k]) / t
+            } else {
+                previous.map_or(0.0, |(_, last)| (goal[k] - last[k]) / t)
+            };
             let gap = to_goal - ahead * t;
             let mut wanted = ahead + (gap / t).clamp(-stop(-gap), stop(gap));
             if wanted.abs() > v_max {
@@ -708,6 +772,7 @@ impl<'a> Driver<'a> {
         self.joints = joints;
         self.rates = rates;
         self.followed = following.then_some((target_array, goal));
+        self.last_goal = goal;
         let q = JointVector::from_array(joints);
         // The set-point's pose: the command itself when the joints have reached it; else FK
         // continued from the previous pose, or from the command should that jump (the joints
@@ -736,11 +801,7 @@ impl<'a> Driver<'a> {
             Err(()) => {
                 word |= status::FAULT;
                 if !matches!(self.phase, Phase::Parking { .. } | Phase::Parked) {
-                    self.phase = Phase::Parking {
-                        since: now,
-                        from: self.command,
-                        watchdog: false,
-                    };
+                    self.start_parking(now, false);
                 }
             }
         }
