@@ -11,7 +11,8 @@ Measures, in one process, the median of N runs (default 7) of:
   that computes only those two (joints, and reachability on every limit);
 - `Machine.fk` of 100 000 joint vectors (the IK of random poses, each solved from home);
 - `Machine.fk_all` of 1 000 joint vectors, one call each, and of 200 joint vectors as one
-  (200, 6) array against `Machine.fk` of the same 200 (each from home).
+  (200, 6) array against `Machine.fk` of the same 200 (each from home): 200 of the box above
+  and 200 of the README's ±50 mm/° box.
 
 Prints the per-pose and per-call medians and the numpy ratio; BENCHMARKS.md records a run
 next to the Rust figures of the same session. `--quick` runs a tenth of each size.
@@ -98,13 +99,17 @@ def main():
     fk_all = median_time(all_modes, args.runs)
     print(f"fk_all    {len(few)} calls: {fk_all * 1e3:8.1f} ms, {fk_all / len(few) * 1e6:6.2f} us a call")
 
-    two_hundred = joints[:200]
-    batch_all = median_time(lambda: m.fk_all(two_hundred), args.runs)
-    batch_fk = median_time(lambda: m.fk(two_hundred), args.runs)
-    print(
-        f"fk_all (200, 6): {batch_all * 1e3:7.2f} ms, fk (200, 6): {batch_fk * 1e3:7.2f} ms, "
-        f"{batch_all / batch_fk:.1f}x a row"
-    )
+    # 200 rows of the box above, and 200 of the README's ±50 mm/° box (larger angles: the
+    # FK from home takes more iterations there, every mode about as long).
+    wide = np.random.default_rng(44).uniform(-50.0, 50.0, (2000, 6))
+    wide = m.ik(wide[m.ik(wide).reachable][:200]).joints
+    for name, two_hundred in (("kinematics box", joints[:200]), ("±50 mm/° box", wide)):
+        batch_all = median_time(lambda: m.fk_all(two_hundred), args.runs)
+        batch_fk = median_time(lambda: m.fk(two_hundred), args.runs)
+        print(
+            f"fk_all (200, 6) of the {name}: {batch_all * 1e3:7.2f} ms, fk (200, 6): "
+            f"{batch_fk * 1e3:7.2f} ms, {batch_all / batch_fk:.1f}x a row"
+        )
 
 
 if __name__ == "__main__":
