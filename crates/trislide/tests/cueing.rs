@@ -190,3 +190,62 @@ fn bad_parameters_name_their_key() {
     let cue = w.step([f64::NAN, 0.0, 9.8], [0.0, f64::INFINITY, 0.0]);
     assert!(cue.pose.to_array().iter().all(|v| v.is_finite()));
 }
+
+/// A tilt starts and stops within the tilt acceleration limit (no rate step), and the
+/// set-point generator follows the washout's cue at its rate: on the built-in drive (53 s),
+/// the joints' acceleration stays small and their jerk above 100 m/s³ is rare (a tilt rate
+/// stepping within a tick, and the joints chasing the cue, gave 6.9 m/s² and 190 such ticks,
+/// up to 6 500 m/s³).
+#[test]
+fn the_washouts_set_points_are_smooth() {
+    use trislide::drive::offline::{cue_run, drive_options, scenario};
+    let machine = trislide::Machine::paper_optimum();
+    let o = drive_options(&machine, 1000.0, 2.0, 0.1, false).unwrap();
+    let samples = scenario("drive").unwrap();
+    let run = cue_run(&machine, &samples, &o, false).unwrap();
+    let t = o.period;
+    let q: Vec<[f64; 6]> = run.points.iter().map(|p| p.joints.to_array()).collect();
+    let (mut largest_acceleration, mut jolts, mut largest_jerk) = (0.0f64, 0, 0.0f64);
+    for n in 3..q.len() {
+        let mut jerk = 0.0f64;
+        for k in 0..6 {
+            let a = (q[n][k] - 2.0 * q[n - 1][k] + q[n - 2][k]) / (t * t);
+            largest_acceleration = largest_acceleration.max(a.abs());
+            jerk = jerk.max(
+                (q[n][k] - 3.0 * q[n - 1][k] + 3.0 * q[n - 2][k] - q[n - 3][k]).abs() / t.powi(3),
+            );
+        }
+        largest_jerk = largest_jerk.max(jerk);
+        jolts += usize::from(jerk > 100.0);
+    }
+    assert!(
+        largest_acceleration < 1.5 && jolts < 30 && largest_jerk < 500.0,
+        "joint acceleration up to {largest_acceleration:.2} m/s², jerk up to {largest_jerk:.0} \
+         m/s³, above 100 m/s³ on {jolts} ticks"
+    );
+    // The tilt keeps its limits (the drive's vehicle turns only in yaw: roll and pitch
+    // rates are the tilt's).
+    let p = machine.cueing;
+    let mut w = Washout::new(p, t, false).unwrap();
+    let (start, end) = (samples[0].0, samples[samples.len() - 1].0);
+    let (mut rate, mut acceleration, mut previous) = (0.0f64, 0.0f64, [0.0; 2]);
+    for n in 0..((end - start) / t) as usize {
+        let (f, wv) = trislide::drive::offline::vehicle_at(&samples, start + n as f64 * t);
+        let cue = w.step(f, wv.map(f64::to_radians));
+        for k in 0..2 {
+            let r = cue.rates[3 + k];
+            rate = rate.max(r.abs());
+            acceleration = acceleration.max(((r - previous[k]) / t).abs());
+            previous[k] = r;
+        }
+    }
+    assert!(
+        rate <= p.tilt_rate_max * (1.0 + 1e-9) && rate > 0.9 * p.tilt_rate_max,
+        "{rate}"
+    );
+    assert!(
+        acceleration <= p.tilt_acceleration_max * (1.0 + 1e-9),
+        "{} °/s²",
+        acceleration.to_degrees()
+    );
+}

@@ -308,6 +308,7 @@ fn the_written_cueing_table_has_every_key() {
         "tilt_damping",
         "tilt_max_deg",
         "tilt_rate_max_deg_s",
+        "tilt_acceleration_max_deg_s2",
         "rotational_scale",
         "rotational_limit_deg_s",
         "rotational_break_rad_s",

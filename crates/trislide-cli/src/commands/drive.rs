@@ -621,7 +621,7 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
     let c = &m.cueing;
     writeln!(
         out,
-        "cueing: {}; translational_scale {:?}, rotational_scale {:?}, translational_break_rad_s {}, tilt_max_deg {:.1}, tilt_rate_max_deg_s {:.1}",
+        "cueing: {}; translational_scale {:?}, rotational_scale {:?}, translational_break_rad_s {}, tilt_max_deg {:.1}, tilt_rate_max_deg_s {:.1}, tilt_acceleration_max_deg_s2 {:.1}",
         match r.cueing {
             CueingKind::Washout => "washout",
             CueingKind::Mpc => "mpc",
@@ -630,7 +630,8 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
         c.rotational_scale,
         c.translational_break,
         c.tilt_max.to_degrees(),
-        c.tilt_rate_max.to_degrees()
+        c.tilt_rate_max.to_degrees(),
+        c.tilt_acceleration_max.to_degrees()
     )?;
     if r.cueing == CueingKind::Mpc {
         let p = &m.mpc;

@@ -392,6 +392,7 @@ fn cueing_on(d: &CueingParams, t: &CueingTable, origin: &str) -> Result<CueingPa
         tilt_damping: t.tilt_damping.unwrap_or(d.tilt_damping),
         tilt_max: deg(t.tilt_max_deg, d.tilt_max),
         tilt_rate_max: deg(t.tilt_rate_max_deg_s, d.tilt_rate_max),
+        tilt_acceleration_max: deg(t.tilt_acceleration_max_deg_s2, d.tilt_acceleration_max),
         rotational_scale: t.rotational_scale.unwrap_or(d.rotational_scale),
         rotational_limit: deg(t.rotational_limit_deg_s, d.rotational_limit),
         rotational_break: t.rotational_break_rad_s.unwrap_or(d.rotational_break),

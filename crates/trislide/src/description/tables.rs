@@ -180,6 +180,8 @@ pub(crate) struct CueingTable {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tilt_rate_max_deg_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_acceleration_max_deg_s2: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rotational_scale: Option<[f64; 3]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rotational_limit_deg_s: Option<f64>,

@@ -198,6 +198,7 @@ fn cueing(p: &CueingParams) -> Option<CueingTable> {
         tilt_damping: Some(p.tilt_damping),
         tilt_max_deg: Some(deg(p.tilt_max)),
         tilt_rate_max_deg_s: Some(deg(p.tilt_rate_max)),
+        tilt_acceleration_max_deg_s2: Some(deg(p.tilt_acceleration_max)),
         rotational_scale: Some(p.rotational_scale),
         rotational_limit_deg_s: Some(deg(p.rotational_limit)),
         rotational_break_rad_s: Some(p.rotational_break),

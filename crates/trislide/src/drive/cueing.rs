@@ -17,8 +17,9 @@
 //!   lets gravity stand in for it, `pitch = -atan(f_x / g)`, `roll = atan(f_y / g)` (so that
 //!   the tilted platform feels `R^T (0, 0, g)` with the same horizontal component), limited to
 //!   `tilt_max` and rate-limited to `tilt_rate_max` (kept below the rotation perception
-//!   threshold, so that the tilt itself is not felt as a rotation), and added to roll and
-//!   pitch;
+//!   threshold, so that the tilt itself is not felt as a rotation), its rate changing by at
+//!   most `tilt_acceleration_max` (braking to arrive at the target at rest, so that starting
+//!   and ending a tilt is no jolt), and added to roll and pitch;
 //! - **rotational**: `ω = clamp(k_r ω_vehicle, ±ω_max)` through the second-order high-pass
 //!   `s² / (s² + 2 ζ_r ω_r s + ω_r²)` and integrated: angle `= ω · s / (s² + 2 ζ_r ω_r s +
 //!   ω_r²)`.
@@ -65,6 +66,10 @@ pub struct CueingParams {
     pub tilt_max: Real,
     /// Largest tilt rate, rad/s (`tilt_rate_max_deg_s`).
     pub tilt_rate_max: Real,
+    /// Largest tilt acceleration, rad/s² (`tilt_acceleration_max_deg_s2`, default 20°/s²: the
+    /// 3°/s reached in 0.15 s). Without it a tilt would start and stop within a tick, a jolt
+    /// at the legs (on the default machine 6.9 m/s² for a few milliseconds).
+    pub tilt_acceleration_max: Real,
     /// Scale of the angular velocity, per axis roll, pitch, yaw (`rotational_scale`).
     pub rotational_scale: [Real; 3],
     /// Limit of the scaled angular velocity, rad/s (`rotational_limit_deg_s`).
@@ -89,6 +94,7 @@ impl Default for CueingParams {
             tilt_damping: 1.0,
             tilt_max: 15f64.to_radians(),
             tilt_rate_max: 3f64.to_radians(),
+            tilt_acceleration_max: 20f64.to_radians(),
             rotational_scale: [0.5, 0.5, 0.5],
             rotational_limit: 60f64.to_radians(),
             rotational_break: 1.0,
@@ -126,6 +132,7 @@ impl CueingParams {
             ("tilt_damping", self.tilt_damping),
             ("tilt_max_deg", self.tilt_max),
             ("tilt_rate_max_deg_s", self.tilt_rate_max),
+            ("tilt_acceleration_max_deg_s2", self.tilt_acceleration_max),
             ("rotational_limit_deg_s", self.rotational_limit),
             ("rotational_break_rad_s", self.rotational_break),
             ("rotational_damping", self.rotational_damping),
@@ -140,6 +147,16 @@ impl CueingParams {
         }
         Ok(())
     }
+}
+
+/// The largest speed (m/s, or rad/s) from which braking at `a_max` by `a_max·period` a tick
+/// stops within `distance`: moving at v now and braking after covers at most `v²/(2a) + vT/2 +
+/// aT²/8`; within `a_max·T²` one step lands on the mark and the next stops.
+pub(crate) fn stopping_speed(distance: Real, a_max: Real, period: Real) -> Real {
+    let t = period;
+    let room = (distance - a_max * t * t / 8.0).max(0.0);
+    let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
+    braking.max((distance.max(0.0) / t).min(a_max * t))
 }
 
 /// A single-input linear filter of order at most 3, discretised by zero-order hold: state
@@ -364,13 +381,19 @@ impl Washout {
         }
         // [roll, pitch]: roll = atan(f_y/g), pitch = -atan(f_x/g).
         let targets = [tilt_target[1], -tilt_target[0]];
+        // Towards the target at most at the rate and acceleration limits, braking to arrive
+        // at rest.
+        let (t, a_max) = (self.period, p.tilt_acceleration_max);
         for k in 0..2 {
-            let step = limit(
-                targets[k] - self.tilt_angles[k],
-                p.tilt_rate_max * self.period,
-            );
-            self.tilt_angles[k] += step;
-            self.tilt_rates[k] = step / self.period;
+            let to_go = targets[k] - self.tilt_angles[k];
+            let stop = |d: Real| stopping_speed(d, a_max, t);
+            let wanted = (to_go / t)
+                .clamp(-stop(-to_go), stop(to_go))
+                .clamp(-p.tilt_rate_max, p.tilt_rate_max);
+            let v = self.tilt_rates[k];
+            let rate = wanted.clamp(v - a_max * t, v + a_max * t);
+            self.tilt_angles[k] += rate * t;
+            self.tilt_rates[k] = rate;
         }
         // Rotational channel.
         let mut angles = [0.0; 3];

@@ -15,16 +15,16 @@
 //!    singularity at 90° reaches the output), then, when the pose is not reachable, back along
 //!    its own direction from home (`λ · pose` with the largest reachable `λ ∈ [0, 1]`,
 //!    by bisection: continuous, never a jump);
-//!    A predictive plan's command moves: the slew and the actuators then follow it with the
-//!    command's own rate fed forward (braking only for the gap between them), within the same
-//!    limits;
+//!    A moving command (the washout's cue, a predictive plan's, a profile's references) is
+//!    followed with its own rate fed forward, by the slew and the actuators (braking only for
+//!    the gap between them), within the same limits;
 //! 4. moves each actuator towards the IK of that pose at most at its rated speed and
 //!    acceleration, braking in time for its travel limits, so that every set-point keeps
-//!    them whatever the input does (a training profile's references, [`Input::Motion`], and
-//!    a predictive plan's command are followed at their own rates, in pose space, at the
-//!    joints and on the turntable, and so exactly where they keep within the limits; a park's
-//!    ramp is followed at its rate in pose space, and at the joints when what it took over
-//!    was; other inputs are braked for as targets at rest);
+//!    them whatever the input does (vehicle motion's cue, a training profile's references,
+//!    [`Input::Motion`], and a predictive plan's command are followed at their own rates, in
+//!    pose space and at the joints, a profile's also on the turntable, and so exactly where
+//!    they keep within the limits; a park's ramp is followed at its rate in pose space, and at
+//!    the joints when what it took over was; direct poses are braked for as targets at rest);
 //! 5. moves the turntable: engaged, towards its reference within its speed and acceleration
 //!    limits (a profile's at its own rate); otherwise to a stop at
 //!    [`DriveOptions::turntable_stop`] (the gentle stop, or the machine's maximum after
@@ -36,7 +36,7 @@
 // Index loops over the parallel per-axis arrays read better than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use crate::drive::cueing::{CueingParams, Washout};
+use crate::drive::cueing::{CueingParams, Washout, stopping_speed};
 use crate::dynamics::ActuatorRatings;
 use crate::error::{Error, Result};
 use crate::geometry::Platform;
@@ -304,16 +304,6 @@ pub struct Driver<'a> {
     /// The last tick's slew target and joint goals (SI), while a predictive plan or a
     /// profile's references are followed (their rates are fed forward).
     followed: Option<([Real; 6], [Real; 6])>,
-}
-
-/// The largest speed (m/s, or rad/s) from which braking at `a_max` by `a_max·period` a tick
-/// stops within `distance`: moving at v now and braking after covers at most `v²/(2a) + vT/2 +
-/// aT²/8`; within `a_max·T²` one step lands on the mark and the next stops.
-fn stopping_speed(distance: Real, a_max: Real, period: Real) -> Real {
-    let t = period;
-    let room = (distance - a_max * t * t / 8.0).max(0.0);
-    let braking = a_max * ((t * t / 4.0 + 2.0 * room / a_max).sqrt() - t / 2.0);
-    braking.max((distance.max(0.0) / t).min(a_max * t))
 }
 
 /// The quintic `10τ³ - 15τ⁴ + 6τ⁵` on [0, 1].
@@ -691,10 +681,12 @@ impl<'a> Driver<'a> {
         // their own rates, what is left over braked for: so they are followed exactly where
         // they keep within the limits. Other inputs are braked for as targets at rest.
         let t = self.options.period;
-        let follow = matches!(self.latest, Some(Input::Motion { .. }))
-            && matches!(self.phase, Phase::Engaged | Phase::Engaging { .. });
+        let live = matches!(self.phase, Phase::Engaged | Phase::Engaging { .. });
+        let follow = matches!(self.latest, Some(Input::Motion { .. })) && live;
+        // The washout's cue is continuous in pose and rate: followed at its rate too.
+        let washed = matches!(self.latest, Some(Input::Vehicle { .. })) && live;
         let target_array = limited.to_array();
-        let following = planned || follow;
+        let following = planned || follow || washed;
         let previous = if following { self.followed } else { None };
         let mut slewed = self.slew_pose;
         for k in 0..6 {
