@@ -154,6 +154,17 @@ fn engage_watchdog_and_park() {
         "{}",
         status::describe(after.status)
     );
+    assert_parked_at_home(&points);
+    // The park is slow: no actuator near its speed limit.
+    let fastest = points[5000..]
+        .iter()
+        .flat_map(|p| p.rates.to_array())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(fastest < 0.5 * o.limits(3)[0], "{fastest}");
+}
+
+/// The last set-point is parked, at home.
+fn assert_parked_at_home(points: &[trislide::drive::SetPoint]) {
     let last = points.last().unwrap();
     assert!(
         last.status & status::PARKED != 0,
@@ -161,12 +172,6 @@ fn engage_watchdog_and_park() {
         status::describe(last.status)
     );
     assert!(last.pose.to_array().iter().all(|v| v.abs() < 1e-9));
-    // The park is slow: no actuator near its speed limit.
-    let fastest = points[5000..]
-        .iter()
-        .flat_map(|p| p.rates.to_array())
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(fastest < 0.5 * o.limits(3)[0], "{fastest}");
 }
 
 /// The largest jerk of the joint set-points (m/s³) over `points`, from third differences of
@@ -266,13 +271,7 @@ fn a_park_from_motion_is_limited_in_jerk() {
             "{source:?}: jerk {during:.1} m/s³ engaged, {onset:.1} where the park begins, \
              {park:.1} over the park"
         );
-        let last = points.last().unwrap();
-        assert!(
-            last.status & status::PARKED != 0,
-            "{}",
-            status::describe(last.status)
-        );
-        assert!(last.pose.to_array().iter().all(|v| v.abs() < 1e-9));
+        assert_parked_at_home(&points);
         let parked_at = points[start..]
             .iter()
             .position(|p| p.status & status::PARKED != 0);
