@@ -266,8 +266,13 @@ fn a_park_from_motion_is_limited_in_jerk() {
         let during = largest_joint_jerk(&points[2500..start], o.period);
         let onset = largest_joint_jerk(&points[start - 3..start + 300], o.period);
         let park = largest_joint_jerk(&points[start..], o.period);
+        // The washout's command is chased by the joints (not fed forward), as it was engaged.
+        let bound = match source {
+            Source::Washout => 2.0 * during,
+            Source::Profile | Source::Predictive => 50.0,
+        };
         assert!(
-            onset < 50.0 && park < 50.0,
+            onset < 50.0 && park < bound,
             "{source:?}: jerk {during:.1} m/s³ engaged, {onset:.1} where the park begins, \
              {park:.1} over the park"
         );

@@ -15,16 +15,17 @@
 //!    singularity at 90° reaches the output), then, when the pose is not reachable, back along
 //!    its own direction from home (`λ · pose` with the largest reachable `λ ∈ [0, 1]`,
 //!    by bisection: continuous, never a jump);
-//!    A moving command (the washout's cue, a predictive plan's, a profile's references) is
-//!    followed with its own rate fed forward, by the slew and the actuators (braking only for
-//!    the gap between them), within the same limits;
+//!    A predictive plan's command and a profile's references move: the slew and the
+//!    actuators then follow them with their own rate fed forward (braking only for the gap
+//!    between them), within the same limits;
 //! 4. moves each actuator towards the IK of that pose at most at its rated speed and
 //!    acceleration, braking in time for its travel limits, so that every set-point keeps
-//!    them whatever the input does (vehicle motion's cue, a training profile's references,
-//!    [`Input::Motion`], and a predictive plan's command are followed at their own rates, in
-//!    pose space and at the joints, a profile's also on the turntable, and so exactly where
-//!    they keep within the limits; a park's ramp is followed at its rate in pose space, and at
-//!    the joints when what it took over was; direct poses are braked for as targets at rest);
+//!    them whatever the input does (a training profile's references, [`Input::Motion`], and
+//!    a predictive plan's command are followed at their own rates, in pose space, at the
+//!    joints and, a profile's, on the turntable, and so exactly where they keep within the
+//!    limits; a park's ramp is followed at its rate in pose space, and at the joints when what
+//!    it took over was; the washout's cue and direct poses are braked for as targets at
+//!    rest);
 //! 5. moves the turntable: engaged, towards its reference within its speed and acceleration
 //!    limits (a profile's at its own rate); otherwise to a stop at
 //!    [`DriveOptions::turntable_stop`] (the gentle stop, or the machine's maximum after
@@ -681,12 +682,14 @@ impl<'a> Driver<'a> {
         // their own rates, what is left over braked for: so they are followed exactly where
         // they keep within the limits. Other inputs are braked for as targets at rest.
         let t = self.options.period;
-        let live = matches!(self.phase, Phase::Engaged | Phase::Engaging { .. });
-        let follow = matches!(self.latest, Some(Input::Motion { .. })) && live;
-        // The washout's cue is continuous in pose and rate: followed at its rate too.
-        let washed = matches!(self.latest, Some(Input::Vehicle { .. })) && live;
+        let follow = matches!(self.latest, Some(Input::Motion { .. }))
+            && matches!(self.phase, Phase::Engaged | Phase::Engaging { .. });
+        // The washout's cue is not followed at its rate: its rates step at every packet of a
+        // game's telemetry (the rotational channel's high-pass passes a step of the angular
+        // velocity straight to the angle's rate), which the slew would reproduce at its
+        // acceleration limit; braked for as a target at rest, it is smoothed instead.
         let target_array = limited.to_array();
-        let following = planned || follow || washed;
+        let following = planned || follow;
         let previous = if following { self.followed } else { None };
         let mut slewed = self.slew_pose;
         for k in 0..6 {
