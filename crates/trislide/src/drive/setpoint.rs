@@ -315,7 +315,7 @@ fn smooth(tau: Real) -> Real {
 
 /// How long a park takes to bring the command's acceleration at its start to zero, s (at
 /// most the ramp): short, so that an acceleration the park begins with moves the platform
-/// little (at most `0.017 a₀ T²`: 2.7 mm from 2.5 m/s²), while its jerk stays about `9 a₀ / T`.
+/// little (at most `0.017 a₀ T_a²`: 2.7 mm from 2.5 m/s²), while its jerk stays about `9 a₀ / T_a`.
 pub const PARK_ACCELERATION_RAMP: Real = 0.25;
 
 /// The park's path from a moving command, per pose component: starting at `x0` with rate
