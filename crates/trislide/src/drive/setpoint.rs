@@ -295,16 +295,17 @@ pub struct Driver<'a> {
     slew_rate: [Real; 6],
     /// The slew's acceleration over the last tick (SI).
     slew_acceleration: [Real; 6],
-    /// The last tick's joint goals (SI).
-    last_goal: [Real; 6],
     /// Per pose component, `[speed, acceleration]` limits of the slew.
     slew: [[Real; 2]; 6],
     /// The predictive cueing, when selected.
     #[cfg(feature = "mpc")]
     mpc: Option<crate::drive::mpc::MpcCueing>,
-    /// The last tick's slew target and joint goals (SI), while a predictive plan or a
-    /// profile's references are followed (their rates are fed forward).
-    followed: Option<([Real; 6], [Real; 6])>,
+    /// The last tick's slew target (SI), while it is followed at its rate: a predictive
+    /// plan's, a profile's references, a park's ramp.
+    followed_target: Option<[Real; 6]>,
+    /// The last tick's joint goals (SI), while they are followed at their rate: a plan's or a
+    /// profile's, and a park's that took over from one.
+    followed_goal: Option<[Real; 6]>,
 }
 
 /// The quintic `10τ³ - 15τ⁴ + 6τ⁵` on [0, 1].
@@ -388,7 +389,8 @@ impl<'a> Driver<'a> {
         Ok(Self {
             #[cfg(feature = "mpc")]
             mpc,
-            followed: None,
+            followed_target: None,
+            followed_goal: None,
             platform,
             options,
             washout,
@@ -407,7 +409,6 @@ impl<'a> Driver<'a> {
             slew_pose: [0.0; 6],
             slew_rate: [0.0; 6],
             slew_acceleration: [0.0; 6],
-            last_goal: home,
             slew,
         })
     }
@@ -482,9 +483,11 @@ impl<'a> Driver<'a> {
         self.phase = Phase::Parking {
             since,
             from: [self.slew_pose, rate, self.slew_acceleration],
-            feed_joints: self.followed.is_some(),
+            feed_joints: self.followed_goal.is_some(),
             watchdog,
         };
+        // The ramp starts where the slew is: its first step's rate is the ramp's own.
+        self.followed_target = Some(self.slew_pose);
     }
 
     /// The predictive cueing's statistics, when it is selected.
@@ -599,9 +602,6 @@ impl<'a> Driver<'a> {
             }
             _ => Pose::HOME,
         };
-        // The park's own rate (pose space, SI), fed forward like a plan's.
-        let mut parking_rate: Option<[Real; 6]> = None;
-        let mut feed_parking_joints = false;
         let target = match self.phase {
             Phase::Parked => {
                 word |= status::PARKED;
@@ -624,8 +624,8 @@ impl<'a> Driver<'a> {
             Phase::Parking {
                 since,
                 from,
-                feed_joints,
                 watchdog,
+                ..
             } => {
                 if watchdog {
                     word |= status::WATCHDOG;
@@ -641,12 +641,7 @@ impl<'a> Driver<'a> {
                 } else {
                     word |= status::PARKING;
                 }
-                let ramp = |tau: Real| parking_ramp(&from, tau, self.options.ramp);
-                let t = self.options.period;
-                let (here, before) = (ramp(tau), ramp(tau - t));
-                parking_rate = Some(std::array::from_fn(|k| (here[k] - before[k]) / t));
-                feed_parking_joints = feed_joints;
-                Pose::from_array(here)
+                Pose::from_array(parking_ramp(&from, tau, self.options.ramp))
             }
         };
         // The turntable turns only while engaged, and stops smoothly otherwise.
@@ -690,7 +685,19 @@ impl<'a> Driver<'a> {
         // acceleration limit; braked for as a target at rest, it is smoothed instead.
         let target_array = limited.to_array();
         let following = planned || follow;
-        let previous = if following { self.followed } else { None };
+        // What is fed forward: the slew's target and the joints' goals while following; a
+        // park's ramp in pose space, and at the joints when it took over from a followed
+        // command.
+        let (target_fed, goals_fed) = match self.phase {
+            Phase::Parking { feed_joints, .. } => (true, feed_joints),
+            _ => (following, following),
+        };
+        let previous_target = if target_fed {
+            self.followed_target
+        } else {
+            None
+        };
+        let previous_goal = if goals_fed { self.followed_goal } else { None };
         let mut slewed = self.slew_pose;
         for k in 0..6 {
             let [v_max, a_max] = self.slew[k];
@@ -699,10 +706,7 @@ impl<'a> Driver<'a> {
             let stop = |d: Real| stopping_speed(d, a_max, t);
             // A plan's or a profile's target moves: its own rate fed forward, braking for the
             // gap only.
-            let ahead = match parking_rate {
-                Some(rate) => rate[k],
-                None => previous.map_or(0.0, |(last, _)| (target_array[k] - last[k]) / t),
-            };
+            let ahead = previous_target.map_or(0.0, |last| (target_array[k] - last[k]) / t);
             let gap = to_go - ahead * t;
             let wanted = (ahead + (gap / t).clamp(-stop(-gap), stop(gap))).clamp(-v_max, v_max);
             let next = wanted.clamp(v - a_max * t, v + a_max * t);
@@ -734,11 +738,7 @@ impl<'a> Driver<'a> {
             // for).
             let to_goal = goal[k] - q;
             let stop = |d: Real| stopping_speed(d, a_max, t);
-            let ahead = if feed_parking_joints {
-                (goal[k] - self.last_goal[k]) / t
-            } else {
-                previous.map_or(0.0, |(_, last)| (goal[k] - last[k]) / t)
-            };
+            let ahead = previous_goal.map_or(0.0, |last| (goal[k] - last[k]) / t);
             let gap = to_goal - ahead * t;
             let mut wanted = ahead + (gap / t).clamp(-stop(-gap), stop(gap));
             if wanted.abs() > v_max {
@@ -766,8 +766,8 @@ impl<'a> Driver<'a> {
         }
         self.joints = joints;
         self.rates = rates;
-        self.followed = following.then_some((target_array, goal));
-        self.last_goal = goal;
+        self.followed_target = target_fed.then_some(target_array);
+        self.followed_goal = goals_fed.then_some(goal);
         let q = JointVector::from_array(joints);
         // The set-point's pose: the command itself when the joints have reached it; else FK
         // continued from the previous pose, or from the command should that jump (the joints
