@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
+mod common;
+
 use trislide::cueing::{CueingParams, Filter, Washout};
 
 type C = nalgebra::Complex<f64>;
@@ -203,19 +205,8 @@ fn the_washouts_set_points_are_smooth() {
     let samples = scenario("drive").unwrap();
     let run = cue_run(&machine, &samples, &o, false).unwrap();
     let t = o.period;
-    let q: Vec<[f64; 6]> = run.points.iter().map(|p| p.joints.to_array()).collect();
-    let (mut largest_acceleration, mut largest_jerk) = (0.0f64, 0.0f64);
-    for n in 3..q.len() {
-        let mut jerk = 0.0f64;
-        for k in 0..6 {
-            let a = (q[n][k] - 2.0 * q[n - 1][k] + q[n - 2][k]) / (t * t);
-            largest_acceleration = largest_acceleration.max(a.abs());
-            jerk = jerk.max(
-                (q[n][k] - 3.0 * q[n - 1][k] + 3.0 * q[n - 2][k] - q[n - 3][k]).abs() / t.powi(3),
-            );
-        }
-        largest_jerk = largest_jerk.max(jerk);
-    }
+    let (largest_acceleration, largest_jerk) =
+        common::largest_joint_acceleration_and_jerk(&run.points, t);
     assert!(
         largest_acceleration < 1.5 && largest_jerk < 2000.0,
         "joint acceleration up to {largest_acceleration:.2} m/s², jerk up to {largest_jerk:.0} m/s³"

@@ -174,19 +174,9 @@ fn assert_parked_at_home(points: &[trislide::drive::SetPoint]) {
     assert!(last.pose.to_array().iter().all(|v| v.abs() < 1e-9));
 }
 
-/// The largest jerk of the joint set-points (m/s³) over `points`, from third differences of
-/// their positions.
+/// The largest jerk of the joint set-points (m/s³) over `points`.
 fn largest_joint_jerk(points: &[trislide::drive::SetPoint], period: f64) -> f64 {
-    let q: Vec<[f64; 6]> = points.iter().map(|p| p.joints.to_array()).collect();
-    (3..q.len())
-        .flat_map(|n| {
-            let q = &q;
-            (0..6).map(move |k| {
-                (q[n][k] - 3.0 * q[n - 1][k] + 3.0 * q[n - 2][k] - q[n - 3][k]).abs()
-                    / period.powi(3)
-            })
-        })
-        .fold(0.0, f64::max)
+    common::largest_joint_acceleration_and_jerk(points, period).1
 }
 
 /// How a park begins in [`a_park_from_motion_is_limited_in_jerk`].

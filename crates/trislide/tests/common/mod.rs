@@ -1,5 +1,6 @@
-//! What the tests share: a mass model with every body and an off-centre platform, and the
-//! check of a real-time run's set-points against the machine's limits.
+//! What the tests share: a mass model with every body and an off-centre platform, the
+//! check of a real-time run's set-points against the machine's limits, and how smooth they
+//! are.
 
 #![allow(dead_code, clippy::needless_range_loop)]
 
@@ -85,4 +86,22 @@ pub fn check_set_points(
         previous = Some(p);
     }
     Ok(())
+}
+
+/// The largest joint acceleration (m/s²) and jerk (m/s³) of `points`, a tick of `period` s
+/// apart, from second and third differences of the joint positions.
+pub fn largest_joint_acceleration_and_jerk(points: &[SetPoint], period: f64) -> (f64, f64) {
+    let q: Vec<[f64; 6]> = points.iter().map(|p| p.joints.to_array()).collect();
+    let (mut acceleration, mut jerk) = (0.0f64, 0.0f64);
+    for n in 2..q.len() {
+        for k in 0..6 {
+            let a = q[n][k] - 2.0 * q[n - 1][k] + q[n - 2][k];
+            acceleration = acceleration.max(a.abs() / period.powi(2));
+            if n >= 3 {
+                let j = a - (q[n - 1][k] - 2.0 * q[n - 2][k] + q[n - 3][k]);
+                jerk = jerk.max(j.abs() / period.powi(3));
+            }
+        }
+    }
+    (acceleration, jerk)
 }
