@@ -193,7 +193,8 @@ enum Source {
 /// A park that begins while the platform moves takes over its rate and acceleration: the
 /// joints' jerk where it begins is of the order of the motion's own (a park from the
 /// command at rest braked in one tick: 4 000 to 16 000 m/s³ here), and over the park too;
-/// the machine still ends at home at rest within the ramp.
+/// the machine still ends at home at rest within the ramp, and the park keeps within the
+/// workspace (its rate brought to zero faster where the whole ramp would leave it).
 #[test]
 fn a_park_from_motion_is_limited_in_jerk() {
     let machine = Platform::paper_optimum();
@@ -266,6 +267,11 @@ fn a_park_from_motion_is_limited_in_jerk() {
             "{source:?}: jerk {during:.1} m/s³ engaged, {onset:.1} where the park begins, \
              {park:.1} over the park"
         );
+        let limited = points[start..]
+            .iter()
+            .filter(|p| p.status & status::WORKSPACE_LIMIT != 0)
+            .count();
+        assert_eq!(limited, 0, "{source:?}: the park's path left the workspace");
         assert_parked_at_home(&points);
         let parked_at = points[start..]
             .iter()

@@ -265,6 +265,7 @@ enum Phase {
     Parking {
         since: Real,
         from: [[Real; 6]; 3],
+        rate_time: Real,
         feed_joints: bool,
         watchdog: bool,
     },
@@ -319,23 +320,30 @@ fn smooth(tau: Real) -> Real {
 /// little (at most `0.017 a₀ T_a²`: 2.7 mm from 2.5 m/s²), while its jerk stays about `9 a₀ / T_a`.
 pub const PARK_ACCELERATION_RAMP: Real = 0.25;
 
+/// The shortest time a park takes to bring the command's rate at its start to zero, s: a
+/// park that begins moving along the workspace's boundary stops its rate this fast rather
+/// than carry the platform outside.
+pub const PARK_SHORTEST_RATE_RAMP: Real = 0.125;
+
 /// The park's path from a moving command, per pose component: starting at `x0` with rate
 /// `v0` and acceleration `a0` (`from`, SI) and ending at home (zero) at rest with no
 /// acceleration `duration` s later, evaluated `tau` s in. The sum of three quintics: the
-/// position's and the rate's over `duration`, the acceleration's over
-/// [`PARK_ACCELERATION_RAMP`] (each with zero position, rate and acceleration at its end), so
-/// position, rate and acceleration are continuous where the park takes over and its jerk is
-/// bounded (about `60 |x0| / T³ + 36 |v0| / T² + 9 |a0| / T_a` at most).
-fn parking_ramp(from: &[[Real; 6]; 3], tau: Real, duration: Real) -> [Real; 6] {
+/// position's over `duration`, the rate's over `rate_time` (at most `duration`), the
+/// acceleration's over [`PARK_ACCELERATION_RAMP`] or `rate_time` if shorter (each with zero
+/// position, rate and acceleration at its end), so position, rate and acceleration are
+/// continuous where the park takes over and its jerk is bounded (about `60 |x0| / T³ + 36
+/// |v0| / T_v² + 9 |a0| / T_a` at most).
+fn parking_ramp(from: &[[Real; 6]; 3], tau: Real, duration: Real, rate_time: Real) -> [Real; 6] {
     let s = (tau / duration).clamp(0.0, 1.0);
-    let (s2, s3) = (s * s, s * s * s);
     let h0 = 1.0 - smooth(s);
-    let h1 = s - 6.0 * s3 + 8.0 * s2 * s2 - 3.0 * s3 * s2;
-    let ta = PARK_ACCELERATION_RAMP.min(duration);
+    let u = (tau / rate_time).clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    let h1 = u - 6.0 * u3 + 8.0 * u2 * u2 - 3.0 * u3 * u2;
+    let ta = PARK_ACCELERATION_RAMP.min(rate_time);
     let r = (tau / ta).clamp(0.0, 1.0);
     let h2 = 0.5 * r * r * (1.0 - r).powi(3);
     let [x0, v0, a0] = from;
-    std::array::from_fn(|k| x0[k] * h0 + v0[k] * duration * h1 + a0[k] * ta * ta * h2)
+    std::array::from_fn(|k| x0[k] * h0 + v0[k] * rate_time * h1 + a0[k] * ta * ta * h2)
 }
 
 fn scale_pose(pose: &Pose, s: Real) -> Pose {
@@ -480,9 +488,27 @@ impl<'a> Driver<'a> {
         // acceleration on.
         let half = 0.5 * self.options.period;
         let rate = std::array::from_fn(|k| self.slew_rate[k] + self.slew_acceleration[k] * half);
+        let from = [self.slew_pose, rate, self.slew_acceleration];
+        // The rate taken to zero over the whole ramp, or faster where that would carry the
+        // platform out of the workspace (checked along the path, once).
+        let ramp = self.options.ramp;
+        let inside = |rate_time: Real| {
+            (1..=20)
+                .map(|i| rate_time * Real::from(i) / 20.0)
+                .chain((1..=20).map(|i| ramp * Real::from(i) / 20.0))
+                .all(|tau| {
+                    let pose = Pose::from_array(parking_ramp(&from, tau, ramp, rate_time));
+                    is_reachable(self.platform, &pose)
+                })
+        };
+        let mut rate_time = ramp;
+        while rate_time > PARK_SHORTEST_RATE_RAMP && !inside(rate_time) {
+            rate_time = (0.5 * rate_time).max(PARK_SHORTEST_RATE_RAMP);
+        }
         self.phase = Phase::Parking {
             since,
-            from: [self.slew_pose, rate, self.slew_acceleration],
+            from,
+            rate_time,
             feed_joints: self.followed_goal.is_some(),
             watchdog,
         };
@@ -624,6 +650,7 @@ impl<'a> Driver<'a> {
             Phase::Parking {
                 since,
                 from,
+                rate_time,
                 watchdog,
                 ..
             } => {
@@ -641,7 +668,7 @@ impl<'a> Driver<'a> {
                 } else {
                     word |= status::PARKING;
                 }
-                Pose::from_array(parking_ramp(&from, tau, self.options.ramp))
+                Pose::from_array(parking_ramp(&from, tau, self.options.ramp, rate_time))
             }
         };
         // The turntable turns only while engaged, and stops smoothly otherwise.
