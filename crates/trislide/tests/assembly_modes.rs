@@ -212,3 +212,124 @@ fn a_singular_pose_is_found_and_an_odd_count_is_explained() {
     let modes = assembly_modes(&machine, &q, &Pose::HOME).unwrap();
     assert_eq!(odd_count_reason(&machine, &modes).unwrap(), None);
 }
+
+/// The joint points `(P1, P2, P3)` of every solution a dense scan finds, independently of
+/// the resultant: leg 1's tilt stepped over the whole turn; at each step the tilts of legs 2
+/// and 3 that keep their sides to joint 1 in closed form (`A cos θ + B sin θ = C`, two
+/// branches each); a solution where the third side's error changes sign along a branch,
+/// refined by bisection.
+fn scanned_solutions(machine: &Platform, q: &JointVector) -> Vec<[nalgebra::Vector3<f64>; 3]> {
+    use nalgebra::Vector3;
+    let s = machine.slideways();
+    let p = machine.platform_joints();
+    let geometric = q.to_vector() - machine.reading_offsets().to_vector();
+    let centre: [Vector3<f64>; 3] = std::array::from_fn(|i| s[i].point_at(geometric[i]));
+    let length: [f64; 3] = std::array::from_fn(|i| geometric[3 + i]);
+    let point = |i: usize, theta: f64| {
+        centre[i] + (s[i].upright * theta.cos() + s[i].tilt_reference * theta.sin()) * length[i]
+    };
+    let side = |i: usize, j: usize| (p[i] - p[j]).norm();
+    // Leg j's tilt on branch `sign` keeping |P1 - Pj| at its side, if there is one.
+    let follow = |p1: &Vector3<f64>, j: usize, sign: f64| -> Option<f64> {
+        let e = p1 - centre[j];
+        let a = 2.0 * length[j] * e.dot(&s[j].upright);
+        let b = 2.0 * length[j] * e.dot(&s[j].tilt_reference);
+        let c = e.norm_squared() + length[j] * length[j] - side(0, j).powi(2);
+        let r = a.hypot(b);
+        (c.abs() <= r).then(|| b.atan2(a) + sign * (c / r).acos())
+    };
+    let points = |theta1: f64, branch: (f64, f64)| {
+        let p1 = point(0, theta1);
+        let t2 = follow(&p1, 1, branch.0)?;
+        let t3 = follow(&p1, 2, branch.1)?;
+        Some([p1, point(1, t2), point(2, t3)])
+    };
+    let error = |pts: &[Vector3<f64>; 3]| (pts[1] - pts[2]).norm_squared() - side(1, 2).powi(2);
+    let steps = 20_000;
+    let mut found = Vec::new();
+    for branch in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let at = |k: usize| -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / steps as f64;
+        for k in 0..steps {
+            let (lo, hi) = (at(k), at(k + 1));
+            let (Some(a), Some(b)) = (points(lo, branch), points(hi, branch)) else {
+                continue;
+            };
+            if error(&a).signum() == error(&b).signum() {
+                continue;
+            }
+            let (mut lo, mut hi, lo_sign) = (lo, hi, error(&a).signum());
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                match points(mid, branch) {
+                    Some(m) if error(&m).signum() == lo_sign => lo = mid,
+                    Some(_) => hi = mid,
+                    None => break,
+                }
+            }
+            if let Some(pts) = points(0.5 * (lo + hi), branch) {
+                found.push(pts);
+            }
+        }
+    }
+    found
+}
+
+/// Every solution a dense scan of leg 1's tilt finds is among the assembly modes (their joint
+/// points within 1 µm), over the kinematics box and the ±50 mm/° box, and at home.
+#[test]
+fn every_mode_a_dense_scan_finds_is_found() {
+    use rand::{Rng, SeedableRng};
+    let machine = Platform::paper_optimum();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let mut poses = vec![Pose::HOME];
+    while poses.len() < 41 {
+        let (lin, ang) = if poses.len() % 2 == 0 {
+            ([0.12, 0.10, 0.08], 0.3)
+        } else {
+            ([0.05; 3], 50f64.to_radians())
+        };
+        let pose = Pose::new(
+            rng.random_range(-lin[0]..lin[0]),
+            rng.random_range(-lin[1]..lin[1]),
+            rng.random_range(-lin[2]..lin[2]),
+            rng.random_range(-ang..ang),
+            rng.random_range(-ang..ang),
+            rng.random_range(-ang..ang),
+        );
+        if joint_vector(&machine, &pose).is_ok() {
+            poses.push(pose);
+        }
+    }
+    let (mut scanned, mut modes_found) = (0, 0);
+    for pose in &poses {
+        let q = joint_vector(&machine, pose).unwrap();
+        let modes = assembly_modes(&machine, &q, pose).unwrap();
+        let joints: Vec<_> = modes
+            .iter()
+            .map(|m| {
+                inverse_kinematics(&machine, &m.pose)
+                    .unwrap()
+                    .legs
+                    .map(|l| l.joint)
+            })
+            .collect();
+        let scan = scanned_solutions(&machine, &q);
+        for pts in &scan {
+            let matched = joints
+                .iter()
+                .any(|j| (0..3).all(|i| (j[i] - pts[i]).norm() < 1e-6));
+            assert!(
+                matched,
+                "{pose:?}: a scanned solution {pts:?} is not among the {} modes",
+                modes.len()
+            );
+        }
+        scanned += scan.len();
+        modes_found += modes.len();
+    }
+    // The scan misses only solutions closer than its step or at a branch's end.
+    assert!(
+        scanned as f64 >= 0.97 * modes_found as f64,
+        "{scanned} scanned, {modes_found} found"
+    );
+}

@@ -10,16 +10,24 @@
 //! Sylvester determinant) leaves one polynomial in `t_1` of degree at most 16. Its coefficients
 //! are found by evaluating that determinant at the 17th roots of unity (half of them, the rest
 //! by conjugate symmetry, the coefficients being real) and interpolating (a discrete Fourier
-//! transform). Its roots come from the Aberth-Ehrlich iteration (on the stack; starts on
-//! circles from the Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style
-//! split whose four recurrences run in the lanes of one `f64x4`, the sum over the other roots
-//! four at a time;
-//! a root far from the real axis stops once its step is small against its distance from
-//! it, since it is only ever dropped); near-real
-//! roots are candidates, and so is the mean of each cluster of near-real roots (a multiple
-//! root smeared by rounding). Each candidate, and a tilt of 180° for leg 1 (the root at
-//! infinity of the half-angle substitution), gives `t_3` and `t_2` back from the quadratics,
-//! all held as `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly
+//! transform). Its real roots are isolated by Descartes' rule of signs on its Bernstein form
+//! (the count of sign changes of the coefficients on an interval bounds the roots there, and
+//! is exact for none or one), halving by de Casteljau until each part holds at most one, in
+//! `t_1` on `[-1.125, 1.125]` and in `1/t_1` (the reversed polynomial) on the same interval;
+//! each single root is refined by Newton's steps kept in its bracket, four roots at a time in
+//! the lanes of an `f64x4`. Complex roots are never computed. Where the isolation meets a
+//! cluster of roots or a complex pair near the real axis (a multiple root smeared by
+//! rounding: two interval halves that lose a pair of roots their parent counted, when it is
+//! narrower than 0.02; a root that rounding alone could move by 0.003; two roots no interval
+//! of 1e-10 separates), every complex root is found instead by the Aberth-Ehrlich iteration
+//! (on the stack; starts on circles from the Newton polygon, the polynomial evaluated by an
+//! even/odd Clenshaw-style split whose four recurrences run in the lanes of one `f64x4`, the
+//! sum over the other roots four at a time; a root far from the real axis stops once its step
+//! is small against its distance from it, since it is only ever dropped); there the near-real
+//! roots are candidates, and so is the mean of each cluster of near-real roots. About 3 % of
+//! the joint vectors of the kinematics box take that way. Each candidate, and a tilt of 180°
+//! for leg 1 (the root at infinity of the half-angle substitution), gives `t_3` and `t_2`
+//! back from the quadratics, all held as `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly
 //! close the third side are polished by Newton in the three tilt angles (the analytic 3×3
 //! Jacobian), then, if rounding is left, on the six joint constraints; candidates that do not
 //! satisfy the joint constraints to 1 nm are dropped, and duplicates merged. Each mode's
@@ -33,7 +41,7 @@ use crate::error::{Error, Result};
 use crate::geometry::Platform;
 use crate::kinematics::forward::{FkOptions, forward_kinematics_with};
 use crate::kinematics::jacobian::jacobian_of_legs;
-use crate::kinematics::{Placement, legs_at};
+use crate::kinematics::{LegState, Placement, legs_at};
 use crate::math::{Matrix3, Matrix6, Real, Vector3};
 use crate::pose::{JointVector, Pose};
 
@@ -241,8 +249,281 @@ fn determinant(a: &mut [[C; 6]; 6]) -> C {
     det
 }
 
+/// The resultant's degree: its polynomial is held in the Bernstein basis of this degree.
+const DEGREE: usize = 16;
+
+/// A polynomial of degree at most [`DEGREE`]: coefficients low to high (monomial), or the
+/// Bernstein coefficients on an interval.
+type Coefficients = [Real; DEGREE + 1];
+
+/// `C(n, k)` as a float (exact for the degrees here).
+const fn binomial(n: usize, k: usize) -> Real {
+    let mut value = 1.0;
+    let mut i = 0;
+    while i < k {
+        value = value * (n - i) as Real / (i + 1) as Real;
+        i += 1;
+    }
+    value
+}
+
+/// `POWERS_IN_BERNSTEIN[i][k]`: the `i`-th Bernstein coefficient, degree [`DEGREE`] on
+/// `u ∈ [-1, 1]`, of `u^k`. With `u = 2x - 1` and `y = x / (1 - x)`,
+/// `u^k = (1 - x)^n (y - 1)^k (y + 1)^(n - k)`: the integer coefficients of that product (at
+/// most `2^16`, exact) over `C(n, i)`. Every entry is at most 1 in size, so the conversion
+/// loses nothing against the largest coefficient.
+const POWERS_IN_BERNSTEIN: [Coefficients; DEGREE + 1] = {
+    let mut m = [[0.0; DEGREE + 1]; DEGREE + 1];
+    let mut k = 0;
+    while k <= DEGREE {
+        let mut c = [0.0; DEGREE + 1];
+        c[0] = 1.0;
+        let mut factors = 0;
+        while factors < DEGREE {
+            // Multiply by (y - 1) for the first k factors, by (y + 1) for the rest.
+            let sign = if factors < k { -1.0 } else { 1.0 };
+            let mut i = factors + 1;
+            while i > 0 {
+                c[i] = c[i - 1] + sign * c[i];
+                i -= 1;
+            }
+            c[0] *= sign;
+            factors += 1;
+        }
+        let mut i = 0;
+        while i <= DEGREE {
+            m[i][k] = c[i] / binomial(DEGREE, i);
+            i += 1;
+        }
+        k += 1;
+    }
+    m
+};
+
+/// The Bernstein coefficients on `[-1, 1]` of `Σ a_k u^k`.
+fn to_bernstein(a: &Coefficients) -> Coefficients {
+    std::array::from_fn(|i| {
+        POWERS_IN_BERNSTEIN[i]
+            .iter()
+            .zip(a)
+            .map(|(m, a)| m * a)
+            .sum()
+    })
+}
+
+/// The Bernstein coefficients of the two halves of the interval (de Casteljau's algorithm at
+/// its midpoint; the left half's last coefficient, the right half's first, is the value there).
+fn split(b: &Coefficients, left: &mut Coefficients, right: &mut Coefficients) {
+    // The triangle's row j holds sums of neighbours of row j - 1, so 2^j times de Casteljau's
+    // means (exactly: scaling by two is exact); its first entry over 2^j is the left half's
+    // j-th coefficient, its last the right half's (n - j)-th.
+    let mut w = *b;
+    left[0] = w[0];
+    right[DEGREE] = w[DEGREE];
+    let mut scale = 1.0;
+    for (j, first) in left.iter_mut().enumerate().skip(1) {
+        let last = DEGREE - j;
+        for i in 0..=last {
+            w[i] += w[i + 1];
+        }
+        scale *= 0.5;
+        *first = w[0] * scale;
+        right[last] = w[last] * scale;
+    }
+}
+
+/// Sign changes in the sequence, zeros skipped: by Descartes' rule on the Bernstein form, at
+/// least the number of roots in the open interval, of the same parity, and exact when it is 0
+/// or 1 (no root, one root).
+fn sign_changes(b: &Coefficients) -> usize {
+    // Without zeros (the rule), the changes are the bits where the sign mask differs from
+    // itself shifted by one: no branch on the signs, which are what cannot be predicted.
+    let (mut negative, mut zero) = (0u32, false);
+    for (i, &v) in b.iter().enumerate() {
+        negative |= u32::from(v < 0.0) << i;
+        zero |= v == 0.0;
+    }
+    if !zero {
+        return ((negative ^ (negative >> 1)) & ((1 << DEGREE) - 1)).count_ones() as usize;
+    }
+    let mut count = 0;
+    let mut last = 0.0;
+    for &v in b {
+        if v != 0.0 {
+            if last != 0.0 && (v < 0.0) != (last < 0.0) {
+                count += 1;
+            }
+            last = v;
+        }
+    }
+    count
+}
+
+/// An interval narrower than this whose sign changes still count two or more roots holds a
+/// cluster (a multiple root smeared by rounding, or modes whose leg-1 tilts agree this well).
+const CLUSTER_WIDTH: Real = 1e-10;
+
+/// An interval narrower than this (of the half's `[-1, 1]`) in which a pair of roots leaves
+/// the count, two roots counted in it but in neither half, held a complex pair about this
+/// close to the real axis: a multiple root may have been split by rounding into it.
+const NEAR_REAL_WIDTH: Real = 2e-2;
+
+/// A root refined by [`refine`] is settled once Newton's step is below this, relative: it is
+/// polished on the mechanism's own equations afterwards.
+const ROOT_STEP: Real = 1e-12;
+
+/// A root that rounding in the polynomial's values alone could move this far (in the half's
+/// variable: `16 ε Σ|a_k||u|^k / |p'(u)|`) belongs to a cluster, a multiple root smeared by
+/// rounding (the kinematics box's simple roots stay below 1.1e-3 over a million, the
+/// eightfold root of the platform flat in the slideways' plane gives 6e-3).
+const SENSITIVE: Real = 3e-3;
+
+/// An interval holding exactly one root, for [`refine`].
+#[derive(Clone, Copy)]
+struct Bracket {
+    lo: Real,
+    hi: Real,
+    /// The polynomial's sign just right of `lo`.
+    lo_negative: bool,
+    /// The first estimate: where the Bernstein control polygon crosses zero.
+    start: Real,
+}
+
+impl Bracket {
+    /// The bracket of `[lo, hi]` with Bernstein coefficients `b` (one sign change).
+    fn new(b: &Coefficients, (lo, hi): (Real, Real)) -> Self {
+        let first = b.iter().find(|v| **v != 0.0).copied().unwrap_or(0.0);
+        let crossing = b
+            .windows(2)
+            .position(|w| (w[0] < 0.0) != (w[1] < 0.0) && w[1] != 0.0)
+            .map_or(0.5, |i| {
+                let (p, q) = (b[i], b[i + 1]);
+                let fraction = if p == q { 0.5 } else { p / (p - q) };
+                (i as Real + fraction.clamp(0.0, 1.0)) / DEGREE as Real
+            });
+        Self {
+            lo,
+            hi,
+            lo_negative: first < 0.0,
+            start: lo + (hi - lo) * crossing,
+        }
+    }
+}
+
+/// The root of `a` in each bracket, into `out`: Newton's steps, bisection where a step would
+/// leave the bracket; settled when the step is below [`ROOT_STEP`] or `|p|` is at rounding
+/// level. Four brackets at a time, the polynomial evaluated in the lanes of one `f64x4`.
+fn refine(a: &Coefficients, brackets: &[Bracket], out: &mut Vec<Real>) -> Result<(), NearReal> {
+    for group in brackets.chunks(4) {
+        let lane = |k: usize| group.get(k).unwrap_or(&group[0]);
+        let (mut lo, mut hi): ([Real; 4], [Real; 4]) = (
+            std::array::from_fn(|k| lane(k).lo),
+            std::array::from_fn(|k| lane(k).hi),
+        );
+        let mut u: [Real; 4] = std::array::from_fn(|k| lane(k).start);
+        let mut done: [bool; 4] = std::array::from_fn(|k| k >= group.len());
+        for _ in 0..100 {
+            let x = f64x4::from(u);
+            let size = x.abs();
+            let (mut p, mut dp, mut bound) = (f64x4::ZERO, f64x4::ZERO, f64x4::ZERO);
+            for &c in a.iter().rev() {
+                dp = dp * x + p;
+                p = p * x + f64x4::splat(c);
+                bound = bound * size + f64x4::splat(c.abs());
+            }
+            let (p, dp, bound) = (p.to_array(), dp.to_array(), bound.to_array());
+            for k in 0..4 {
+                if done[k] {
+                    continue;
+                }
+                let noise = 16.0 * Real::EPSILON * bound[k];
+                if p[k].abs() <= noise {
+                    done[k] = true;
+                    if noise >= SENSITIVE * dp[k].abs() {
+                        // Rounding alone moves the root this far: a cluster.
+                        return Err(NearReal);
+                    }
+                    continue;
+                }
+                if (p[k] < 0.0) == lane(k).lo_negative {
+                    lo[k] = u[k];
+                } else {
+                    hi[k] = u[k];
+                }
+                let newton = u[k] - p[k] / dp[k];
+                let next = if newton > lo[k] && newton < hi[k] {
+                    newton
+                } else {
+                    0.5 * (lo[k] + hi[k])
+                };
+                let tolerance = ROOT_STEP * (1.0 + next.abs());
+                done[k] = (next - u[k]).abs() <= tolerance || hi[k] - lo[k] <= tolerance;
+                u[k] = next;
+            }
+            if done.iter().all(|d| *d) {
+                break;
+            }
+        }
+        out.extend_from_slice(&u[..group.len()]);
+    }
+    Ok(())
+}
+
+/// A cluster of roots or a complex pair near the real axis, met by [`isolate`].
+struct NearReal;
+
+/// The real roots of `Σ a_k u^k` in `[lo, hi]` (`b`: its Bernstein coefficients there), into
+/// `out`: Descartes' rule of signs on the Bernstein form, the interval halved by de Casteljau
+/// until each part holds no root or exactly one (Collins and Akritas 1976, in the Bernstein
+/// basis of Lane and Riesenfeld 1981), each single root then refined. Stops with
+/// [`NearReal`] at a cluster or a near-real complex pair, which it cannot place well.
+fn isolate(
+    b: &Coefficients,
+    (lo, hi): (Real, Real),
+    out: &mut Vec<Real>,
+    brackets: &mut Vec<Bracket>,
+) -> Result<(), NearReal> {
+    let count = sign_changes(b);
+    subdivide(b, count, (lo, hi), out, brackets)
+}
+
+/// [`isolate`] on an interval whose coefficients `b` change sign `count` times.
+fn subdivide(
+    b: &Coefficients,
+    count: usize,
+    (lo, hi): (Real, Real),
+    out: &mut Vec<Real>,
+    brackets: &mut Vec<Bracket>,
+) -> Result<(), NearReal> {
+    match count {
+        0 => Ok(()),
+        1 => {
+            brackets.push(Bracket::new(b, (lo, hi)));
+            Ok(())
+        }
+        _ if hi - lo <= CLUSTER_WIDTH => Err(NearReal),
+        _ => {
+            let mid = 0.5 * (lo + hi);
+            let (mut left, mut right) = ([0.0; DEGREE + 1], [0.0; DEGREE + 1]);
+            split(b, &mut left, &mut right);
+            let size = b.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
+            // A root at the midpoint, or one rounding cannot tell from it.
+            let at_mid = left[DEGREE].abs() <= 64.0 * Real::EPSILON * size;
+            if at_mid {
+                out.push(mid);
+            }
+            let (in_left, in_right) = (sign_changes(&left), sign_changes(&right));
+            if hi - lo <= NEAR_REAL_WIDTH && in_left + in_right + usize::from(at_mid) < count {
+                return Err(NearReal);
+            }
+            subdivide(&left, in_left, (lo, mid), out, brackets)?;
+            subdivide(&right, in_right, (mid, hi), out, brackets)
+        }
+    }
+}
+
 /// The most roots [`polynomial_roots`] finds: the resultant's degree.
-const MAX_DEGREE: usize = 16;
+const MAX_DEGREE: usize = DEGREE;
 
 /// Up to [`MAX_DEGREE`] complex numbers, on the stack.
 #[derive(Clone, Copy)]
@@ -502,13 +783,14 @@ fn polynomial_roots(c: &[Real]) -> Roots {
     roots
 }
 
-/// The real roots of `Σ c_k t^k` (coefficients from low to high degree); leading coefficients
+/// The candidates of [`real_roots`] where a cluster or a near-real pair is met: every complex
+/// root of `Σ c_k t^k` (coefficients from low to high degree) found, leading coefficients
 /// negligible against the largest are dropped (those roots are at infinity). Roots with an
 /// imaginary part below `1e-2 (1 + |t|)` count as real: a multiple root (two assembly modes
 /// sharing a tilt of leg 1, as symmetric machines have at home) splits into a cluster that
 /// wide, and every candidate is polished and checked on the original equations anyway; each
 /// cluster's mean is a candidate too.
-fn real_roots(c: &[Real]) -> Vec<Real> {
+fn near_real_roots(c: &[Real]) -> Vec<HalfAngle> {
     let scale = c.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
     if scale == 0.0 {
         return Vec::new();
@@ -553,6 +835,67 @@ fn real_roots(c: &[Real]) -> Vec<Real> {
     }
     roots.sort_by(Real::total_cmp);
     roots.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * (1.0 + a.abs()));
+    roots.into_iter().map(HalfAngle::from_tan).collect()
+}
+
+/// How far past ±1 each half of [`real_roots`] reaches.
+const OVERLAP: Real = 1.125;
+
+/// The candidate tilts of leg 1 from the resultant `Σ c_k t^k` (coefficients low to high
+/// degree), as half angles: its real roots, isolated by [`isolate`] in `t` and in `s = 1/t`
+/// (the reversed coefficients), each on `[-1.125, 1.125]` ([`OVERLAP`]) so that every root
+/// lies in a bounded interval of a well-conditioned basis (`s = 0` is the root at infinity,
+/// 180°, a half angle of `(1, 0)`), those found in both merged; where the isolation meets a
+/// cluster or a near-real pair, [`near_real_roots`] instead. Leading coefficients negligible
+/// against the largest (below `1e-11` of it) are taken as zero: their roots are at infinity.
+fn real_roots(c: &[Real; DEGREE + 1]) -> Vec<HalfAngle> {
+    let scale = c.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
+    let mut roots = Vec::with_capacity(DEGREE + 2);
+    if scale == 0.0 || !scale.is_finite() {
+        return roots;
+    }
+    let mut a: Coefficients = c.map(|v| v / scale);
+    let mut degree = DEGREE;
+    while degree > 0 && a[degree].abs() <= 1e-11 {
+        a[degree] = 0.0;
+        degree -= 1;
+    }
+    // Each half on [-λ, λ], λ a little over 1, so that a root near ±1 is inside both (and
+    // merged below): `Σ a_k λ^k v^k` on v ∈ [-1, 1].
+    let stretched = |a: &Coefficients| -> Coefficients {
+        let mut power = 1.0;
+        a.map(|v| {
+            let term = v * power;
+            power *= OVERLAP;
+            term
+        })
+    };
+    let mut found = Vec::with_capacity(DEGREE + 2);
+    let mut brackets = Vec::with_capacity(DEGREE);
+    let mut half = |a: &Coefficients, found: &mut Vec<Real>| -> Result<(), NearReal> {
+        found.clear();
+        brackets.clear();
+        isolate(&to_bernstein(a), (-1.0, 1.0), found, &mut brackets)?;
+        refine(a, &brackets, found)
+    };
+    let t_half = stretched(&a);
+    if half(&t_half, &mut found).is_err() {
+        return near_real_roots(c);
+    }
+    roots.extend(found.iter().map(|&v| HalfAngle::from_tan(OVERLAP * v)));
+    // s^d p(1/s), d the degree: the roots beyond ±1.
+    let mut reversed = [0.0; DEGREE + 1];
+    for k in 0..=degree {
+        reversed[k] = a[degree - k];
+    }
+    if half(&stretched(&reversed), &mut found).is_err() {
+        return near_real_roots(c);
+    }
+    roots.extend(found.iter().map(|&v| HalfAngle::from_cot(OVERLAP * v)));
+    // In order of θ (sin θ/2 rises with it), the candidates found twice (in both halves, or
+    // as a root and as a cluster's) merged: closer than rounding leaves two roots apart.
+    roots.sort_by(|x, y| x.sin.total_cmp(&y.sin));
+    roots.dedup_by(|x, y| (x.sin - y.sin).abs() <= 1e-8 && (x.cos - y.cos).abs() <= 1e-8);
     roots
 }
 
@@ -571,6 +914,15 @@ impl HalfAngle {
     fn from_tan(t: Real) -> Self {
         let r = (1.0 + t * t).sqrt().recip();
         Self { sin: t * r, cos: r }
+    }
+
+    /// The angle whose `cot θ/2` is `s` (`s = 0`: 180°).
+    fn from_cot(s: Real) -> Self {
+        let r = (1.0 + s * s).sqrt().recip();
+        Self {
+            sin: r.copysign(s),
+            cos: s.abs() * r,
+        }
     }
 
     /// `(cos θ, sin θ)`.
@@ -696,9 +1048,8 @@ fn placement_from_points(platform: &Platform, pts: &[Vector3; 3]) -> Option<Plac
     Some(Placement { origin, rotation })
 }
 
-/// Largest `|q(placement) - q|` (the readings, with their offsets), metres.
-fn joint_residual(platform: &Platform, placement: &Placement, joints: &JointVector) -> Real {
-    let legs = legs_at(platform, placement);
+/// Largest `|q(legs) - q|` (the readings, with their offsets), metres.
+fn joint_residual(platform: &Platform, legs: &[LegState; 3], joints: &JointVector) -> Real {
     let offsets = platform.reading_offsets();
     (0..3)
         .map(|i| {
@@ -798,18 +1149,15 @@ pub fn assembly_modes(
                 .into(),
         });
     };
-    let mut theta1: Vec<HalfAngle> = real_roots(&coefficients)
-        .into_iter()
-        .map(HalfAngle::from_tan)
-        .collect();
+    let mut theta1 = real_roots(&coefficients);
     theta1.push(HalfAngle::HALF_TURN);
     let m12 = circles.biquadratic(0, 1);
     let m31 = circles.biquadratic(2, 0);
     let coarse = 1e-3 * circles.size * circles.size;
     let side23 = circles.side[1][2].powi(2);
     // Each mode: the placement from the joint points (for de-duplication), its pose, residual
-    // and the placement of that pose.
-    let mut found: Vec<(Placement, Pose, Real, Placement)> = Vec::new();
+    // and the legs at that pose.
+    let mut found: Vec<(Placement, Pose, Real, [LegState; 3])> = Vec::new();
     for &h1 in &theta1 {
         let (h3, n3) = quadratic_roots(coefficient_of(&m31, false, h1));
         let (h2, n2) = quadratic_roots(coefficient_of(&m12, true, h1));
@@ -835,19 +1183,20 @@ pub fn assembly_modes(
                     continue;
                 }
                 let mut pose = placement.to_pose(platform.home_height());
-                let mut at = placement;
-                let mut residual = joint_residual(platform, &at, joints);
+                let mut legs = legs_at(platform, &placement);
+                let mut residual = joint_residual(platform, &legs, joints);
                 if residual > 1e-12 {
                     // Rounding in the angles: one Newton solve on the six constraints.
                     let options = FkOptions::default();
                     let Ok(fk) = forward_kinematics_with(platform, joints, &pose, &options) else {
                         continue;
                     };
-                    (pose, at) = (fk.pose, fk.placement);
-                    residual = joint_residual(platform, &at, joints);
+                    pose = fk.pose;
+                    legs = legs_at(platform, &fk.placement);
+                    residual = joint_residual(platform, &legs, joints);
                 }
                 if residual <= 1e-9 {
-                    found.push((placement, pose, residual, at));
+                    found.push((placement, pose, residual, legs));
                 }
             }
         }
@@ -858,8 +1207,8 @@ pub fn assembly_modes(
         });
     }
     let mut modes = Vec::with_capacity(found.len());
-    for (_, pose, residual, at) in found {
-        let j = jacobian_of_legs(&legs_at(platform, &at));
+    for (_, pose, residual, legs) in found {
+        let j = jacobian_of_legs(&legs);
         modes.push(AssemblyMode {
             pose,
             residual,
@@ -966,13 +1315,88 @@ mod tests {
         c
     }
 
+    /// The candidates' `tan θ/2`, sorted, those at 180° (the root at infinity) left out.
+    fn finite_roots(c: &[Real]) -> Vec<Real> {
+        let mut padded = [0.0; DEGREE + 1];
+        padded[..c.len()].copy_from_slice(c);
+        let mut t: Vec<Real> = real_roots(&padded)
+            .iter()
+            .filter(|h| h.cos > 1e-12)
+            .map(|h| h.sin / h.cos)
+            .collect();
+        t.sort_by(Real::total_cmp);
+        t
+    }
+
+    /// `Σ_i b_i C(n, i) x^i (1 - x)^(n - i)` at `u = 2x - 1`.
+    fn bernstein_value(b: &Coefficients, u: Real) -> Real {
+        let x = 0.5 * (u + 1.0);
+        (0..=DEGREE)
+            .map(|i| {
+                b[i] * binomial(DEGREE, i) * x.powi(i as i32) * (1.0 - x).powi((DEGREE - i) as i32)
+            })
+            .sum()
+    }
+
     #[test]
-    fn aberth_finds_real_roots_of_very_different_sizes() {
+    fn the_bernstein_form_and_its_halves_are_the_same_polynomial() {
+        let a: Coefficients = std::array::from_fn(|k| ((k * 7919) % 13) as Real - 6.0);
+        let b = to_bernstein(&a);
+        let (mut left, mut right) = ([0.0; DEGREE + 1], [0.0; DEGREE + 1]);
+        split(&b, &mut left, &mut right);
+        for k in 0..=20 {
+            let u = -1.0 + 0.1 * k as Real;
+            let want: Real = a.iter().rev().fold(0.0, |acc, c| acc * u + c);
+            assert!((bernstein_value(&b, u) - want).abs() < 1e-12, "u {u}");
+            // The left half maps [-1, 1] onto [-1, 0], the right one onto [0, 1].
+            let (inner, half) = if u <= 0.0 {
+                (2.0 * u + 1.0, &left)
+            } else {
+                (2.0 * u - 1.0, &right)
+            };
+            assert!((bernstein_value(half, inner) - want).abs() < 1e-12, "u {u}");
+        }
+        assert!(POWERS_IN_BERNSTEIN.iter().flatten().all(|m| m.abs() <= 1.0));
+    }
+
+    #[test]
+    fn sign_changes_skip_zeros() {
+        let mut b = [1.0; DEGREE + 1];
+        assert_eq!(sign_changes(&b), 0);
+        b[3] = -2.0;
+        b[DEGREE] = -1.0;
+        assert_eq!(sign_changes(&b), 3);
+        b[4] = 0.0;
+        b[DEGREE - 1] = 0.0;
+        assert_eq!(sign_changes(&b), 3);
+        b[5] = -0.5;
+        assert_eq!(sign_changes(&b), 3);
+        b[0] = 0.0;
+        b[1] = -1.0;
+        assert_eq!(sign_changes(&b), 4);
+    }
+
+    #[test]
+    fn real_roots_of_very_different_sizes_are_found() {
         let want = [-17.0, -3.5, -0.75, -0.05, 0.02, 0.4, 2.0, 9.0, 120.0];
-        let got = real_roots(&from_roots(&want));
+        let got = finite_roots(&from_roots(&want));
         assert_eq!(got.len(), want.len(), "{got:?}");
         for (g, w) in got.iter().zip(&want) {
             assert!((g - w).abs() < 1e-9 * w.abs().max(1.0), "{g} vs {w}");
+        }
+    }
+
+    #[test]
+    fn sixteen_close_real_roots_are_each_found() {
+        // 16 roots in [-1.5, 1.5], some 1e-3 apart, and across t = ±1 (both halves).
+        let want = [
+            -1.5, -1.0005, -0.9995, -0.6, -0.3, -0.2995, -0.1, 0.0, 0.05, 0.3, 0.45, 0.4505, 0.8,
+            0.9999, 1.0001, 1.4,
+        ];
+        let got = finite_roots(&from_roots(&want));
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-9, "{g} vs {w}");
         }
     }
 
@@ -990,18 +1414,35 @@ mod tests {
             out
         };
         let c = quadratic(&quadratic(&c, 1.0), 0.25);
-        let got = real_roots(&c);
+        let mut got = finite_roots(&c);
+        got.dedup();
         assert_eq!(got.len(), 2, "{got:?}");
         assert_eq!(got[0], 0.0);
         assert!((got[1] - 3.0).abs() < 1e-12, "{got:?}");
     }
 
     #[test]
-    fn a_vanishing_leading_coefficient_lowers_the_degree() {
+    fn a_near_real_pair_is_a_candidate_and_a_far_one_is_not() {
+        // (t - 0.2)² + δ²: a double root split into a complex pair by rounding-sized δ.
+        for (delta, candidate) in [(1e-4, true), (0.3, false)] {
+            let c = [0.04 + delta * delta, -0.4, 1.0];
+            let got = finite_roots(&c);
+            assert_eq!(!got.is_empty(), candidate, "δ {delta}: {got:?}");
+            for t in got {
+                assert!((t - 0.2).abs() < 2e-3, "δ {delta}: {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_vanishing_leading_coefficient_is_a_root_at_infinity() {
         let mut c = from_roots(&[1.0, -2.0, 5.0]);
         c.push(1e-30);
-        let got = real_roots(&c);
+        let got = finite_roots(&c);
         assert_eq!(got.len(), 3, "{got:?}");
+        for (g, w) in got.iter().zip([-2.0, 1.0, 5.0]) {
+            assert!((g - w).abs() < 1e-12, "{g} vs {w}");
+        }
     }
 
     #[test]
