@@ -478,17 +478,20 @@ struct NearReal;
 /// basis of Lane and Riesenfeld 1981), each single root then refined. Stops with
 /// [`NearReal`] at a cluster or a near-real complex pair, which it cannot place well.
 fn isolate(
+    a: &Coefficients,
     b: &Coefficients,
     (lo, hi): (Real, Real),
     out: &mut Vec<Real>,
     brackets: &mut Vec<Bracket>,
 ) -> Result<(), NearReal> {
     let count = sign_changes(b);
-    subdivide(b, count, (lo, hi), out, brackets)
+    subdivide(a, b, count, (lo, hi), out, brackets)
 }
 
-/// [`isolate`] on an interval whose coefficients `b` change sign `count` times.
+/// [`isolate`] on an interval whose coefficients `b` change sign `count` times (`a`: the
+/// same polynomial's monomial coefficients).
 fn subdivide(
+    a: &Coefficients,
     b: &Coefficients,
     count: usize,
     (lo, hi): (Real, Real),
@@ -499,6 +502,13 @@ fn subdivide(
         0 => Ok(()),
         1 => {
             brackets.push(Bracket::new(b, (lo, hi)));
+            Ok(())
+        }
+        2 if b[0] != 0.0
+            && b[DEGREE] != 0.0
+            && slope_changes(b) == 1
+            && unimodal(a, b, (lo, hi), out, brackets) =>
+        {
             Ok(())
         }
         _ if hi - lo <= CLUSTER_WIDTH => Err(NearReal),
@@ -513,13 +523,131 @@ fn subdivide(
                 out.push(mid);
             }
             let (in_left, in_right) = (sign_changes(&left), sign_changes(&right));
-            if hi - lo <= NEAR_REAL_WIDTH && in_left + in_right + usize::from(at_mid) < count {
+            let lost = in_left + in_right + usize::from(at_mid) < count;
+            if lost && hi - lo <= NEAR_REAL_WIDTH {
                 return Err(NearReal);
             }
-            subdivide(&left, in_left, (lo, mid), out, brackets)?;
-            subdivide(&right, in_right, (mid, hi), out, brackets)
+            subdivide(a, &left, in_left, (lo, mid), out, brackets)?;
+            subdivide(a, &right, in_right, (mid, hi), out, brackets)
         }
     }
+}
+
+/// Sign changes of the differences of the Bernstein coefficients: of the derivative's own
+/// (degree one less, the same interval), so a bound on the turning points there.
+fn slope_changes(b: &Coefficients) -> usize {
+    let mut slopes = [0.0; DEGREE + 1];
+    for (d, w) in slopes.iter_mut().zip(b.windows(2)) {
+        *d = w[1] - w[0];
+    }
+    // The last entry repeats its neighbour: no change added.
+    slopes[DEGREE] = slopes[DEGREE - 1];
+    sign_changes(&slopes)
+}
+
+/// A complex pair whose real part's value, against the curvature there, puts it this close
+/// to the real axis (`sqrt(2 |p| / |p''|)`, in the half's variable) is a candidate: a double
+/// root (two assembly modes sharing a tilt of leg 1) that rounding split off the axis.
+const NEAR_REAL_PAIR: Real = 1e-2;
+
+/// An interval with two sign changes on which the derivative changes sign once: the
+/// polynomial has one turning point there, so two roots, one on either side of it, or none
+/// (a complex pair). Newton on `p'` (bisection where a step would leave the interval) finds
+/// the turning point; `p` there of the other sign than at the ends gives the two brackets,
+/// of the same sign a pair, a candidate when near the real axis ([`NEAR_REAL_PAIR`]).
+/// What takes bisection a halving per digit of a close pair's separation takes a few steps.
+/// `false` (nothing added) when `p` at the turning point is within the monomial form's
+/// rounding of zero: the Bernstein form's halving, more exact there, decides instead.
+fn unimodal(
+    a: &Coefficients,
+    b: &Coefficients,
+    (lo, hi): (Real, Real),
+    out: &mut Vec<Real>,
+    brackets: &mut Vec<Bracket>,
+) -> bool {
+    let ends_negative = b[0] < 0.0;
+    // The slope's sign just right of `lo`, and the start where the derivative's control
+    // polygon crosses zero (its abscissae i / (n - 1)).
+    let falling = b
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .find(|d| *d != 0.0)
+        .is_some_and(|d| d < 0.0);
+    let crossing = b
+        .windows(3)
+        .position(|w| (w[1] - w[0] < 0.0) != (w[2] - w[1] < 0.0))
+        .map_or(0.5, |i| {
+            let (p, q) = (b[i + 1] - b[i], b[i + 2] - b[i + 1]);
+            let fraction = if p == q { 0.5 } else { p / (p - q) };
+            (i as Real + fraction.clamp(0.0, 1.0)) / (DEGREE - 1) as Real
+        });
+    let (mut left, mut right) = (lo, hi);
+    let mut x = lo + (hi - lo) * crossing;
+    let (mut p, mut curvature, mut bound);
+    let mut steps = 0;
+    loop {
+        let size = x.abs();
+        let (mut v, mut d1, mut d2) = (0.0, 0.0, 0.0);
+        bound = 0.0;
+        for &c in a.iter().rev() {
+            d2 = d2 * x + d1;
+            d1 = d1 * x + v;
+            v = v * x + c;
+            bound = bound * size + c.abs();
+        }
+        (p, curvature) = (v, 2.0 * d2);
+        steps += 1;
+        if d1 == 0.0 || steps > 60 {
+            break;
+        }
+        if (d1 < 0.0) == falling {
+            left = x;
+        } else {
+            right = x;
+        }
+        let newton = x - d1 / curvature;
+        let next = if newton > left && newton < right {
+            newton
+        } else {
+            0.5 * (left + right)
+        };
+        let tolerance = ROOT_STEP * (1.0 + next.abs());
+        let settled = (next - x).abs() <= tolerance || right - left <= tolerance;
+        x = next;
+        if settled {
+            break;
+        }
+    }
+    // Horner's rounding is below 2n ε Σ|a_k||x|^k.
+    if p.abs() <= 64.0 * Real::EPSILON * bound {
+        return false;
+    }
+    if (p < 0.0) != ends_negative {
+        // Two roots, where the parabola through the turning point puts them.
+        let offset = (2.0 * p.abs() / curvature.abs()).sqrt();
+        let start = |guess: Real, (l, h): (Real, Real)| {
+            if guess > l && guess < h {
+                guess
+            } else {
+                0.5 * (l + h)
+            }
+        };
+        brackets.push(Bracket {
+            lo,
+            hi: x,
+            lo_negative: ends_negative,
+            start: start(x - offset, (lo, x)),
+        });
+        brackets.push(Bracket {
+            lo: x,
+            hi,
+            lo_negative: !ends_negative,
+            start: start(x + offset, (x, hi)),
+        });
+    } else if 2.0 * p.abs() <= NEAR_REAL_PAIR * NEAR_REAL_PAIR * curvature.abs() {
+        out.push(x);
+    }
+    true
 }
 
 /// The most roots [`polynomial_roots`] finds: the resultant's degree.
@@ -875,7 +1003,7 @@ fn real_roots(c: &[Real; DEGREE + 1]) -> Vec<HalfAngle> {
     let mut half = |a: &Coefficients, found: &mut Vec<Real>| -> Result<(), NearReal> {
         found.clear();
         brackets.clear();
-        isolate(&to_bernstein(a), (-1.0, 1.0), found, &mut brackets)?;
+        isolate(a, &to_bernstein(a), (-1.0, 1.0), found, &mut brackets)?;
         refine(a, &brackets, found)
     };
     let t_half = stretched(&a);
@@ -1430,6 +1558,57 @@ mod tests {
             assert_eq!(!got.is_empty(), candidate, "δ {delta}: {got:?}");
             for t in got {
                 assert!((t - 0.2).abs() < 2e-3, "δ {delta}: {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_turning_point_splits_a_close_pair_and_rejects_a_complex_one() {
+        // On [0, 1] (the right half of [-1, 1]): the pair 0.5 ± δ, or the complex pair
+        // 0.5 ± iδ, with two roots to the left; the interval counts two sign changes and
+        // one turning point.
+        for (delta, real) in [(1e-2, true), (1e-7, true), (0.08, false), (1e-5, false)] {
+            let outside = from_roots(&[-0.5, -0.8]);
+            let pair = if real {
+                from_roots(&[0.5 - delta, 0.5 + delta])
+            } else {
+                vec![0.25 + delta * delta, -1.0, 1.0]
+            };
+            let mut a = [0.0; DEGREE + 1];
+            for (i, x) in outside.iter().enumerate() {
+                for (j, y) in pair.iter().enumerate() {
+                    a[i + j] += x * y;
+                }
+            }
+            let (mut left, mut right) = ([0.0; DEGREE + 1], [0.0; DEGREE + 1]);
+            split(&to_bernstein(&a), &mut left, &mut right);
+            assert_eq!(
+                (sign_changes(&right), slope_changes(&right)),
+                (2, 1),
+                "δ {delta}"
+            );
+            let (mut out, mut brackets) = (Vec::new(), Vec::new());
+            assert!(unimodal(&a, &right, (0.0, 1.0), &mut out, &mut brackets));
+            if real {
+                assert!(out.is_empty());
+                refine(&a, &brackets, &mut out).ok().expect("simple roots");
+                assert_eq!(out.len(), 2, "δ {delta}");
+                // A close pair's roots are as exact as rounding in the coefficients allows:
+                // about ε / δ.
+                for (got, want) in out.iter().zip([0.5 - delta, 0.5 + delta]) {
+                    assert!(
+                        (got - want).abs() <= 1e-14 / delta,
+                        "δ {delta}: {got} vs {want}"
+                    );
+                }
+            } else {
+                // Far from the axis nothing; near it the real part, a candidate.
+                assert!(brackets.is_empty());
+                let near = delta <= NEAR_REAL_PAIR;
+                assert_eq!(out.len(), usize::from(near), "δ {delta}: {out:?}");
+                if near {
+                    assert!((out[0] - 0.5).abs() <= 1e-9, "{out:?}");
+                }
             }
         }
     }
