@@ -1199,7 +1199,7 @@ fn modes_of_row(platform: &Platform, q: &JointVector, reference: &Pose) -> Modes
         let modes = trislide::assembly_modes::assembly_modes(platform, q, reference)?;
         let mut rows = Vec::with_capacity(modes.len());
         for m in &modes {
-            let ik = inverse_kinematics(platform, &m.pose)?;
+            let ik = trislide::kinematics::inverse::inverse_kinematics_at(platform, &m.placement)?;
             rows.push((
                 m.pose.to_mm_deg(),
                 m.residual * 1e3,

@@ -1,38 +1,46 @@
 //! Every forward-kinematics solution (assembly mode) of a joint vector (SPEC.md "Forward
 //! kinematics").
 //!
-//! Given `q`, spherical joint `i` lies on a circle: `P_i(θ_i) = b_i + l_i (cos θ_i v_i +
-//! sin θ_i n_i)`, centre `b_i` on the slideway, in the plane normal to `u_i`. The three joints
-//! must keep the platform's side lengths, `|P_i - P_j| = |p_i - p_j|`: three equations in the
-//! three tilt angles. With `t_i = tan(θ_i / 2)` each is biquadratic in its two unknowns.
-//! Eliminating `t_2` (Sylvester resultant of two quadratics) leaves a quartic in `t_3` whose
-//! coefficients are quartics in `t_1`; eliminating `t_3` against the third equation (the 6×6
-//! Sylvester determinant) leaves one polynomial in `t_1` of degree at most 16. Its coefficients
-//! are found by evaluating that determinant at the 17th roots of unity (half of them, the rest
-//! by conjugate symmetry, the coefficients being real) and interpolating (a discrete Fourier
-//! transform). Its real roots are isolated by Descartes' rule of signs on its Bernstein form
-//! (the count of sign changes of the coefficients on an interval bounds the roots there, and
-//! is exact for none or one), halving by de Casteljau until each part holds at most one, in
-//! `t_1` on `[-1.125, 1.125]` and in `1/t_1` (the reversed polynomial) on the same interval;
-//! each single root is refined by Newton's steps kept in its bracket, four roots at a time in
-//! the lanes of an `f64x4`. Complex roots are never computed. Where the isolation meets a
-//! cluster of roots or a complex pair near the real axis (a multiple root smeared by
-//! rounding: two interval halves that lose a pair of roots their parent counted, when it is
-//! narrower than 0.02; a root that rounding alone could move by 0.003; two roots no interval
-//! of 1e-10 separates), every complex root is found instead by the Aberth-Ehrlich iteration
-//! (on the stack; starts on circles from the Newton polygon, the polynomial evaluated by an
-//! even/odd Clenshaw-style split whose four recurrences run in the lanes of one `f64x4`, the
-//! sum over the other roots four at a time; a root far from the real axis stops once its step
-//! is small against its distance from it, since it is only ever dropped); there the near-real
-//! roots are candidates, and so is the mean of each cluster of near-real roots. About 3 % of
-//! the joint vectors of the kinematics box take that way. Each candidate, and a tilt of 180°
-//! for leg 1 (the root at infinity of the half-angle substitution), gives `t_3` and `t_2`
-//! back from the quadratics, all held as `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly
-//! close the third side are polished by Newton in the three tilt angles (the analytic 3×3
-//! Jacobian), then, if rounding is left, on the six joint constraints; candidates that do not
-//! satisfy the joint constraints to 1 nm are dropped, and duplicates merged. Each mode's
-//! residual and the sign of its `det J` are taken at its placement (no Euler angles on the
-//! way back).
+//! Given `q`, spherical joint `i` lies on a circle: `P_i(θ_i) = b_i + l_i (cos θ_i v_i + sin θ_i
+//! n_i)`, centre `b_i` on the slideway, in the plane normal to `u_i`. The three joints must keep
+//! the platform's side lengths, `|P_i - P_j| = |p_i - p_j|`: three equations in the three tilt
+//! angles. With `t_i = tan(θ_i / 2)` each is biquadratic in its two unknowns. Eliminating `t_2`
+//! (Sylvester resultant of two quadratics) leaves a quartic in `t_3` whose coefficients are
+//! quartics in `t_1`; eliminating `t_3` against the third equation (the 6×6 Sylvester determinant)
+//! leaves one polynomial in `t_1` of degree at most 16. Its coefficients are found by evaluating
+//! that determinant at the 17th roots of unity (half of them, the rest by conjugate symmetry, the
+//! coefficients being real) and interpolating (a discrete Fourier transform). Its real roots are
+//! isolated by Descartes' rule of signs on its Bernstein form (the count of sign changes of the
+//! coefficients on an interval bounds the roots there, and is exact for none or one), halving by de
+//! Casteljau until each part holds at most one, in `t_1` on `[-1.125, 1.125]` and in `1/t_1` (the
+//! reversed polynomial) on the same interval. A part with two sign changes whose derivative's
+//! coefficients change sign once has one turning point: Newton on `p'` finds it, and the sign of
+//! `p` there gives two brackets or none (a close pair, as a symmetric machine's modes come near
+//! home, takes a few steps instead of a halving per digit of its separation); a complex pair there
+//! within 0.01 of the axis (by the parabola through the turning point) gives its real part as a
+//! candidate, and a value there within the monomial form's rounding of zero leaves the decision to
+//! the halving. Each single root is refined by Newton's steps kept in its bracket, four roots at a
+//! time in the lanes of an `f64x4`. Complex roots are never computed. Where the isolation meets a
+//! cluster of roots or a complex pair near the real axis (a multiple root smeared by rounding: two
+//! interval halves that lose a pair of roots their parent counted, when it is narrower than 0.02; a
+//! root that rounding alone could move by 0.003; two roots no interval of 1e-10 separates), every
+//! complex root is found instead by the Aberth-Ehrlich iteration (on the stack; starts on circles
+//! from the Newton polygon, the polynomial evaluated by an even/odd Clenshaw-style split whose four
+//! recurrences run in the lanes of one `f64x4`, the sum over the other roots four at a time; a root
+//! far from the real axis stops once its step is small against its distance from it, since it is
+//! only ever dropped); there the near-real roots are candidates, and so is the mean of each cluster
+//! of near-real roots. A few percent of the joint vectors of the kinematics box take that way.
+//! Against the Aberth-Ehrlich iteration on every row, 9 000 random joint vectors (the kinematics
+//! box, the ±50 mm/° box and a wider one) gave the same modes but in two rows: a mirror pair more
+//! in one, a mirror pair fewer in the other, where the platform nears flat in the slideways' plane
+//! (an eightfold cluster whose rounding leaves a complex pair 0.05 off the axis, caught there by
+//! the cluster-mean candidate). Each candidate, and a tilt of 180° for leg 1 (the root at infinity
+//! of the half-angle substitution), gives `t_3` and `t_2` back from the quadratics, all held as
+//! `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly close the third
+//! side are polished by Newton in the three tilt angles (the analytic 3×3 Jacobian), then, if
+//! rounding is left, on the six joint constraints; candidates that do not satisfy the joint
+//! constraints to 1 nm are dropped, and duplicates merged. Each mode's residual and the sign of its
+//! `det J` are taken at its placement (no Euler angles on the way back).
 
 use nalgebra::Complex;
 use wide::{f64x2, f64x4};
@@ -56,6 +64,9 @@ pub struct AssemblyMode {
     pub residual: Real,
     /// Sign of `det J` at the pose: which side of the parallel singularity (the branch).
     pub det_sign: i8,
+    /// The same pose as the solver holds it (platform origin and rotation in `{B}`), for
+    /// [`crate::kinematics::inverse::inverse_kinematics_at`] without the Euler angles.
+    pub placement: Placement,
 }
 
 /// The circle each joint lies on, and the pairwise distances.
@@ -323,7 +334,9 @@ fn split(b: &Coefficients, left: &mut Coefficients, right: &mut Coefficients) {
     let mut scale = 1.0;
     for (j, first) in left.iter_mut().enumerate().skip(1) {
         let last = DEGREE - j;
-        for i in 0..=last {
+        // An exclusive range: the inclusive one's end check keeps the loop from vectorising
+        // (a quarter of a call's instructions).
+        for i in 0..last + 1 {
             w[i] += w[i + 1];
         }
         scale *= 0.5;
@@ -1189,32 +1202,35 @@ fn joint_residual(platform: &Platform, legs: &[LegState; 3], joints: &JointVecto
 }
 
 /// The sign of `det m` (`+1` for a zero determinant), by Gaussian elimination with partial
-/// pivoting.
-fn determinant_sign(mut m: Matrix6) -> i8 {
-    let mut sign = 1;
+/// pivoting (on plain rows: nalgebra's indexing checks cost as much as the arithmetic here).
+fn determinant_sign(m: &Matrix6) -> i8 {
+    let mut rows: [[Real; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]));
+    let mut negative = false;
     for k in 0..6 {
-        let pivot = (k..6)
-            .max_by(|&a, &b| m[(a, k)].abs().total_cmp(&m[(b, k)].abs()))
-            .unwrap_or(k);
-        let head = m[(pivot, k)];
+        let mut pivot = k;
+        for r in k + 1..6 {
+            if rows[r][k].abs() > rows[pivot][k].abs() {
+                pivot = r;
+            }
+        }
+        let head = rows[pivot][k];
         if head == 0.0 {
             return 1;
         }
         if pivot != k {
-            m.swap_rows(pivot, k);
-            sign = -sign;
+            rows.swap(pivot, k);
+            negative = !negative;
         }
-        if head < 0.0 {
-            sign = -sign;
-        }
-        for row in k + 1..6 {
-            let factor = m[(row, k)] / head;
+        negative ^= head < 0.0;
+        let top = rows[k];
+        for row in rows.iter_mut().skip(k + 1) {
+            let factor = row[k] / head;
             for c in k + 1..6 {
-                m[(row, c)] -= factor * m[(k, c)];
+                row[c] -= factor * top[c];
             }
         }
     }
-    sign
+    if negative { -1 } else { 1 }
 }
 
 /// The coefficients (low to high degree) of the degree-16 resultant polynomial in `t_1`, by
@@ -1301,7 +1317,7 @@ pub fn assembly_modes(
                 let Some(pts) = polish_angles(&circles, [h1, *a2, *a3]) else {
                     continue;
                 };
-                let Some(placement) = placement_from_points(platform, &pts) else {
+                let Some(mut placement) = placement_from_points(platform, &pts) else {
                     continue;
                 };
                 if found.iter().any(|(p, _, _, _)| {
@@ -1320,7 +1336,8 @@ pub fn assembly_modes(
                         continue;
                     };
                     pose = fk.pose;
-                    legs = legs_at(platform, &fk.placement);
+                    placement = fk.placement;
+                    legs = legs_at(platform, &placement);
                     residual = joint_residual(platform, &legs, joints);
                 }
                 if residual <= 1e-9 {
@@ -1335,12 +1352,13 @@ pub fn assembly_modes(
         });
     }
     let mut modes = Vec::with_capacity(found.len());
-    for (_, pose, residual, legs) in found {
+    for (placement, pose, residual, legs) in found {
         let j = jacobian_of_legs(&legs);
         modes.push(AssemblyMode {
             pose,
             residual,
-            det_sign: determinant_sign(j),
+            det_sign: determinant_sign(&j),
+            placement,
         });
     }
     let distance = |p: &Pose| {
@@ -1611,6 +1629,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_determinant_sign_is_that_of_the_determinant() {
+        // Matrices of mixed signs and sizes (a fixed sequence), each with two rows swapped
+        // too: the sign must follow nalgebra's LU determinant.
+        let mut seed: u64 = 12345;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as Real / (1u64 << 53) as Real - 0.5) * 10f64.powi((seed % 5) as i32)
+        };
+        let mut seen = [0; 2];
+        for _ in 0..500 {
+            let mut m = Matrix6::from_fn(|_, _| next());
+            for _ in 0..2 {
+                let want = if m.determinant() < 0.0 { -1 } else { 1 };
+                assert_eq!(determinant_sign(&m), want, "{m}");
+                seen[usize::from(want > 0)] += 1;
+                m.swap_rows(0, 3);
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 300), "{seen:?}");
+        assert_eq!(determinant_sign(&Matrix6::zeros()), 1);
     }
 
     #[test]
