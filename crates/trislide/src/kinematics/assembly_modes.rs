@@ -29,18 +29,19 @@
 //! recurrences run in the lanes of one `f64x4`, the sum over the other roots four at a time; a root
 //! far from the real axis stops once its step is small against its distance from it, since it is
 //! only ever dropped); there the near-real roots are candidates, and so is the mean of each cluster
-//! of near-real roots. A few percent of the joint vectors of the kinematics box take that way.
-//! Against the Aberth-Ehrlich iteration on every row, 9 000 random joint vectors (the kinematics
-//! box, the ±50 mm/° box and a wider one) gave the same modes but in two rows: a mirror pair more
-//! in one, a mirror pair fewer in the other, where the platform nears flat in the slideways' plane
-//! (an eightfold cluster whose rounding leaves a complex pair 0.05 off the axis, caught there by
-//! the cluster-mean candidate). Each candidate, and a tilt of 180° for leg 1 (the root at infinity
-//! of the half-angle substitution), gives `t_3` and `t_2` back from the quadratics, all held as
-//! `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the pairs that nearly close the third
-//! side are polished by Newton in the three tilt angles (the analytic 3×3 Jacobian), then, if
-//! rounding is left, on the six joint constraints; candidates that do not satisfy the joint
-//! constraints to 1 nm are dropped, and duplicates merged. Each mode's residual and the sign of its
-//! `det J` are taken at its placement (no Euler angles on the way back).
+//! of near-real roots. Few joint vectors take that way: 5 of 3 000 random ones of the kinematics
+//! box, 4 of 3 000 of the ±50 mm/° box. Against the Aberth-Ehrlich iteration on every row, 9 000
+//! random joint vectors (the kinematics box, the ±50 mm/° box and a wider one) gave the same modes
+//! but in two rows: a mirror pair more in one, a mirror pair fewer in the other, where the platform
+//! nears flat in the slideways' plane (an eightfold cluster whose rounding leaves a complex pair
+//! 0.05 off the axis, caught there by the cluster-mean candidate). Each candidate, and a tilt of
+//! 180° for leg 1 (the root at infinity of the half-angle substitution), gives `t_3` and `t_2` back
+//! from the quadratics, all held as `(sin θ/2, cos θ/2)` so that 180° is an ordinary value; the
+//! pairs that nearly close the third side are polished by Newton in the three tilt angles (the
+//! analytic 3×3 Jacobian), then, if rounding is left, on the six joint constraints; candidates that
+//! do not satisfy the joint constraints to 1 nm are dropped, and duplicates merged. Each mode's
+//! residual and the sign of its `det J` are taken at its placement (no Euler angles on the way
+//! back).
 
 use nalgebra::Complex;
 use wide::{f64x2, f64x4};
