@@ -43,9 +43,20 @@ fn ranges_json_has_the_documented_shape_and_values() {
     }
     let yaw = v["axes"]["yaw"]["plus"].as_f64().unwrap();
     assert!((yaw - (0.135f64 / 0.2).asin().to_degrees()).abs() < 1e-6);
+    // The pitch range passes the parallel singularity at +57.53° (the library's tests check
+    // where); no other end does.
+    let pitch = v["axes"]["pitch"]["plus_singular_at"].as_f64().unwrap();
+    assert!((pitch - 57.53).abs() < 0.01, "{pitch}");
+    assert!(pitch < v["axes"]["pitch"]["plus"].as_f64().unwrap());
+    assert!(v["axes"]["pitch"]["minus_singular_at"].is_null());
+    assert!(v["axes"]["x"]["plus_singular_at"].is_null());
     let text = String::from_utf8(trislide(&["workspace"]).stdout).unwrap();
     assert!(
         text.contains("155.885") && text.contains("135.000"),
+        "{text}"
+    );
+    assert!(
+        text.contains("pitch +: passes a parallel singularity at +57.529 deg"),
         "{text}"
     );
 }

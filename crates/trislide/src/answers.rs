@@ -12,7 +12,7 @@ use crate::geometry::Platform;
 use crate::kinematics::inverse::inverse_kinematics;
 use crate::machine::Machine;
 use crate::pose::{JointVector, Pose};
-use crate::workspace::{Axis, AxisExtent, SingleAxisRanges};
+use crate::workspace::{Axis, AxisExtent, SingleAxisRanges, singularity_crossings};
 
 /// The pose as a JSON object `{"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"}`.
 #[must_use]
@@ -215,11 +215,15 @@ fn axis_scale(axis: Axis) -> f64 {
 }
 
 /// The single-axis ranges as JSON: `{"machine", "axes": {"x": {"plus", "minus",
-/// "plus_limit", "minus_limit", "span", "unit", "plus_stopped_by", "minus_stopped_by"}}}`.
+/// "plus_limit", "minus_limit", "span", "unit", "plus_stopped_by", "minus_stopped_by",
+/// "plus_singular_at", "minus_singular_at"}}}`; the last two are where the range passes a
+/// parallel singularity ([`crate::workspace::singularity_crossing`], mm or degrees as a
+/// magnitude), `null` where it does not.
 #[must_use]
 pub fn ranges_json(platform: &Platform, ranges: &SingleAxisRanges) -> Value {
+    let crossings = singularity_crossings(platform, ranges);
     let mut axes = Map::new();
-    for r in &ranges.axes {
+    for (r, [plus_singular, minus_singular]) in ranges.axes.iter().zip(crossings) {
         let k = axis_scale(r.axis);
         let stops = |e: &AxisExtent| e.stopped_by.iter().map(violation_json).collect::<Vec<_>>();
         axes.insert(
@@ -233,6 +237,8 @@ pub fn ranges_json(platform: &Platform, ranges: &SingleAxisRanges) -> Value {
                 "unit": if r.axis.is_angle() { "deg" } else { "mm" },
                 "plus_stopped_by": stops(&r.plus),
                 "minus_stopped_by": stops(&r.minus),
+                "plus_singular_at": plus_singular.map(|s| s * k),
+                "minus_singular_at": minus_singular.map(|s| s * k),
             }),
         );
     }

@@ -4,7 +4,8 @@
 
 use trislide::math::Vector3;
 use trislide::workspace::{
-    Axis, constant_orientation_workspace, dexterity, orientation_workspace, single_axis_ranges,
+    Axis, AxisSearch, constant_orientation_workspace, dexterity, orientation_workspace,
+    single_axis_ranges, singularity_crossing, singularity_crossings,
 };
 use trislide::{LimitKind, Limits, Platform, Pose, SymmetricGeometry, inverse_kinematics};
 
@@ -213,4 +214,80 @@ fn skipping_steps_changes_nothing() {
         );
         assert_eq!(fast.axes[k].plus.stop_code(), slow.axes[k].plus.stop_code());
     }
+}
+
+/// The sign of the determinant of `dq/dX` by central differences of the IK's joints (not the
+/// library's Jacobian): the same sign as `det J` wherever `J` is regular.
+fn difference_det_sign(machine: &Platform, axis: Axis, at: f64) -> f64 {
+    let base = axis.pose(at).to_array();
+    let joints = |p: [f64; 6]| {
+        trislide::kinematics::joint_vector(machine, &Pose::from_array(p))
+            .unwrap()
+            .to_vector()
+    };
+    let mut d = nalgebra::Matrix6::zeros();
+    for c in 0..6 {
+        let (mut up, mut down) = (base, base);
+        up[c] += 1e-6;
+        down[c] -= 1e-6;
+        let column = (joints(up) - joints(down)) / 2e-6;
+        d.set_column(c, &column);
+    }
+    d.determinant().signum()
+}
+
+/// The default machine's pitch range goes on past a parallel singularity: the crossing is
+/// where the difference Jacobian's determinant changes sign, and no other range end has one
+/// (the determinant keeps home's sign at every degree or millimetre of it).
+#[test]
+fn the_pitch_range_passes_a_parallel_singularity_where_det_changes_sign() {
+    let machine = Platform::paper_optimum();
+    let ranges = single_axis_ranges(&machine);
+    let crossings = singularity_crossings(&machine, &ranges);
+    let home = difference_det_sign(&machine, Axis::X, 0.0);
+    for (k, r) in ranges.axes.iter().enumerate() {
+        for (end, (extent, sign)) in [(r.plus.extent, 1.0), (r.minus.extent, -1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let crossing = crossings[k][end];
+            if r.axis == Axis::Pitch && sign > 0.0 {
+                let at = crossing.expect("pitch + passes the singularity");
+                assert!(
+                    (at.to_degrees() - 57.53).abs() < 0.01,
+                    "{}",
+                    at.to_degrees()
+                );
+                assert!(at < extent, "inside the range");
+                let before = difference_det_sign(&machine, r.axis, at - 1e-3);
+                let after = difference_det_sign(&machine, r.axis, at + 1e-3);
+                assert_eq!(before, home);
+                assert_eq!(after, -home, "past the crossing");
+                continue;
+            }
+            assert_eq!(crossing, None, "{:?} {sign}", r.axis);
+            let unit = if r.axis.is_angle() {
+                1f64.to_radians()
+            } else {
+                1e-3
+            };
+            let mut s = 0.0;
+            while s < extent - unit {
+                s += unit;
+                assert_eq!(
+                    difference_det_sign(&machine, r.axis, sign * s),
+                    home,
+                    "{:?} at {}",
+                    r.axis,
+                    sign * s
+                );
+            }
+        }
+    }
+    // Within a shorter extent there is none; the search's tolerance holds.
+    let search = AxisSearch::default();
+    assert_eq!(
+        singularity_crossing(&machine, Axis::Pitch, 1.0, 57f64.to_radians(), &search),
+        None
+    );
 }

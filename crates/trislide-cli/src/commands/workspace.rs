@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 use trislide::math::Vector3;
 use trislide::workspace::{
     Axis, SampledWorkspace, constant_orientation_workspace, dexterity_map, orientation_workspace,
-    single_axis_ranges,
+    single_axis_ranges, singularity_crossings,
 };
 use trislide::{Platform, Pose};
 
@@ -192,6 +192,25 @@ fn ranges(platform: &Platform, as_json: bool) -> Result<u8> {
             r.minus.stop_code(),
             r.plus.stop_code()
         )?;
+    }
+    for (r, crossing) in ranges
+        .axes
+        .iter()
+        .zip(singularity_crossings(platform, &ranges))
+    {
+        for (at, sign) in crossing.iter().zip(['+', '-']) {
+            if let Some(at) = at {
+                writeln!(
+                    out,
+                    "{} {sign}: passes a parallel singularity at {sign}{:.3} {} (det J changes \
+                     sign): beyond it is another assembly mode, not reached from home without \
+                     crossing it",
+                    r.axis.name(),
+                    at * scale(r.axis),
+                    unit(r.axis)
+                )?;
+            }
+        }
     }
     Ok(0)
 }

@@ -1,5 +1,6 @@
-//! Workspace analysis (SPEC.md "Workspace"; the paper's Section V): single-axis ranges, the
-//! constant-orientation and orientation workspaces, and dexterity.
+//! Workspace analysis (SPEC.md "Workspace"; the paper's Section V): single-axis ranges (and
+//! where one passes a parallel singularity), the constant-orientation and orientation
+//! workspaces, and dexterity.
 
 use rayon::prelude::*;
 
@@ -276,6 +277,83 @@ pub fn single_axis_ranges_with(platform: &Platform, search: &AxisSearch) -> Sing
             minus: axis_extent(platform, axis, -1.0, search),
         }),
     }
+}
+
+/// Where the platform, moving from home along one axis in one direction (`+1` or `-1`),
+/// first passes a parallel singularity within `extent` (a magnitude, metres or radians, as
+/// [`AxisExtent::extent`]): the displacement, as a magnitude, where `det J` first takes the
+/// other sign than at home, refined by bisection to `search`'s tolerance; `None` when it
+/// keeps home's sign to the end.
+///
+/// SPEC.md's reachability has no singularity limit, so a single-axis range may go on past
+/// such a crossing (the default machine's pitch does, at +57.53°); the poses beyond it are
+/// in another assembly mode, which the machine cannot move to from home without crossing
+/// `det J = 0`. Samples every `search` step: a crossing and a crossing back within one step
+/// are not seen.
+#[must_use]
+pub fn singularity_crossing(
+    platform: &Platform,
+    axis: Axis,
+    direction: Real,
+    extent: Real,
+    search: &AxisSearch,
+) -> Option<Real> {
+    let (step, tolerance) = if axis.is_angle() {
+        (search.rotation_step, search.rotation_tolerance)
+    } else {
+        (search.translation_step, search.translation_tolerance)
+    };
+    let sign = direction.signum();
+    // The sign of det J at the displacement, `None` where the Jacobian cannot be formed.
+    let det_sign = |s: Real| {
+        jacobian(platform, &axis.pose(sign * s))
+            .ok()
+            .map(|j| j.determinant())
+            .filter(|d| d.is_finite() && *d != 0.0)
+            .map(Real::signum)
+    };
+    let home = det_sign(0.0)?;
+    let steps = (extent / step).ceil() as usize;
+    let mut last = 0.0;
+    for k in 1..=steps {
+        let s = (k as Real * step).min(extent);
+        match det_sign(s) {
+            Some(d) if d != home => {
+                let (mut lo, mut hi) = (last, s);
+                while hi - lo > tolerance {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if det_sign(mid) == Some(home) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                return Some(0.5 * (lo + hi));
+            }
+            Some(_) => last = s,
+            None => {}
+        }
+    }
+    None
+}
+
+/// [`singularity_crossing`] at both ends of each of the six single-axis ranges, with default
+/// [`AxisSearch`] settings: `[plus, minus]` per axis, in pose order.
+#[must_use]
+pub fn singularity_crossings(
+    platform: &Platform,
+    ranges: &SingleAxisRanges,
+) -> [[Option<Real>; 2]; 6] {
+    let search = AxisSearch::default();
+    ranges.axes.each_ref().map(|r| {
+        [
+            singularity_crossing(platform, r.axis, 1.0, r.plus.extent, &search),
+            singularity_crossing(platform, r.axis, -1.0, r.minus.extent, &search),
+        ]
+    })
 }
 
 /// A sampled workspace: the grid cells whose centres are reachable and connected to the
