@@ -284,7 +284,7 @@ fn the_pitch_range_passes_a_parallel_singularity_where_det_changes_sign() {
             }
         }
     }
-    // Within a shorter extent there is none; the search's tolerance holds.
+    // A search that ends before the crossing finds none.
     let search = AxisSearch::default();
     assert_eq!(
         singularity_crossing(&machine, Axis::Pitch, 1.0, 57f64.to_radians(), &search),

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::error::Violation;
 use crate::geometry::Platform;
-use crate::kinematics::jacobian::{condition_number, jacobian};
+use crate::kinematics::jacobian::{condition_number, det_sign, jacobian};
 use crate::kinematics::{inverse_kinematics, is_reachable, joint_margin};
 use crate::math::{Real, Vector3};
 use crate::pose::Pose;
@@ -166,6 +166,28 @@ impl SingleAxisRanges {
     }
 }
 
+/// Halves `[lo, hi]`, where `inside(lo)` holds and `inside(hi)` does not, down to `tolerance`
+/// (or to rounding): the last bracket.
+fn bisect(
+    mut lo: Real,
+    mut hi: Real,
+    tolerance: Real,
+    inside: impl Fn(Real) -> bool,
+) -> (Real, Real) {
+    while hi - lo > tolerance {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if inside(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo, hi)
+}
+
 /// How far the platform moves from home along one axis in one direction (`+1` or `-1`)
 /// before its pose first stops being reachable (SPEC.md "Workspace").
 ///
@@ -225,18 +247,7 @@ pub fn axis_extent(
             k = k_last + 1;
             continue;
         }
-        let (mut lo, mut hi) = (last, s);
-        while hi - lo > tolerance {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            if reachable(mid) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
+        let (lo, hi) = bisect(last, s, tolerance, reachable);
         let stopped_by = inverse_kinematics(platform, &axis.pose(sign * hi))
             .map(|ik| ik.violations)
             .unwrap_or_default();
@@ -304,33 +315,15 @@ pub fn singularity_crossing(
         (search.translation_step, search.translation_tolerance)
     };
     let sign = direction.signum();
-    // The sign of det J at the displacement, `None` where the Jacobian cannot be formed.
-    let det_sign = |s: Real| {
-        jacobian(platform, &axis.pose(sign * s))
-            .ok()
-            .map(|j| j.determinant())
-            .filter(|d| d.is_finite() && *d != 0.0)
-            .map(Real::signum)
-    };
-    let home = det_sign(0.0)?;
+    let sign_at = |s: Real| det_sign(platform, &axis.pose(sign * s));
+    let home = sign_at(0.0)?;
     let steps = (extent / step).ceil() as usize;
     let mut last = 0.0;
     for k in 1..=steps {
         let s = (k as Real * step).min(extent);
-        match det_sign(s) {
+        match sign_at(s) {
             Some(d) if d != home => {
-                let (mut lo, mut hi) = (last, s);
-                while hi - lo > tolerance {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
-                        break;
-                    }
-                    if det_sign(mid) == Some(home) {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
+                let (lo, hi) = bisect(last, s, tolerance, |s| sign_at(s) == Some(home));
                 return Some(0.5 * (lo + hi));
             }
             Some(_) => last = s,

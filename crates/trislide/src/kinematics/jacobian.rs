@@ -88,6 +88,20 @@ pub fn jacobian(platform: &Platform, pose: &Pose) -> Result<Matrix6> {
     Ok(jacobian_of_legs(&legs_at(platform, &placement)))
 }
 
+/// The sign of `det J` at a pose (`+1` or `-1`, its side of the parallel singularity), or
+/// `None` where `J` is singular or cannot be formed (a non-finite pose).
+#[must_use]
+pub fn det_sign(platform: &Platform, pose: &Pose) -> Option<i8> {
+    let det = jacobian(platform, pose).ok()?.determinant();
+    if det > 0.0 {
+        Some(1)
+    } else if det < 0.0 {
+        Some(-1)
+    } else {
+        None
+    }
+}
+
 /// `J` with its angular columns divided by `r_p` (the platform joints' radius, metres), so
 /// that its singular values and condition number have no units: the measure of
 /// [`crate::design::workspace::dexterity`], [`crate::kinematics::singularity::singularity`] and

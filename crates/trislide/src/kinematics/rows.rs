@@ -244,17 +244,7 @@ pub fn inverse_kinematics_rows(
 /// The sign of `det J` at a row's pose: `1`, `-1`, or `0` (singular, or not solvable).
 fn det_sign_of_row(platform: &Platform, pose: &[Real]) -> i8 {
     let mm_deg: [Real; 6] = std::array::from_fn(|c| pose[c]);
-    let Ok(j) = super::jacobian::jacobian(platform, &Pose::from_mm_deg(mm_deg)) else {
-        return 0;
-    };
-    let det = j.determinant();
-    if det > 0.0 {
-        1
-    } else if det < 0.0 {
-        -1
-    } else {
-        0
-    }
+    super::jacobian::det_sign(platform, &Pose::from_mm_deg(mm_deg)).unwrap_or(0)
 }
 
 /// The first `len` values of `src` into the start of `dst`: a whole group's copy has a size
