@@ -428,6 +428,7 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 
 /// Not a check: prints the comparison for `[mpc]` values in the environment
 /// (`MPC_HORIZON`, `MPC_STEP`, `MPC_GROWTH`, `MPC_W` per (°/s)²: one or `x,y,z`,
+/// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: six, the first three taken,
 /// `MPC_SCENARIOS`, and
 /// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
 #[test]
@@ -455,6 +456,28 @@ fn compare() {
                 [w[0]; 3]
             };
             machine.mpc.angular_velocity_weight = w.map(|v| v / 1f64.to_radians().powi(2));
+        }
+        // Six weights (surge, sway, heave, roll, pitch, yaw), or one for all six.
+        let six = |k: &str| -> Option<[f64; 6]> {
+            let w: Vec<f64> = std::env::var(k)
+                .ok()?
+                .split(',')
+                .filter_map(|v| v.parse().ok())
+                .collect();
+            match w.len() {
+                6 => Some([w[0], w[1], w[2], w[3], w[4], w[5]]),
+                1 => Some([w[0]; 6]),
+                _ => None,
+            }
+        };
+        if let Some(w) = six("MPC_HOME") {
+            machine.mpc.home_weight = w;
+        }
+        if let Some(w) = six("MPC_INPUT") {
+            machine.mpc.input_weight = w;
+        }
+        if let Some(w) = six("MPC_F").map(|w| [w[0], w[1], w[2]]) {
+            machine.mpc.specific_force_weight = w;
         }
         let samples = scenario(name).unwrap();
         let runs = std::env::var("MPC_RUNS").unwrap_or_else(|_| "washout,mpc,preview".into());

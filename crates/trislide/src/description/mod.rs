@@ -315,6 +315,10 @@ fn mpc_on(
         input_weight: t.input_weight.unwrap_or(d.input_weight),
         home_weight: t.home_weight.unwrap_or(d.home_weight),
         iterations: t.iterations.unwrap_or(d.iterations),
+        // °/s in the file, `inf` for no bound; NaN and the rest are left to `validate`.
+        tilt_rate_max: t.tilt_rate_max_deg_s.map_or(d.tilt_rate_max, |r| {
+            r.map(|v| (v != f64::INFINITY).then(|| v.to_radians()))
+        }),
     };
     p.validate().map_err(|e| invalid(origin, e.to_string()))?;
     Ok(p)

@@ -231,6 +231,9 @@ pub(crate) struct MpcTable {
     pub home_weight: Option<[f64; 6]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub iterations: Option<u32>,
+    /// Roll's and pitch's, °/s; `inf`: no bound.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tilt_rate_max_deg_s: Option<[f64; 2]>,
 }
 
 /// `[perception]`: the vestibular model and the rider's head (each key optional; defaults of

@@ -69,7 +69,7 @@ pub const FALLBACK_SOLVES: u32 = 10;
 /// horizon's steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MpcParams {
-    /// Prediction horizon, s (`horizon_s`, default 3).
+    /// Prediction horizon, s (`horizon_s`, default 6).
     pub horizon: Real,
     /// Prediction step `h`, s (`step_s`, default 0.2): the accelerations are held over it;
     /// with `step_growth` above 1, the first step's length.
@@ -96,21 +96,29 @@ pub struct MpcParams {
     pub home_weight: [Real; 6],
     /// Largest number of QP solves (linearisations) in one solve (`iterations`, default 3).
     pub iterations: u32,
+    /// The largest tilt rate about x (roll) and y (pitch), rad/s: how fast the platform may
+    /// rotate beyond the vehicle's own rate about that axis (`tilt_rate_max_deg_s = [roll,
+    /// pitch]`, °/s in the file; `None`: no bound but the slew's; default none and 3°/s, the
+    /// washout's `[cueing] tilt_rate_max_deg_s`). A tilt is rotation the vehicle does not
+    /// have, felt by the canals; the bound keeps a sustained longitudinal cue's tilt as slow as
+    /// the washout's, where the quadratic cost alone would tilt fast and come back fast.
+    pub tilt_rate_max: [Option<Real>; 2],
 }
 
 impl Default for MpcParams {
     fn default() -> Self {
         let per_deg2 = (1.0f64.to_radians()).powi(2);
         Self {
-            horizon: 3.0,
+            horizon: 6.0,
             step: 0.2,
-            step_growth: 1.25,
+            step_growth: 1.5,
             rate: 50.0,
             specific_force_weight: [1.0; 3],
-            angular_velocity_weight: [1.0 / per_deg2; 3],
+            angular_velocity_weight: [0.1 / per_deg2, 0.4 / per_deg2, 1.0 / per_deg2],
             input_weight: [1e-3; 6],
-            home_weight: [10.0, 10.0, 10.0, 1.0, 1.0, 1.0],
+            home_weight: [10.0, 10.0, 10.0, 1.0, 350.0, 1.0],
             iterations: 3,
+            tilt_rate_max: [None, Some(3f64.to_radians())],
         }
     }
 }
@@ -239,6 +247,17 @@ impl MpcParams {
             return bad(
                 "specific_force_weight",
                 "and angular_velocity_weight are all zero: nothing to cue".into(),
+            );
+        }
+        if let Some(v) = self
+            .tilt_rate_max
+            .iter()
+            .flatten()
+            .find(|v| !(v.is_finite() && **v > 0.0))
+        {
+            return bad(
+                "tilt_rate_max_deg_s",
+                format!("must be positive numbers of °/s, got {}", v.to_degrees()),
             );
         }
         if !(1..=20).contains(&self.iterations) {
@@ -976,10 +995,20 @@ impl Planner {
                     let v = cfg.actuators[m][0] * SPEED_SHARE;
                     both(&mut a, &mut b, &terms, -v, v);
                 }
-                // The slew's speeds, and the turntable's.
+                // The slew's speeds, and the turntable's; roll's and pitch's also within the
+                // tilt rate of the vehicle's own rate over the step that ends here (widened to
+                // take in rest, so that the bounds always hold together).
+                let vehicle = request.reference[(k - 1).min(request.reference.len() - 1)];
                 for i in 0..d {
                     let v = slew(i, 0);
-                    both(&mut a, &mut b, &[(vel(k, i), 1.0)], -v, v);
+                    let [lo, hi] = match (i, p.tilt_rate_max.get(i.wrapping_sub(3))) {
+                        (3 | 4, Some(Some(tilt))) => {
+                            let own = vehicle[i];
+                            [(own - tilt).min(0.0).max(-v), (own + tilt).max(0.0).min(v)]
+                        }
+                        _ => [-v, v],
+                    };
+                    both(&mut a, &mut b, &[(vel(k, i), 1.0)], lo, hi);
                 }
                 // The rider's tilt: an octagon inscribed in the circle of tilt_max.
                 for face in 0..8 {
