@@ -474,14 +474,21 @@ fn addresses_names_rates_and_the_check() {
     let predictive = temp("predictive.toml");
     std::fs::write(
         &predictive,
-        "game = \"lfs\"\n[cueing]\nkind = \"mpc\"\n[mpc]\nhorizon_s = 2.4\n",
+        "game = \"lfs\"\n[cueing]\nkind = \"mpc\"\n[mpc]\nhorizon_s = 2.4\ntilt_rate_max_deg_s = [inf, 2.5]\n",
     )
     .unwrap();
     let predictive = predictive.to_str().unwrap();
     let stdout = checked(&["drive", "--rig", predictive, "--check"]);
     assert!(stdout.contains("cueing: mpc;"), "{stdout}");
     assert!(
-        stdout.contains("mpc: horizon_s 2.4, step_s 0.2, step_growth 1.25 (6 steps)"),
+        stdout.contains("mpc: horizon_s 2.4, step_s 0.2, step_growth 1.35 (5 steps)"),
+        "{stdout}"
+    );
+    // ln(1 + 2.4 · 0.35 / 0.2) / ln 1.35 = 5.49: five growing steps; the roll unbounded.
+    assert!(
+        stdout.contains(
+            "angular_velocity_weight [0.1, 0.4, 1.0] per (°/s)², tilt_rate_max_deg_s [none, 2.5]"
+        ),
         "{stdout}"
     );
     let stdout = checked(&[

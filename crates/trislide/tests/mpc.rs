@@ -156,12 +156,14 @@ fn growing_steps_start_at_the_first_step_and_end_at_the_horizon() {
         step_growth: 1.0,
         ..MpcParams::default()
     };
-    assert_eq!(equal.step_lengths(), vec![0.2; 15]);
-    // The defaults: seven steps growing by a quarter from about 0.2 s over the 3 s.
+    assert_eq!(equal.step_lengths(), vec![0.2; 20]);
+    // The defaults: seven steps growing by 1.35 from 0.2 s, scaled to end at the 4 s:
+    // 0.2 (1.35⁷ − 1) / 0.35 = 4.098 s unscaled, so the first 0.1952 s and the last 1.35⁶
+    // times it, 1.1816 s.
     let lengths = MpcParams::default().step_lengths();
     assert_eq!(lengths.len(), 7);
     assert!(
-        (lengths[0] - 0.2).abs() < 0.002 && lengths[6] > 0.75,
+        (lengths[0] - 0.1952).abs() < 1e-4 && (lengths[6] - 1.1816).abs() < 1e-4,
         "{lengths:?}"
     );
     // Growing: each step `growth` times the one before, all scaled to end at the horizon,
@@ -197,6 +199,7 @@ fn growing_steps_start_at_the_first_step_and_end_at_the_horizon() {
         MpcParams {
             step: 0.2,
             step_growth: 1.2,
+            horizon: 3.0,
             ..MpcParams::default()
         }
         .steps(),
@@ -211,6 +214,7 @@ fn with_other_steps_the_plans_keep_the_limits_and_cue_the_stop() {
     let (_, washout) = cued("braking", false, false);
     for growth in [1.0, 1.2] {
         let mut machine = Machine::paper_optimum();
+        machine.mpc.horizon = 3.0;
         machine.mpc.step_growth = growth;
         let (run, j) = cued_on(&machine, "braking", true, false);
         reachable_and_level(&run, &j, &machine);
@@ -220,6 +224,7 @@ fn with_other_steps_the_plans_keep_the_limits_and_cue_the_stop() {
         );
     }
     let mut machine = Machine::paper_optimum();
+    machine.mpc.horizon = 3.0;
     machine.mpc.step_growth = 1.2;
     let plan_of_eight =
         trislide::drive::mpc::Plan::at_rest(0.0, &machine.mpc.step_lengths(), [0.0; 7]);
@@ -247,6 +252,17 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
     assert_eq!(m.mpc.step_growth, 1.25);
     assert_eq!(again.mpc.step_growth, 1.25);
     assert!((again.mpc.angular_velocity_weight[0] - m.mpc.angular_velocity_weight[0]).abs() < 1e-9);
+    // The tilt rates: `inf` for no bound, written back as it was read.
+    let text = format!("{base}\n[mpc]\ntilt_rate_max_deg_s = [inf, 2.5]\n");
+    let m = Machine::from_toml_str(&text).unwrap();
+    assert_eq!(m.mpc.tilt_rate_max[0], None);
+    assert!((m.mpc.tilt_rate_max[1].unwrap() - 2.5f64.to_radians()).abs() < 1e-15);
+    let written = m.to_toml();
+    assert!(
+        written.contains("tilt_rate_max_deg_s = [inf, 2.5]"),
+        "{written}"
+    );
+    assert_eq!(Machine::from_toml_str(&written).unwrap().mpc, m.mpc);
     // At the defaults, no [mpc] table is written.
     assert!(!Machine::paper_optimum().to_toml().contains("[mpc]"));
     for (table, key) in [
@@ -263,6 +279,15 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
             "mpc.specific_force_weight",
         ),
         ("iterations = 0", "mpc.iterations"),
+        (
+            "tilt_rate_max_deg_s = [0.0, 3.0]",
+            "mpc.tilt_rate_max_deg_s",
+        ),
+        (
+            "tilt_rate_max_deg_s = [3.0, nan]",
+            "mpc.tilt_rate_max_deg_s",
+        ),
+        ("tilt_rate_max_deg_s = [3.0]", "tilt_rate_max_deg_s"),
         ("step_growth = 0.9", "mpc.step_growth"),
         ("step_growth = nan", "mpc.step_growth"),
         (
@@ -343,7 +368,110 @@ fn on_braking_the_mpc_feels_more_of_the_stop_within_the_limits() {
     let (run, mpc) = cued("braking", true, false);
     reachable_and_level(&run, &mpc, &machine);
     assert!(mpc.specific_force.rms < washout.specific_force.rms);
-    // (Its perceived pitch rate is larger than the washout's here: BENCHMARKS.md.)
+}
+
+/// The perceived errors of the washout, of the predictive cueing in real time and previewed,
+/// on one scenario.
+fn three_ways(machine: &Machine, name: &str) -> [Judgement; 3] {
+    let runs = [(false, false), (true, false), (true, true)].map(|(mpc, preview)| {
+        let (run, j) = cued_on(machine, name, mpc, preview);
+        if mpc {
+            reachable_and_level(&run, &j, machine);
+        }
+        j
+    });
+    runs
+}
+
+fn geometric_mean(ratios: &[f64]) -> f64 {
+    (ratios.iter().map(|r| r.ln()).sum::<f64>() / ratios.len() as f64).exp()
+}
+
+#[test]
+fn on_every_built_in_scenario_the_mpc_feels_closer_than_the_washout_in_force_and_rotation() {
+    // What the rider perceives of the set-points alone, against the washout's: in real time
+    // every force error no larger and 0.9 of it in the geometric mean, previewed 0.8 of it;
+    // the rotation's error no larger, either way; every set-point reachable, the tilt within
+    // its limit, no solve failed.
+    let machine = Machine::paper_optimum();
+    let (mut real_time, mut previewed) = (Vec::new(), Vec::new());
+    for name in ["braking", "accelerating", "cornering", "drive"] {
+        let [washout, mpc, preview] = three_ways(&machine, name);
+        let force = washout.specific_force.rms;
+        let rotation = washout.angular_velocity.rms;
+        assert!(
+            mpc.specific_force.rms <= force,
+            "{name}: {} > {force}",
+            mpc.specific_force.rms
+        );
+        for (run, j) in [("real time", &mpc), ("previewed", &preview)] {
+            assert!(
+                j.angular_velocity.rms <= rotation,
+                "{name} {run}: {} > {rotation} °/s",
+                j.angular_velocity.rms.to_degrees()
+            );
+        }
+        real_time.push(mpc.specific_force.rms / force);
+        previewed.push(preview.specific_force.rms / force);
+    }
+    assert!(geometric_mean(&real_time) <= 0.9, "{real_time:?}");
+    assert!(geometric_mean(&previewed) <= 0.8, "{previewed:?}");
+}
+
+/// The largest pitch rate of the set-points after `from` s, rad/s (central differences).
+fn largest_pitch_rate(run: &CueRun, from: f64) -> f64 {
+    run.points
+        .windows(3)
+        .filter(|w| w[1].t >= from)
+        .map(|w| ((w[2].pose.pitch - w[0].pose.pitch) / (w[2].t - w[0].t)).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_tilt_rate_beyond_the_vehicles_own_is_bounded() {
+    // A hard stop: the vehicle does not pitch, so the platform's pitch rate is all tilt, at
+    // most the bound (3 °/s by default, the washout's); without the bound it tilts faster.
+    let mut machine = Machine::paper_optimum();
+    let bound = machine.mpc.tilt_rate_max[1].unwrap();
+    assert!((bound - 3f64.to_radians()).abs() < 1e-12);
+    let (run, _) = cued_on(&machine, "braking", true, false);
+    let fastest = largest_pitch_rate(&run, 2.0);
+    assert!(
+        fastest <= bound * 1.001,
+        "{} > {} °/s",
+        fastest.to_degrees(),
+        bound.to_degrees()
+    );
+    machine.mpc.tilt_rate_max = [None, None];
+    let (run, _) = cued_on(&machine, "braking", true, false);
+    assert!(largest_pitch_rate(&run, 2.0) > 2.0 * bound);
+    // A vehicle pitching at 10 °/s for half a second (then back) with no force: the platform
+    // may follow its rotation beyond the bound (with the pitch rate's error weighed heavily
+    // and the pitch free to leave home), but never by more than the bound beyond it.
+    let mut machine = Machine::paper_optimum();
+    machine.mpc.angular_velocity_weight[1] = 10.0 / 1f64.to_radians().powi(2);
+    machine.mpc.home_weight[4] = 1.0;
+    let samples: Vec<_> = (0..600)
+        .map(|k| {
+            let t = k as f64 / 100.0;
+            let wy = if (3.0..3.5).contains(&t) {
+                10.0
+            } else if (4.0..4.5).contains(&t) {
+                -10.0
+            } else {
+                0.0
+            };
+            (t, [0.0, 0.0, G], [0.0, wy, 0.0])
+        })
+        .collect();
+    let o = options(&machine, Some(Solving::Inline));
+    let run = cue_run(&machine, &samples, &o, false).unwrap();
+    let fastest = largest_pitch_rate(&run, 2.0);
+    assert!(
+        fastest > bound * 1.2 && fastest <= 13f64.to_radians() * 1.001,
+        "{} °/s",
+        fastest.to_degrees()
+    );
 }
 
 #[test]
@@ -428,7 +556,8 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 
 /// Not a check: prints the comparison for `[mpc]` values in the environment
 /// (`MPC_HORIZON`, `MPC_STEP`, `MPC_GROWTH`, `MPC_W` per (°/s)²: one or `x,y,z`,
-/// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: six, the first three taken,
+/// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: six (the first three taken),
+/// `MPC_TILT_RATE`: roll's and pitch's in °/s,
 /// `MPC_SCENARIOS`, and
 /// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
 #[test]
@@ -478,6 +607,14 @@ fn compare() {
         }
         if let Some(w) = six("MPC_F").map(|w| [w[0], w[1], w[2]]) {
             machine.mpc.specific_force_weight = w;
+        }
+        // Roll's and pitch's tilt rate, °/s (`inf`: no bound).
+        if let Ok(text) = std::env::var("MPC_TILT_RATE") {
+            let r: Vec<f64> = text.split(',').filter_map(|v| v.parse().ok()).collect();
+            if let [roll, pitch] = r[..] {
+                machine.mpc.tilt_rate_max =
+                    [roll, pitch].map(|v| v.is_finite().then(|| v.to_radians()));
+            }
         }
         let samples = scenario(name).unwrap();
         let runs = std::env::var("MPC_RUNS").unwrap_or_else(|_| "washout,mpc,preview".into());

@@ -637,15 +637,22 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
         let p = &m.mpc;
         writeln!(
             out,
-            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)²",
+            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)², tilt_rate_max_deg_s [{}]",
             p.horizon,
             p.step,
             p.step_growth,
             p.steps(),
             p.rate,
             p.specific_force_weight,
+            // Per (°/s)², to the file's precision (the radians' round trip leaves 1e-17s).
             p.angular_velocity_weight
-                .map(|w| w * 1f64.to_radians().powi(2))
+                .map(|w| (w * 1f64.to_radians().powi(2) * 1e9).round() / 1e9),
+            p.tilt_rate_max
+                .map(|r| r.map_or_else(
+                    || "none".to_owned(),
+                    |r| format!("{}", (r.to_degrees() * 1e9).round() / 1e9)
+                ))
+                .join(", ")
         )?;
     }
     let mut driven = [false; 6];

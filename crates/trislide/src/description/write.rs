@@ -236,8 +236,10 @@ fn mpc(p: &crate::drive::mpc::MpcParams) -> Option<MpcTable> {
         input_weight: (p.input_weight != d.input_weight).then_some(p.input_weight),
         home_weight: (p.home_weight != d.home_weight).then_some(p.home_weight),
         iterations: (p.iterations != d.iterations).then_some(p.iterations),
-        tilt_rate_max_deg_s: (p.tilt_rate_max != d.tilt_rate_max)
-            .then(|| p.tilt_rate_max.map(|v| v.map_or(f64::INFINITY, f64::to_degrees))),
+        tilt_rate_max_deg_s: (p.tilt_rate_max != d.tilt_rate_max).then(|| {
+            p.tilt_rate_max
+                .map(|v| v.map_or(f64::INFINITY, f64::to_degrees))
+        }),
     })
 }
 

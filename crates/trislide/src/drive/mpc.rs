@@ -69,16 +69,16 @@ pub const FALLBACK_SOLVES: u32 = 10;
 /// horizon's steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MpcParams {
-    /// Prediction horizon, s (`horizon_s`, default 6).
+    /// Prediction horizon, s (`horizon_s`, default 4).
     pub horizon: Real,
     /// Prediction step `h`, s (`step_s`, default 0.2): the accelerations are held over it;
     /// with `step_growth` above 1, the first step's length.
     pub step: Real,
-    /// Each step's length over the one before (`step_growth`, default 1.25; 1: equal steps).
+    /// Each step's length over the one before (`step_growth`, default 1.35; 1: equal steps).
     /// Above 1 the steps grow geometrically from `step_s` and are scaled together so that they
     /// end at `horizon_s` exactly: fine near the present, which the loop follows, coarse far
-    /// off (the defaults: 7 steps from 0.199 to 0.757 s, against 15 equal steps a solve in a
-    /// third of the time, the perceived errors within 1 %: BENCHMARKS.md).
+    /// off (the defaults: 7 steps from 0.195 to 1.18 s; BENCHMARKS.md compares them with
+    /// equal steps).
     pub step_growth: Real,
     /// Solves per second, Hz (`rate_hz`, default 50).
     pub rate: Real,
@@ -86,13 +86,16 @@ pub struct MpcParams {
     /// (`specific_force_weight`, default 1, 1, 1).
     pub specific_force_weight: [Real; 3],
     /// Weight of the perceived angular-velocity error about x, y, z, per (rad/s)²
-    /// (`angular_velocity_weight`, per (°/s)² in the file; default 1, 1, 1 per (°/s)²).
+    /// (`angular_velocity_weight`, per (°/s)² in the file; default 0.1, 0.4, 1 per (°/s)²:
+    /// the tilt's rate is bounded by `tilt_rate_max` instead, and a light weight on roll lets
+    /// the lateral cue tilt where yaw's error dominates the felt rotation).
     pub angular_velocity_weight: [Real; 3],
     /// Weight of each pose component's acceleration, per (m/s²)² or (rad/s²)²
     /// (`input_weight`, default 0.001 each).
     pub input_weight: [Real; 6],
     /// Weight of each pose component's distance from home, per m² or rad² (`home_weight`,
-    /// default 10, 10, 10, 1, 1, 1).
+    /// default 10, 10, 10, 1, 350, 1: pitch's keeps a held longitudinal cue's tilt near the
+    /// washout's, so that less of it is left to take back when the acceleration ends).
     pub home_weight: [Real; 6],
     /// Largest number of QP solves (linearisations) in one solve (`iterations`, default 3).
     pub iterations: u32,
@@ -109,9 +112,9 @@ impl Default for MpcParams {
     fn default() -> Self {
         let per_deg2 = (1.0f64.to_radians()).powi(2);
         Self {
-            horizon: 6.0,
+            horizon: 4.0,
             step: 0.2,
-            step_growth: 1.5,
+            step_growth: 1.35,
             rate: 50.0,
             specific_force_weight: [1.0; 3],
             angular_velocity_weight: [0.1 / per_deg2, 0.4 / per_deg2, 1.0 / per_deg2],
