@@ -1,7 +1,7 @@
-//! One predictive-cueing solve: 3 s horizons in 15 equal steps of 0.2 s and in 8 or 7 steps
-//! growing from 0.2 or 0.1 s (`step_growth`), and 2 s horizons in 0.2 and 0.25 s steps, on the
-//! paper's optimum, mid-braking (the vehicle at −0.8 g held over the horizon), the solver
-//! kept from the previous solve as the real-time loop keeps it.
+//! One predictive-cueing solve: the default 4 s horizon in 7 steps growing by 1.35 from
+//! 0.2 s, 3 s horizons in 7 steps growing by 1.25 and in 15 equal steps of 0.2 s, and a 2 s
+//! horizon in 0.25 s steps, on the paper's optimum, mid-braking (the vehicle at −0.8 g held
+//! over the horizon), the solver kept from the previous solve as the real-time loop keeps it.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -11,11 +11,9 @@ use trislide::drive::offline::drive_options;
 
 fn solve(c: &mut Criterion) {
     for (horizon, step, growth) in [
-        (3.0, 0.2, 1.0),
-        (3.0, 0.2, 1.2),
+        (4.0, 0.2, 1.35),
         (3.0, 0.2, 1.25),
-        (3.0, 0.1, 1.4),
-        (2.0, 0.2, 1.0),
+        (3.0, 0.2, 1.0),
         (2.0, 0.25, 1.0),
     ] {
         let mut machine = Machine::paper_optimum();

@@ -21,8 +21,13 @@
 //! linearised by the joints' Jacobian (central differences of the exact IK) about the
 //! predicted trajectory (the previous plan, shifted: a real-time iteration of sequential QP);
 //! the actuators' rated speeds and accelerations through the same Jacobian; the set-point
-//! generator's own pose-space slew limits; the rider's tilt within `[cueing] tilt_max_deg`
-//! (an octagon inscribed in that circle of roll and pitch); and the plan ends at rest. Each
+//! generator's own pose-space slew limits; roll's and pitch's rates within `[mpc]
+//! tilt_rate_max_deg_s` of the vehicle's own rate about that axis (the interval widened to
+//! take in rest, so that it always meets the slew's: a tilt is rotation the vehicle does not
+//! have, and pitch's is held to the washout's 3°/s by default, as the quadratic cost alone
+//! would tilt into a held stop fast and come back fast); the rider's tilt within `[cueing]
+//! tilt_max_deg` (an octagon inscribed in that circle of roll and pitch); and the plan ends
+//! at rest. Each
 //! plan's poses are then checked exactly by the IK: when one is not reachable the problem is
 //! linearised again about the new plan and solved again, up to `[mpc] iterations`, after
 //! which the solve counts as failed and the previous plan stays.
