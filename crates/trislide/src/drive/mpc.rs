@@ -36,7 +36,9 @@
 //! problem's sparsity fixed, so that each solve only updates the constraint matrix and its
 //! bounds (Clarabel's data updates, which keep the symbolic factorisation), and solves to a
 //! duality gap of 1e-4 (absolute and relative) and a feasibility of 1e-6 without iterative
-//! refinement: tighter, or with refinement, changes no perceived error in its second decimal. An
+//! refinement, on the cost scaled by 1e-2 (its minimiser the same; unscaled, the Hessian's
+//! entries in the thousands took five more iterations to meet the same tolerances): tighter,
+//! or with refinement, changes no perceived error in its second decimal. An
 //! interior-point method does not start from the previous iterate: the warm start is the
 //! linearisation about the previous plan.
 //!
@@ -631,6 +633,12 @@ const ANGLE_MARGIN: Real = 0.01;
 const SPEED_SHARE: Real = 0.9;
 const ACCELERATION_SHARE: Real = 0.8;
 const SLEW_SHARE: Real = 0.95;
+/// The QP's cost is solved scaled by this (its minimiser the same): the angular weights per
+/// (rad/s)² put the Hessian's entries in the thousands, where the solver's feasibility
+/// tolerance (of residuals relative to the data's norms, at least 1) took five more
+/// interior-point iterations a solve (12 against 7 at the default horizon) for no change in
+/// the perceived errors' third decimal on any built-in scenario.
+const COST_SCALE: Real = 1e-2;
 
 #[cfg(feature = "mpc")]
 impl Planner {
@@ -1045,7 +1053,8 @@ impl Planner {
             }
         }
         let rows = b.len();
-        let pmat = CscMatrix::new_from_triplets(vars, vars, cost.rows, cost.cols, cost.values);
+        let values: Vec<Real> = cost.values.iter().map(|v| v * COST_SCALE).collect();
+        let pmat = CscMatrix::new_from_triplets(vars, vars, cost.rows, cost.cols, values);
         let amat = CscMatrix::new_from_triplets(rows, vars, a.rows, a.cols, a.values);
         let q = vec![0.0; vars];
         let pattern = (amat.nnz(), rows);
