@@ -373,14 +373,13 @@ fn on_braking_the_mpc_feels_more_of_the_stop_within_the_limits() {
 /// The perceived errors of the washout, of the predictive cueing in real time and previewed,
 /// on one scenario.
 fn three_ways(machine: &Machine, name: &str) -> [Judgement; 3] {
-    let runs = [(false, false), (true, false), (true, true)].map(|(mpc, preview)| {
+    [(false, false), (true, false), (true, true)].map(|(mpc, preview)| {
         let (run, j) = cued_on(machine, name, mpc, preview);
         if mpc {
             reachable_and_level(&run, &j, machine);
         }
         j
-    });
-    runs
+    })
 }
 
 fn geometric_mean(ratios: &[f64]) -> f64 {
