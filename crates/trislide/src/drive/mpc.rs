@@ -24,8 +24,9 @@
 //! generator's own pose-space slew limits; roll's and pitch's rates within `[mpc]
 //! tilt_rate_max_deg_s` of the vehicle's own rate about that axis (the interval widened to
 //! take in rest, so that it always meets the slew's: a tilt is rotation the vehicle does not
-//! have, and pitch's is held to the washout's 3°/s by default, as the quadratic cost alone
-//! would tilt into a held stop fast and come back fast); the rider's tilt within `[cueing]
+//! have, and pitch's is held to the washout's 3°/s by default and roll's to 5°/s, as the
+//! quadratic cost alone would tilt into a held stop or turn fast and come back fast); the
+//! rider's tilt within `[cueing]
 //! tilt_max_deg` (an octagon inscribed in that circle of roll and pitch); and the plan ends
 //! at rest. Each
 //! plan's poses are then checked exactly by the IK: when one is not reachable the problem is
@@ -93,9 +94,8 @@ pub struct MpcParams {
     /// (`specific_force_weight`, default 1, 1, 1).
     pub specific_force_weight: [Real; 3],
     /// Weight of the perceived angular-velocity error about x, y, z, per (rad/s)²
-    /// (`angular_velocity_weight`, per (°/s)² in the file; default 0.1, 0.4, 1 per (°/s)²:
-    /// the tilt's rate is bounded by `tilt_rate_max` instead, and a light weight on roll lets
-    /// the lateral cue tilt where yaw's error dominates the felt rotation).
+    /// (`angular_velocity_weight`, per (°/s)² in the file; default 0.2, 0.4, 1 per (°/s)²:
+    /// the tilt's rate is bounded by `tilt_rate_max` instead).
     pub angular_velocity_weight: [Real; 3],
     /// Weight of each pose component's acceleration, per (m/s²)² or (rad/s²)²
     /// (`input_weight`, default 0.001 each).
@@ -108,10 +108,11 @@ pub struct MpcParams {
     pub iterations: u32,
     /// The largest tilt rate about x (roll) and y (pitch), rad/s: how fast the platform may
     /// rotate beyond the vehicle's own rate about that axis (`tilt_rate_max_deg_s = [roll,
-    /// pitch]`, °/s in the file; `None`: no bound but the slew's; default none and 3°/s, the
-    /// washout's `[cueing] tilt_rate_max_deg_s`). A tilt is rotation the vehicle does not
-    /// have, felt by the canals; the bound keeps a sustained longitudinal cue's tilt as slow as
-    /// the washout's, where the quadratic cost alone would tilt fast and come back fast.
+    /// pitch]`, °/s in the file; `None` (`inf` in the file): no bound but the slew's; default
+    /// 5°/s and 3°/s, pitch's the washout's `[cueing] tilt_rate_max_deg_s`). A tilt is
+    /// rotation the vehicle does not have, felt by the canals; under the held reference the
+    /// quadratic cost alone tilts fast into a stop or a lane change and comes back fast when it
+    /// ends, and the bound keeps that tilt about as slow as the washout's.
     pub tilt_rate_max: [Option<Real>; 2],
 }
 
@@ -124,11 +125,11 @@ impl Default for MpcParams {
             step_growth: 1.35,
             rate: 50.0,
             specific_force_weight: [1.0; 3],
-            angular_velocity_weight: [0.1 / per_deg2, 0.4 / per_deg2, 1.0 / per_deg2],
+            angular_velocity_weight: [0.2 / per_deg2, 0.4 / per_deg2, 1.0 / per_deg2],
             input_weight: [1e-3; 6],
             home_weight: [10.0, 10.0, 10.0, 1.0, 350.0, 1.0],
             iterations: 3,
-            tilt_rate_max: [None, Some(3f64.to_radians())],
+            tilt_rate_max: [Some(5f64.to_radians()), Some(3f64.to_radians())],
         }
     }
 }
