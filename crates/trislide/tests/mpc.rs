@@ -28,14 +28,23 @@ fn cued(name: &str, mpc: bool, preview: bool) -> (CueRun, Judgement) {
 }
 
 fn cued_on(machine: &Machine, name: &str, mpc: bool, preview: bool) -> (CueRun, Judgement) {
-    let samples = scenario(name).unwrap();
+    cued_samples(machine, &scenario(name).unwrap(), mpc, preview)
+}
+
+/// The washout's or the predictive cueing's run of vehicle samples, judged.
+fn cued_samples(
+    machine: &Machine,
+    samples: &[(f64, [f64; 3], [f64; 3])],
+    mpc: bool,
+    preview: bool,
+) -> (CueRun, Judgement) {
     let o = options(machine, mpc.then_some(Solving::Inline));
-    let run = cue_run(machine, &samples, &o, preview).unwrap();
+    let run = cue_run(machine, samples, &o, preview).unwrap();
     let j = judge(
         machine,
         &PerceptionParams::default(),
         &run.points,
-        &samples,
+        samples,
         o.period,
     )
     .unwrap();
@@ -450,16 +459,7 @@ fn on_every_built_in_scenario_and_lateral_manoeuvres_the_mpc_feels_closer_than_t
     for name in ["lane change", "slalom"] {
         let samples = lateral(name);
         let runs = [(false, false), (true, false), (true, true)].map(|(mpc, preview)| {
-            let o = options(&machine, mpc.then_some(Solving::Inline));
-            let run = cue_run(&machine, &samples, &o, preview).unwrap();
-            let j = judge(
-                &machine,
-                &PerceptionParams::default(),
-                &run.points,
-                &samples,
-                o.period,
-            )
-            .unwrap();
+            let (run, j) = cued_samples(&machine, &samples, mpc, preview);
             if mpc {
                 reachable_and_level(&run, &j, &machine);
             }
@@ -678,18 +678,9 @@ fn compare() {
         .filter(|(run, ..)| runs.split(',').any(|r| r == *run))
         .map(|(_, mpc, preview)| (mpc, preview));
         for (mpc, preview) in runs {
-            let o = options(&machine, mpc.then_some(Solving::Inline));
             let started = std::time::Instant::now();
-            let run = cue_run(&machine, &samples, &o, preview).unwrap();
+            let (run, j) = cued_samples(&machine, &samples, mpc, preview);
             let seconds = started.elapsed().as_secs_f64();
-            let j = judge(
-                &machine,
-                &PerceptionParams::default(),
-                &run.points,
-                &samples,
-                o.period,
-            )
-            .unwrap();
             let s = run.mpc.clone().unwrap_or_default();
             eprintln!(
                 "{name} mpc={mpc} preview={preview}: f {:.3} m/s², w {:.3} °/s, tilt {:.2}°, unreachable {}, {seconds:.1} s, median {:.1} ms, failed {}",
