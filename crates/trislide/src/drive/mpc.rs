@@ -26,10 +26,9 @@
 //! take in rest, so that it always meets the slew's: a tilt is rotation the vehicle does not
 //! have, and pitch's is held to the washout's 3°/s by default and roll's to 5°/s, as the
 //! quadratic cost alone would tilt into a held stop or turn fast and come back fast); the
-//! rider's tilt within `[cueing]
-//! tilt_max_deg` (an octagon inscribed in that circle of roll and pitch); and the plan ends
-//! at rest. Each
-//! plan's poses are then checked exactly by the IK: when one is not reachable the problem is
+//! rider's tilt within `[cueing] tilt_max_deg` (an octagon inscribed in that circle of roll
+//! and pitch); and the plan ends at rest. Each plan's poses are then checked exactly by the
+//! IK: when one is not reachable the problem is
 //! linearised again about the new plan and solved again, up to `[mpc] iterations`, after
 //! which the solve counts as failed and the previous plan stays.
 //!
