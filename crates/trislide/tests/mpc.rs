@@ -607,7 +607,7 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 
 /// Not a check: prints the comparison for `[mpc]` values in the environment
 /// (`MPC_HORIZON`, `MPC_STEP`, `MPC_GROWTH`, `MPC_W` per (°/s)²: one or `x,y,z`,
-/// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: six (the first three taken),
+/// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: three,
 /// `MPC_TILT_RATE`: roll's and pitch's in °/s,
 /// `MPC_SCENARIOS`, and
 /// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
@@ -656,8 +656,11 @@ fn compare() {
         if let Some(w) = six("MPC_INPUT") {
             machine.mpc.input_weight = w;
         }
-        if let Some(w) = six("MPC_F").map(|w| [w[0], w[1], w[2]]) {
-            machine.mpc.specific_force_weight = w;
+        if let Ok(text) = std::env::var("MPC_F") {
+            let w: Vec<f64> = text.split(',').filter_map(|v| v.parse().ok()).collect();
+            if let [x, y, z] = w[..] {
+                machine.mpc.specific_force_weight = [x, y, z];
+            }
         }
         // Roll's and pitch's tilt rate, °/s (`inf`: no bound).
         if let Ok(text) = std::env::var("MPC_TILT_RATE") {
