@@ -627,11 +627,15 @@ fn compare() {
         if let Some(v) = env("MPC_GROWTH") {
             machine.mpc.step_growth = v;
         }
+        // A comma-separated list of numbers.
+        let list = |k: &str| -> Option<Vec<f64>> {
+            let text = std::env::var(k).ok()?;
+            Some(text.split(',').filter_map(|v| v.parse().ok()).collect())
+        };
         // One weight for all three axes, or three (x,y,z), per (°/s)².
-        if let Ok(text) = std::env::var("MPC_W") {
-            let w: Vec<f64> = text.split(',').filter_map(|v| v.parse().ok()).collect();
-            let w = if w.len() == 3 {
-                [w[0], w[1], w[2]]
+        if let Some(w) = list("MPC_W") {
+            let w = if let [x, y, z] = w[..] {
+                [x, y, z]
             } else {
                 [w[0]; 3]
             };
@@ -639,14 +643,9 @@ fn compare() {
         }
         // Six weights (surge, sway, heave, roll, pitch, yaw), or one for all six.
         let six = |k: &str| -> Option<[f64; 6]> {
-            let w: Vec<f64> = std::env::var(k)
-                .ok()?
-                .split(',')
-                .filter_map(|v| v.parse().ok())
-                .collect();
-            match w.len() {
-                6 => Some([w[0], w[1], w[2], w[3], w[4], w[5]]),
-                1 => Some([w[0]; 6]),
+            match list(k)?[..] {
+                [a, b, c, d, e, f] => Some([a, b, c, d, e, f]),
+                [w] => Some([w; 6]),
                 _ => None,
             }
         };
@@ -656,19 +655,15 @@ fn compare() {
         if let Some(w) = six("MPC_INPUT") {
             machine.mpc.input_weight = w;
         }
-        if let Ok(text) = std::env::var("MPC_F") {
-            let w: Vec<f64> = text.split(',').filter_map(|v| v.parse().ok()).collect();
-            if let [x, y, z] = w[..] {
-                machine.mpc.specific_force_weight = [x, y, z];
-            }
+        if let Some([x, y, z]) = list("MPC_F").and_then(|w| <[f64; 3]>::try_from(w).ok()) {
+            machine.mpc.specific_force_weight = [x, y, z];
         }
         // Roll's and pitch's tilt rate, °/s (`inf`: no bound).
-        if let Ok(text) = std::env::var("MPC_TILT_RATE") {
-            let r: Vec<f64> = text.split(',').filter_map(|v| v.parse().ok()).collect();
-            if let [roll, pitch] = r[..] {
-                machine.mpc.tilt_rate_max =
-                    [roll, pitch].map(|v| v.is_finite().then(|| v.to_radians()));
-            }
+        if let Some([roll, pitch]) =
+            list("MPC_TILT_RATE").and_then(|r| <[f64; 2]>::try_from(r).ok())
+        {
+            machine.mpc.tilt_rate_max =
+                [roll, pitch].map(|v| v.is_finite().then(|| v.to_radians()));
         }
         let samples = scenario(name).unwrap();
         let runs = std::env::var("MPC_RUNS").unwrap_or_else(|_| "washout,mpc,preview".into());

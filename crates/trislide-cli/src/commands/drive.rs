@@ -635,6 +635,8 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
     )?;
     if r.cueing == CueingKind::Mpc {
         let p = &m.mpc;
+        // To the file's precision: the radians' round trip leaves 1e-17s.
+        let rounded = |v: f64| (v * 1e9).round() / 1e9;
         writeln!(
             out,
             "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)², tilt_rate_max_deg_s [{}]",
@@ -644,13 +646,12 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
             p.steps(),
             p.rate,
             p.specific_force_weight,
-            // Per (°/s)², to the file's precision (the radians' round trip leaves 1e-17s).
             p.angular_velocity_weight
-                .map(|w| (w * 1f64.to_radians().powi(2) * 1e9).round() / 1e9),
+                .map(|w| rounded(w * 1f64.to_radians().powi(2))),
             p.tilt_rate_max
                 .map(|r| r.map_or_else(
                     || "none".to_owned(),
-                    |r| format!("{}", (r.to_degrees() * 1e9).round() / 1e9)
+                    |r| rounded(r.to_degrees()).to_string()
                 ))
                 .join(", ")
         )?;

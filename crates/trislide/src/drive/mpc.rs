@@ -1017,13 +1017,15 @@ impl Planner {
                 let vehicle = request.reference[(k - 1).min(request.reference.len() - 1)];
                 for i in 0..d {
                     let v = slew(i, 0);
-                    let [lo, hi] = match (i, p.tilt_rate_max.get(i.wrapping_sub(3))) {
-                        (3 | 4, Some(Some(tilt))) => {
-                            let own = vehicle[i];
-                            [(own - tilt).min(0.0).max(-v), (own + tilt).max(0.0).min(v)]
-                        }
-                        _ => [-v, v],
+                    let tilt = if matches!(i, 3 | 4) {
+                        p.tilt_rate_max[i - 3]
+                    } else {
+                        None
                     };
+                    let [lo, hi] = tilt.map_or([-v, v], |tilt| {
+                        let own = vehicle[i];
+                        [(own - tilt).min(0.0).max(-v), (own + tilt).max(0.0).min(v)]
+                    });
                     both(&mut a, &mut b, &[(vel(k, i), 1.0)], lo, hi);
                 }
                 // The rider's tilt: an octagon inscribed in the circle of tilt_max.
@@ -1053,8 +1055,8 @@ impl Planner {
             }
         }
         let rows = b.len();
-        let values: Vec<Real> = cost.values.iter().map(|v| v * COST_SCALE).collect();
-        let pmat = CscMatrix::new_from_triplets(vars, vars, cost.rows, cost.cols, values);
+        cost.values.iter_mut().for_each(|v| *v *= COST_SCALE);
+        let pmat = CscMatrix::new_from_triplets(vars, vars, cost.rows, cost.cols, cost.values);
         let amat = CscMatrix::new_from_triplets(rows, vars, a.rows, a.cols, a.values);
         let q = vec![0.0; vars];
         let pattern = (amat.nnz(), rows);
