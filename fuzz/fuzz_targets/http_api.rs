@@ -1,14 +1,12 @@
-//! The HTTP API of `trislide serve`, through the real router: a method and path chosen by the
-//! first byte, the rest the body. What must hold: an answer is 2xx with a JSON body whose
+//! The HTTP API of `trislide serve`, through the real API (`shared::web::Api`): a method and
+//! path chosen by the first byte, the rest the body. What must hold: an answer is 2xx with a JSON body whose
 //! numbers are all finite, or 4xx with an `error` string; never 5xx.
 
 #![no_main]
 
-use axum::body::Body;
-use axum::extract::connect_info::MockConnectInfo;
-use axum::http::Request;
 use libfuzzer_sys::fuzz_target;
-use tower::ServiceExt;
+use trislide_cli::shared::http::{Handled, Request};
+use trislide_cli::shared::web::Api;
 
 const ROUTES: [(&str, &str, &str); 6] = [
     ("POST", "/api/ik", "application/json"),
@@ -20,9 +18,7 @@ const ROUTES: [(&str, &str, &str); 6] = [
 ];
 
 thread_local! {
-    static RUNTIME: tokio::runtime::Runtime = tokio::runtime::Builder::new_current_thread().build().expect("a runtime");
-    static ROUTER: axum::Router = trislide_cli::shared::web::router(&trislide::Machine::builtin("paper-optimum").expect("built in"), None)
-        .layer(MockConnectInfo(std::net::SocketAddr::from(([127, 0, 0, 1], 4000))));
+    static API: Api = Api::new(&trislide::Machine::builtin("paper-optimum").expect("built in"), None);
 }
 
 /// Where an answer may hold `null`: a limit with no other leg, a sample the dynamics cannot
@@ -63,31 +59,25 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let (method, path, kind) = ROUTES[usize::from(which) % ROUTES.len()];
-    let request = Request::builder()
-        .method(method)
-        .uri(path)
-        .header("content-type", kind)
-        .body(Body::from(body.to_vec()))
-        .expect("a request");
-    let (status, bytes) = RUNTIME.with(|rt| {
-        rt.block_on(async {
-            let router = ROUTER.with(Clone::clone);
-            let response = router.oneshot(request).await.expect("the router answers");
-            let status = response.status();
-            let bytes = axum::body::to_bytes(response.into_body(), usize::MAX)
-                .await
-                .expect("a body");
-            (status, bytes)
-        })
-    });
-    assert!(!status.is_server_error(), "{method} {path}: {status}");
+    let request = Request {
+        method: method.to_owned(),
+        path: path.to_owned(),
+        headers: vec![("Content-Type".to_owned(), kind.to_owned())],
+        body: body.to_vec(),
+    };
+    let answer = match API.with(|api| api.handle(&request)) {
+        Handled::Reply(answer) => answer,
+        Handled::Upgrade(..) => panic!("{method} {path}: a WebSocket without its handshake"),
+    };
+    let (status, bytes) = (answer.status, answer.body);
+    assert!(status < 500, "{method} {path}: {status}");
     let value: serde_json::Value = serde_json::from_slice(&bytes).expect("a JSON answer");
-    if status.is_success() {
+    if (200..300).contains(&status) {
         if let Err(e) = finite(&value, "") {
             panic!("{method} {path}: a 2xx answer with a number that is not finite: {e}");
         }
     } else {
-        assert!(status.is_client_error(), "{status}");
+        assert!((400..500).contains(&status), "{status}");
         assert!(
             value["error"].is_string(),
             "{method} {path}: {status} without an error: {value}"

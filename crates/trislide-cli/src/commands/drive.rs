@@ -901,7 +901,7 @@ pub fn run(machine: &Machine, platform_given: bool, args: &DriveArgs) -> Result<
     let mut live = match r.view {
         Some(addr) => {
             let listener = crate::shared::bind_tcp("--view", addr)?;
-            let (sender, receiver) = tokio::sync::watch::channel(String::new());
+            let (sender, receiver) = crate::shared::web::live_frames();
             let served = machine.clone();
             eprintln!(
                 "trislide drive: the live view is on http://{}/",

@@ -10,7 +10,6 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 use anyhow::{Result, anyhow};
 use serde_json::{Value, json};
-use tokio::sync::watch;
 use trislide::Machine;
 use trislide::drive::SetPoint;
 use trislide::drive::perception::{CHANNELS, Perceiver, head_motion};
@@ -196,7 +195,7 @@ impl LiveFeed {
         machine: &Machine,
         profile: Option<&Profile>,
         source: String,
-        frames: watch::Sender<String>,
+        frames: web::FrameSender,
     ) -> Result<Self> {
         let head = Head::new(machine)?;
         let phases: Phases = profile.map_or_else(Vec::new, |p| {
@@ -247,7 +246,7 @@ fn feed(
     phases: &Phases,
     source: &str,
     queue: &Receiver<Sample>,
-    frames: &watch::Sender<String>,
+    frames: &web::FrameSender,
 ) {
     let mut next_frame = f64::NEG_INFINITY;
     let mut latest: Option<HeadNow> = None;

@@ -15,6 +15,7 @@ pub mod batch;
 pub mod capture;
 pub mod controllers;
 pub mod diagnostics;
+pub mod http;
 pub mod live;
 pub mod machine;
 pub mod motion;

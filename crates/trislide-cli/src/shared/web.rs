@@ -21,29 +21,30 @@
 //!   `description`, `duration_s` and `phases`, each with `name`, `start_s`, `duration_s`,
 //!   `expect` and `feel` (the page's timeline); 404 when no profile is playing.
 //!
-//! Bad requests get a 4xx answer with `{"error": "..."}`: malformed JSON or a missing field
-//! (400), a non-finite or absurd value (422: positions beyond ±10 m, angles beyond ±720°),
-//! a body over 1 MiB (413), a trajectory over 200 000 rows (422), more than
-//! [`PER_CLIENT`] requests in flight from one client address (429), more than [`LIVE_VIEWERS`]
-//! live pages at once (503). The server keeps serving.
+//! Bad requests get a 4xx answer with `{"error": "..."}`: malformed JSON (400), a missing or
+//! unknown field (422), a body that is not JSON where JSON is asked for (415), a non-finite or
+//! absurd value (422: positions beyond ±10 m, angles beyond ±720°), a body over 1 MiB (413),
+//! a trajectory over 200 000 rows (422), a wrong method (405), an unknown path (404), more
+//! than [`PER_CLIENT`] connections open from one client address (429), more than
+//! [`LIVE_VIEWERS`] live pages at once (503). The server keeps serving.
+//!
+//! [`Api`] answers requests (the routes above, a plain function of the request); the server
+//! under it is [`crate::shared::http`]'s, on the standard library's sockets: a thread for each
+//! connection, no async runtime.
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
-use axum::Router;
-use axum::extract::rejection::JsonRejection;
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
-use axum::extract::{DefaultBodyLimit, State};
-use axum::http::{StatusCode, header};
-use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
+use anyhow::Result;
 use serde::Deserialize;
 use serde_json::{Value, json};
-use tokio::sync::watch;
 use trislide::drive::{SetPoint, status};
 use trislide::dynamics::{DynamicModel, inverse_dynamics};
 use trislide::motion::{PoseSample, estimate_derivatives};
 use trislide::{Machine, Platform, Pose, inverse_kinematics};
+
+use crate::shared::http::{self, Handled, Request, Response};
 
 /// The page, embedded.
 pub const PAGE: &str = include_str!("../../web/index.html");
@@ -68,78 +69,112 @@ pub const VENDOR: [(&str, &[u8]); 4] = [
 /// Largest request body, bytes.
 pub const BODY_LIMIT: usize = 1 << 20;
 
-/// Most requests one client address may have in flight at once.
+/// Most connections one client address may have open at once (each a request in flight, or
+/// kept alive for the next).
 pub const PER_CLIENT: usize = 128;
 
 /// Most live pages (`/api/live` WebSockets) at once.
 pub const LIVE_VIEWERS: usize = 16;
 
-struct AppState {
+/// Most connections open at once, from every client.
+pub const CONNECTIONS: usize = 1024;
+
+/// How long a connection may stay silent before it is closed.
+pub const IDLE: Duration = Duration::from_secs(30);
+
+/// The interval between two frames of `/api/live`.
+pub const FRAME_INTERVAL: Duration = Duration::from_millis(33);
+
+/// The latest frame of a live drive, as the pages read it.
+struct Latest {
+    /// Counts the frames put (0: none yet).
+    version: u64,
+    frame: Arc<str>,
+    /// The drive ended: no frame comes after this one.
+    closed: bool,
+}
+
+/// Where the live pages read a drive's latest frame ([`live_frames`]).
+#[derive(Clone)]
+pub struct Frames(Arc<(Mutex<Latest>, Condvar)>);
+
+/// Where a drive puts its latest frame; the pages see the drive end when it is dropped.
+pub struct FrameSender(Frames);
+
+/// A drive's frames: the sender for the drive, the reader for the server.
+#[must_use]
+pub fn live_frames() -> (FrameSender, Frames) {
+    let frames = Frames(Arc::new((
+        Mutex::new(Latest {
+            version: 0,
+            frame: Arc::from(""),
+            closed: false,
+        }),
+        Condvar::new(),
+    )));
+    (FrameSender(frames.clone()), frames)
+}
+
+impl FrameSender {
+    /// Replaces the latest frame (the lock is held for a pointer's swap: no page can hold the
+    /// drive up).
+    pub fn send_replace(&self, frame: String) {
+        let frame: Arc<str> = Arc::from(frame);
+        let (lock, changed) = &*self.0.0;
+        {
+            let mut latest = lock.lock().unwrap_or_else(PoisonError::into_inner);
+            latest.frame = frame;
+            latest.version += 1;
+        }
+        changed.notify_all();
+    }
+}
+
+impl Drop for FrameSender {
+    fn drop(&mut self) {
+        let (lock, changed) = &*self.0.0;
+        lock.lock().unwrap_or_else(PoisonError::into_inner).closed = true;
+        changed.notify_all();
+    }
+}
+
+impl Frames {
+    /// Waits for a frame newer than the `seen`-th: its number and text, or none once the
+    /// drive has ended with no newer frame.
+    fn newer_than(&self, seen: u64) -> Option<(u64, Arc<str>)> {
+        let (lock, changed) = &*self.0;
+        let mut latest = lock.lock().unwrap_or_else(PoisonError::into_inner);
+        loop {
+            if latest.version > seen {
+                return Some((latest.version, latest.frame.clone()));
+            }
+            if latest.closed {
+                return None;
+            }
+            latest = changed.wait(latest).unwrap_or_else(PoisonError::into_inner);
+        }
+    }
+}
+
+/// The page's API: the machine it draws, and the live frames of a drive. [`Api::handle`]
+/// answers one request.
+pub struct Api {
     platform: Platform,
     dynamics: Option<DynamicModel>,
     machine: Value,
-    live: Option<watch::Receiver<String>>,
+    live: Option<Frames>,
     /// The profile a live drive plays, as `/api/profile` answers it.
     profile: Option<Value>,
-    /// Requests in flight by client address.
-    in_flight: std::sync::Mutex<std::collections::HashMap<std::net::IpAddr, usize>>,
     /// Live pages open.
-    viewers: std::sync::atomic::AtomicUsize,
+    viewers: Arc<AtomicUsize>,
 }
 
-/// Counts a client's request in flight for as long as it lives.
-struct InFlight {
-    state: Arc<AppState>,
-    client: std::net::IpAddr,
+fn error(status: u16, message: impl Into<String>) -> Handled {
+    Handled::Reply(Response::error(status, message))
 }
 
-impl Drop for InFlight {
-    fn drop(&mut self) {
-        let mut map = self
-            .state
-            .in_flight
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some(n) = map.get_mut(&self.client) {
-            *n -= 1;
-            if *n == 0 {
-                map.remove(&self.client);
-            }
-        }
-    }
-}
-
-/// Refuses a request beyond [`PER_CLIENT`] in flight from its client's address (429).
-async fn per_client(
-    State(state): State<Arc<AppState>>,
-    axum::extract::ConnectInfo(client): axum::extract::ConnectInfo<std::net::SocketAddr>,
-    request: axum::extract::Request,
-    next: axum::middleware::Next,
-) -> Response {
-    let client = client.ip();
-    {
-        let mut map = state
-            .in_flight
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let n = map.entry(client).or_default();
-        if *n >= PER_CLIENT {
-            return error(
-                StatusCode::TOO_MANY_REQUESTS,
-                format!("more than {PER_CLIENT} requests in flight from {client}"),
-            );
-        }
-        *n += 1;
-    }
-    let _guard = InFlight {
-        state: state.clone(),
-        client,
-    };
-    next.run(request).await
-}
-
-fn error(status: StatusCode, message: impl Into<String>) -> Response {
-    (status, axum::Json(json!({"error": message.into()}))).into_response()
+fn answer_json(value: &Value) -> Handled {
+    Handled::Reply(Response::json(200, value))
 }
 
 #[derive(Debug, Deserialize)]
@@ -251,11 +286,207 @@ fn machine_json(machine: &Machine, live: bool) -> Value {
     })
 }
 
-async fn page() -> Response {
-    ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], PAGE).into_response()
+/// The `Content-Type`'s media type, lower case, without its parameters.
+fn media_type(request: &Request) -> Option<String> {
+    request.header("Content-Type").map(|t| {
+        t.split(';')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_ascii_lowercase()
+    })
 }
 
-async fn vendor(axum::extract::Path(name): axum::extract::Path<String>) -> Response {
+/// Whether a header's comma-separated tokens hold `token` (case ignored).
+fn has_token(request: &Request, header: &str, token: &str) -> bool {
+    request
+        .header(header)
+        .is_some_and(|v| v.split(',').any(|t| t.trim().eq_ignore_ascii_case(token)))
+}
+
+impl Api {
+    /// The API of `description`'s machine, following a drive's frames where there is one.
+    #[must_use]
+    pub fn new(description: &Machine, feed: Option<Live>) -> Self {
+        let (live, profile) = match feed {
+            Some(l) => (Some(l.frames), l.profile),
+            None => (None, None),
+        };
+        let mut machine = machine_json(description, live.is_some());
+        machine["profile"] = json!(profile.is_some());
+        Self {
+            platform: description.platform.clone(),
+            dynamics: description.dynamics,
+            machine,
+            live,
+            profile,
+            viewers: Arc::new(AtomicUsize::new(0)),
+        }
+    }
+
+    /// Answers one request (the routes of this module's documentation).
+    #[must_use]
+    pub fn handle(&self, request: &Request) -> Handled {
+        if request.body.len() > BODY_LIMIT {
+            return error(
+                413,
+                format!(
+                    "a request body of {} bytes is over the limit of {BODY_LIMIT} bytes",
+                    request.body.len()
+                ),
+            );
+        }
+        let get = matches!(request.method.as_str(), "GET" | "HEAD");
+        let post = request.method == "POST";
+        let path = request.path.as_str();
+        match path {
+            "/" | "/index.html" if get => Handled::Reply(Response {
+                status: 200,
+                headers: vec![("Content-Type", "text/html; charset=utf-8".into())],
+                body: PAGE.as_bytes().into(),
+            }),
+            "/api/machine" if get => answer_json(&self.machine),
+            "/api/ik" if post => self.ik(request),
+            "/api/trajectory" if post => self.trajectory(request),
+            "/api/live" if get => self.live(request),
+            "/api/profile" if get => self.profile(),
+            "/" | "/index.html" | "/api/machine" | "/api/ik" | "/api/trajectory" | "/api/live"
+            | "/api/profile" => method_not_allowed(),
+            _ => match path.strip_prefix("/vendor/three/") {
+                Some(name) if !name.is_empty() && !name.contains('/') => {
+                    if get {
+                        vendor(name)
+                    } else {
+                        method_not_allowed()
+                    }
+                }
+                _ => not_found(),
+            },
+        }
+    }
+
+    fn ik(&self, request: &Request) -> Handled {
+        let json_body = media_type(request).is_some_and(|t| {
+            t == "application/json" || (t.starts_with("application/") && t.ends_with("+json"))
+        });
+        if !json_body {
+            return error(
+                415,
+                "Expected request with `Content-Type: application/json`",
+            );
+        }
+        let pose: PoseRequest = match serde_json::from_slice(&request.body) {
+            Ok(r) => r,
+            Err(e) => {
+                return match e.classify() {
+                    serde_json::error::Category::Data => error(
+                        422,
+                        format!("Failed to deserialize the JSON body into the target type: {e}"),
+                    ),
+                    _ => error(
+                        400,
+                        format!("Failed to parse the request body as JSON: {e}"),
+                    ),
+                };
+            }
+        };
+        let pose = match pose.validate() {
+            Ok(p) => p,
+            Err(message) => return error(422, message),
+        };
+        match ik_answer(&self.platform, &pose) {
+            Ok(v) => answer_json(&v),
+            Err(e) => error(422, e.to_string()),
+        }
+    }
+
+    fn trajectory(&self, request: &Request) -> Handled {
+        let text = match std::str::from_utf8(&request.body) {
+            Ok(t) => t,
+            Err(e) => return error(400, format!("the request body is not UTF-8 text: {e}")),
+        };
+        let mut rows = match parse_trajectory(text) {
+            Ok(rows) => rows,
+            Err(message) => return error(422, message),
+        };
+        if let Some(model) = &self.dynamics
+            && rows.len() >= 3
+            && let Err(message) = add_efforts(&self.platform, model, &mut rows)
+        {
+            return error(422, message);
+        }
+        answer_json(&json!({"samples": rows}))
+    }
+
+    /// `/api/live`: the WebSocket handshake's checks, then the stream of frames.
+    fn live(&self, request: &Request) -> Handled {
+        let key = request.header("Sec-WebSocket-Key");
+        let refusal = if !has_token(request, "Connection", "upgrade") {
+            Some("Connection header did not include 'upgrade'")
+        } else if !has_token(request, "Upgrade", "websocket") {
+            Some("`Upgrade` header did not include 'websocket'")
+        } else if request.header("Sec-WebSocket-Version") != Some("13") {
+            Some("`Sec-WebSocket-Version` header did not include '13'")
+        } else if key.is_none() {
+            Some("`Sec-WebSocket-Key` header missing")
+        } else {
+            None
+        };
+        if let Some(why) = refusal {
+            return error(400, format!("/api/live is a WebSocket: {why}"));
+        }
+        let Some(frames) = &self.live else {
+            return error(404, "no live drive here: run trislide drive --view ADDR");
+        };
+        if self.viewers.fetch_add(1, Ordering::SeqCst) >= LIVE_VIEWERS {
+            self.viewers.fetch_sub(1, Ordering::SeqCst);
+            return error(503, format!("{LIVE_VIEWERS} live pages are open already"));
+        }
+        let accept = tungstenite::handshake::derive_accept_key(key.unwrap_or("").as_bytes());
+        let viewer = Viewer(self.viewers.clone());
+        let frames = frames.clone();
+        Handled::Upgrade(
+            Response {
+                status: 101,
+                headers: vec![
+                    ("Upgrade", "websocket".into()),
+                    ("Connection", "Upgrade".into()),
+                    ("Sec-WebSocket-Accept", accept.into()),
+                ],
+                body: (&[][..]).into(),
+            },
+            Box::new(move |stream, leftover| {
+                let _viewer = viewer;
+                stream_live(stream, leftover, &frames);
+            }),
+        )
+    }
+
+    fn profile(&self) -> Handled {
+        match (&self.profile, &self.live) {
+            (Some(p), _) => answer_json(p),
+            (None, Some(_)) => error(
+                404,
+                "no profile is playing: this drive follows its input (trislide drive --profile NAME plays one)",
+            ),
+            (None, None) => error(
+                404,
+                "no live drive here: run trislide drive --profile NAME --view ADDR",
+            ),
+        }
+    }
+}
+
+/// Counts a live page open for as long as it lives.
+struct Viewer(Arc<AtomicUsize>);
+
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+fn vendor(name: &str) -> Handled {
     match VENDOR.iter().find(|(n, _)| *n == name) {
         Some((n, bytes)) => {
             let kind = if n.ends_with(".js") {
@@ -263,39 +494,16 @@ async fn vendor(axum::extract::Path(name): axum::extract::Path<String>) -> Respo
             } else {
                 "text/plain; charset=utf-8"
             };
-            (
-                [
-                    (header::CONTENT_TYPE, kind),
-                    (header::CACHE_CONTROL, "max-age=86400"),
+            Handled::Reply(Response {
+                status: 200,
+                headers: vec![
+                    ("Content-Type", kind.into()),
+                    ("Cache-Control", "max-age=86400".into()),
                 ],
-                *bytes,
-            )
-                .into_response()
+                body: (*bytes).into(),
+            })
         }
-        None => error(StatusCode::NOT_FOUND, format!("no vendored file {name}")),
-    }
-}
-
-async fn machine(State(state): State<Arc<AppState>>) -> Response {
-    axum::Json(state.machine.clone()).into_response()
-}
-
-async fn ik(
-    State(state): State<Arc<AppState>>,
-    body: Result<axum::Json<PoseRequest>, JsonRejection>,
-) -> Response {
-    let request = match body {
-        Ok(axum::Json(r)) => r,
-        // 400 malformed, 415 not JSON, 413 too large, 422 wrong fields.
-        Err(e) => return error(e.status(), e.body_text()),
-    };
-    let pose = match request.validate() {
-        Ok(p) => p,
-        Err(message) => return error(StatusCode::UNPROCESSABLE_ENTITY, message),
-    };
-    match ik_answer(&state.platform, &pose) {
-        Ok(v) => axum::Json(v).into_response(),
-        Err(e) => error(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()),
+        None => error(404, format!("no vendored file {name}")),
     }
 }
 
@@ -376,31 +584,10 @@ pub fn add_efforts(
     Ok(())
 }
 
-async fn trajectory(
-    State(state): State<Arc<AppState>>,
-    body: Result<String, axum::extract::rejection::StringRejection>,
-) -> Response {
-    let text = match body {
-        Ok(t) => t,
-        Err(e) => return error(e.status(), e.body_text()),
-    };
-    let mut rows = match parse_trajectory(&text) {
-        Ok(rows) => rows,
-        Err(message) => return error(StatusCode::UNPROCESSABLE_ENTITY, message),
-    };
-    if let Some(model) = &state.dynamics
-        && rows.len() >= 3
-        && let Err(message) = add_efforts(&state.platform, model, &mut rows)
-    {
-        return error(StatusCode::UNPROCESSABLE_ENTITY, message);
-    }
-    axum::Json(json!({"samples": rows})).into_response()
-}
-
 /// What a live drive gives the server: its frames, and the profile it plays.
 pub struct Live {
     /// The latest [`live_frame`], replaced as the drive goes.
-    pub frames: watch::Receiver<String>,
+    pub frames: Frames,
     /// The profile being played, as `/api/profile` answers it.
     pub profile: Option<Value>,
 }
@@ -511,143 +698,59 @@ pub fn live_frame(platform: &Platform, live: &LiveState) -> String {
     .to_string()
 }
 
-async fn live(
-    State(state): State<Arc<AppState>>,
-    upgrade: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
-) -> Response {
-    use std::sync::atomic::Ordering;
-    let upgrade = match upgrade {
-        Ok(u) => u,
-        Err(e) => {
-            return error(
-                e.status(),
-                format!("/api/live is a WebSocket: {}", e.body_text()),
-            );
-        }
-    };
-    match &state.live {
-        Some(receiver) => {
-            if state.viewers.fetch_add(1, Ordering::SeqCst) >= LIVE_VIEWERS {
-                state.viewers.fetch_sub(1, Ordering::SeqCst);
-                return error(
-                    StatusCode::SERVICE_UNAVAILABLE,
-                    format!("{LIVE_VIEWERS} live pages are open already"),
-                );
-            }
-            let receiver = receiver.clone();
-            let state = state.clone();
-            upgrade.on_upgrade(move |socket| async move {
-                stream_live(socket, receiver).await;
-                state.viewers.fetch_sub(1, Ordering::SeqCst);
-            })
-        }
-        None => error(
-            StatusCode::NOT_FOUND,
-            "no live drive here: run trislide drive --view ADDR",
-        ),
-    }
-}
-
-/// Sends the latest frame whenever it changes, at most every 33 ms, until the page goes or
-/// the drive ends.
-async fn stream_live(mut socket: WebSocket, mut receiver: watch::Receiver<String>) {
-    let mut tick = tokio::time::interval(std::time::Duration::from_millis(33));
+/// Sends the latest frame whenever it changes, at most every [`FRAME_INTERVAL`], until the
+/// page goes or the drive ends (then a close frame).
+fn stream_live(stream: std::net::TcpStream, leftover: Vec<u8>, frames: &Frames) {
+    use tungstenite::protocol::{Message, Role, WebSocket};
+    let mut socket = WebSocket::from_partially_read(stream, leftover, Role::Server, None);
+    let mut seen = 0;
     loop {
-        tick.tick().await;
-        if receiver.changed().await.is_err() {
-            let _ = socket.send(Message::Close(None)).await;
+        let next = Instant::now() + FRAME_INTERVAL;
+        let Some((version, frame)) = frames.newer_than(seen) else {
+            let _ = socket.close(None);
+            let _ = socket.flush();
+            return;
+        };
+        seen = version;
+        if socket.send(Message::text(frame.as_ref())).is_err() {
             return;
         }
-        let frame = receiver.borrow_and_update().clone();
-        if socket.send(Message::Text(frame.into())).await.is_err() {
-            return;
-        }
+        std::thread::sleep(next.saturating_duration_since(Instant::now()));
     }
 }
 
-async fn profile(State(state): State<Arc<AppState>>) -> Response {
-    match (&state.profile, &state.live) {
-        (Some(p), _) => axum::Json(p.clone()).into_response(),
-        (None, Some(_)) => error(
-            StatusCode::NOT_FOUND,
-            "no profile is playing: this drive follows its input (trislide drive --profile NAME plays one)",
-        ),
-        (None, None) => error(
-            StatusCode::NOT_FOUND,
-            "no live drive here: run trislide drive --profile NAME --view ADDR",
-        ),
-    }
-}
-
-async fn method_not_allowed() -> Response {
+fn method_not_allowed() -> Handled {
     error(
-        StatusCode::METHOD_NOT_ALLOWED,
+        405,
         "method not allowed: GET /, /api/machine, /api/live and /api/profile; POST /api/ik and /api/trajectory",
     )
 }
 
-async fn not_found() -> Response {
-    error(StatusCode::NOT_FOUND, "no such page: try / or /api/machine")
+fn not_found() -> Handled {
+    error(404, "no such page: try / or /api/machine")
 }
 
-/// The application: routes, the body limit, the machine, and the live frames of a drive.
-pub fn router(description: &Machine, feed: Option<Live>) -> Router {
-    let (stream, playing) = match feed {
-        Some(l) => (Some(l.frames), l.profile),
-        None => (None, None),
-    };
-    let mut answer = machine_json(description, stream.is_some());
-    answer["profile"] = json!(playing.is_some());
-    let state = Arc::new(AppState {
-        machine: answer,
-        platform: description.platform.clone(),
-        dynamics: description.dynamics,
-        live: stream,
-        profile: playing,
-        in_flight: std::sync::Mutex::default(),
-        viewers: std::sync::atomic::AtomicUsize::new(0),
-    });
-    Router::new()
-        .route("/", get(page))
-        .route("/index.html", get(page))
-        .route("/vendor/three/{name}", get(vendor))
-        .route("/api/machine", get(machine))
-        .route("/api/ik", post(ik))
-        .route("/api/trajectory", post(trajectory))
-        .route("/api/live", get(live))
-        .route("/api/profile", get(profile))
-        .fallback(not_found)
-        .method_not_allowed_fallback(method_not_allowed)
-        .layer(DefaultBodyLimit::max(BODY_LIMIT))
-        .layer(axum::middleware::from_fn_with_state(
-            state.clone(),
-            per_client,
-        ))
-        .with_state(state)
-}
-
-/// Serves on an already bound listener until the process ends (`live`: a drive's frames).
+/// Serves on an already bound listener until the process ends (`feed`: a drive's frames).
 ///
 /// # Errors
-/// When the runtime or the listener fails.
+/// When the listener fails.
 pub fn serve_on(
     listener: std::net::TcpListener,
     machine: &Machine,
     feed: Option<Live>,
 ) -> Result<()> {
-    let app = router(machine, feed);
-    listener.set_nonblocking(true)?;
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .context("cannot start the server's runtime")?;
-    runtime.block_on(async move {
-        let listener = tokio::net::TcpListener::from_std(listener)?;
-        axum::serve(
-            listener,
-            app.into_make_service_with_connect_info::<std::net::SocketAddr>(),
-        )
-        .await
-    })?;
+    let api = Api::new(machine, feed);
+    let limits = http::Limits {
+        body: BODY_LIMIT,
+        head: 64 << 10,
+        per_client: PER_CLIENT,
+        connections: CONNECTIONS,
+        idle: IDLE,
+    };
+    http::serve(
+        listener,
+        limits,
+        Arc::new(move |request: &Request| api.handle(request)),
+    )?;
     Ok(())
 }
