@@ -268,8 +268,8 @@ fn bad_requests_get_4xx_and_the_server_keeps_serving() {
     assert_eq!(json(&body)["samples"].as_array().unwrap().len(), 2);
 }
 
-/// One client may hold at most `PER_CLIENT` requests in flight: with that many bodies left
-/// hanging, the next request is refused with 429, and answered again once they go.
+/// One client may hold at most `PER_CLIENT` connections open: with that many requests' bodies
+/// left hanging, the next request is refused with 429, and answered again once they go.
 #[test]
 fn one_client_cannot_hold_the_server() {
     let address = start();
@@ -307,7 +307,8 @@ fn one_client_cannot_hold_the_server() {
 }
 
 /// Found by fuzzing: a wrong method and a plain GET of the WebSocket route answered without
-/// a JSON `error` (axum's own empty 405 and text 400). Every refusal is JSON now.
+/// a JSON `error` (once, when the server was axum's: its own empty 405 and text 400). Every
+/// refusal is JSON.
 #[test]
 fn every_refusal_is_json() {
     let address = start();

@@ -441,10 +441,12 @@ fn write_response(
         });
     }
     head.push_str("\r\n");
-    stream.write_all(head.as_bytes())?;
+    // Head and body in one write: one segment for a small answer, not two.
+    let mut bytes = head.into_bytes();
     if !head_only && answer.status != 101 {
-        stream.write_all(&answer.body)?;
+        bytes.extend_from_slice(&answer.body);
     }
+    stream.write_all(&bytes)?;
     stream.flush()
 }
 
