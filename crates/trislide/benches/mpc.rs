@@ -42,6 +42,9 @@ fn one(c: &mut Criterion, machine: &Machine) {
         error: [0.0; 15],
         reference: vec![[-0.8 * g, 0.0, 0.0, 0.0, 0.0, 0.0]; n],
         linearise_about: vec![[0.0; 6]; n + 1],
+        passed: Vec::new(),
+        passed_acceleration: Vec::new(),
+        passed_spread: Vec::new(),
     };
     // Half a second into the braking, from the plans themselves.
     let mut plan = None;

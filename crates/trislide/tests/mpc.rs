@@ -51,6 +51,17 @@ fn cued_samples(
     (run, j)
 }
 
+/// The ticks the set-point generator's limiter acted on.
+fn limited_ticks(run: &CueRun) -> usize {
+    run.points
+        .iter()
+        .filter(|p| {
+            p.status & (status::WORKSPACE_LIMIT | status::SPEED_LIMIT | status::ACCELERATION_LIMIT)
+                != 0
+        })
+        .count()
+}
+
 /// Set-points of a prescribed pose motion, 1 kHz, joints by the IK.
 fn points(machine: &Machine, pose: impl Fn(f64) -> Pose, seconds: f64) -> Vec<SetPoint> {
     (0..(seconds * 1000.0) as usize)
@@ -272,6 +283,12 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
         "{written}"
     );
     assert_eq!(Machine::from_toml_str(&written).unwrap().mpc, m.mpc);
+    // No rotation passed: 0, written back.
+    let m = Machine::from_toml_str(&format!("{base}\n[mpc]\nrotation_pass_hz = 0.0\n")).unwrap();
+    assert_eq!(m.mpc.rotation_pass_hz, 0.0);
+    let written = m.to_toml();
+    assert!(written.contains("rotation_pass_hz = 0.0"), "{written}");
+    assert_eq!(Machine::from_toml_str(&written).unwrap().mpc, m.mpc);
     // At the defaults, no [mpc] table is written.
     assert!(!Machine::paper_optimum().to_toml().contains("[mpc]"));
     for (table, key) in [
@@ -297,6 +314,9 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
             "mpc.tilt_rate_max_deg_s",
         ),
         ("tilt_rate_max_deg_s = [3.0]", "tilt_rate_max_deg_s"),
+        ("rotation_pass_hz = -0.5", "mpc.rotation_pass_hz"),
+        ("rotation_pass_hz = nan", "mpc.rotation_pass_hz"),
+        ("rotation_pass_hz = 25.0", "mpc.rotation_pass_hz"),
         ("step_growth = 0.9", "mpc.step_growth"),
         ("step_growth = nan", "mpc.step_growth"),
         (
@@ -355,14 +375,7 @@ fn on_cornering_the_mpc_feels_closer_than_the_washout_within_the_limits() {
         mpc.travel_used
     );
     // The limiter did not have to act.
-    let limited = run
-        .points
-        .iter()
-        .filter(|p| {
-            p.status & (status::WORKSPACE_LIMIT | status::SPEED_LIMIT | status::ACCELERATION_LIMIT)
-                != 0
-        })
-        .count();
+    let limited = limited_ticks(&run);
     assert_eq!(limited, 0);
     // Knowing the future helps.
     let (run, preview) = cued("cornering", true, true);
@@ -608,7 +621,7 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 /// Not a check: prints the comparison for `[mpc]` values in the environment
 /// (`MPC_HORIZON`, `MPC_STEP`, `MPC_GROWTH`, `MPC_W` per (°/s)²: one or `x,y,z`,
 /// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: three,
-/// `MPC_TILT_RATE`: roll's and pitch's in °/s,
+/// `MPC_TILT_RATE`: roll's and pitch's in °/s, `MPC_PASS`: `rotation_pass_hz`,
 /// `MPC_SCENARIOS`, and
 /// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
 #[test]
@@ -665,7 +678,15 @@ fn compare() {
             machine.mpc.tilt_rate_max =
                 [roll, pitch].map(|v| v.is_finite().then(|| v.to_radians()));
         }
-        let samples = scenario(name).unwrap();
+        if let Some(v) = env("MPC_PASS") {
+            machine.mpc.rotation_pass_hz = v;
+        }
+        // A built-in scenario, or a rough road (`rocking`).
+        let samples = if name == "rocking" {
+            rocking(2.0, 2f64.to_radians())
+        } else {
+            scenario(name).unwrap()
+        };
         let runs = std::env::var("MPC_RUNS").unwrap_or_else(|_| "washout,mpc,preview".into());
         let runs = [
             ("washout", false, false),
@@ -691,4 +712,89 @@ fn compare() {
             );
         }
     }
+}
+
+/// A vehicle rolling and pitching `amplitude` at `hz` (a rough road) from 2 s to 10 s, and
+/// still for 2 s after, about a point `h` below the rider's head (the default head's height
+/// above `{P}`, as a car rolls about a centre below its driver): in the head's frame gravity
+/// turned, `g (-sin θ, sin φ, cos φ cos θ)`, the head's swing, tangential `(h θ̈, -h φ̈)` and
+/// centripetal `-h (φ̇² + θ̇²)` (small angles), and the rates (°/s, as vehicle samples have
+/// them).
+fn rocking(hz: f64, amplitude: f64) -> Vec<(f64, [f64; 3], [f64; 3])> {
+    let w = std::f64::consts::TAU * hz;
+    let h = PerceptionParams::default().head.z;
+    (0..=1200)
+        .map(|k| {
+            let t = k as f64 / 100.0;
+            if !(2.0..10.0).contains(&t) {
+                return (t, [0.0, 0.0, G], [0.0; 3]);
+            }
+            let s = w * (t - 2.0);
+            // Roll, then pitch a radian of phase later: angle, rate, acceleration.
+            let motion = |phase: f64| {
+                (
+                    amplitude * (s + phase).sin(),
+                    amplitude * w * (s + phase).cos(),
+                    -amplitude * w * w * (s + phase).sin(),
+                )
+            };
+            let ((phi, dphi, ddphi), (theta, dtheta, ddtheta)) = (motion(0.0), motion(1.0));
+            (
+                t,
+                [
+                    -G * theta.sin() + h * ddtheta,
+                    G * phi.sin() - h * ddphi,
+                    G * phi.cos() * theta.cos() - h * (dphi * dphi + dtheta * dtheta),
+                ],
+                [dphi.to_degrees(), dtheta.to_degrees(), 0.0],
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_vehicle_rocking_fast_is_followed_by_the_passed_rotation() {
+    // 2 Hz, 2°: the plans alone (steps of 0.2 s and more) leave the rotation unfelt; passed
+    // beside them it is felt nearly as the driver feels it, and better than the washout's.
+    let samples = rocking(2.0, 2f64.to_radians());
+    let machine = Machine::paper_optimum();
+    assert_eq!(machine.mpc.rotation_pass_hz, 0.5);
+    let (run, passed) = cued_samples(&machine, &samples, true, false);
+    let mut without = machine.clone();
+    without.mpc.rotation_pass_hz = 0.0;
+    let (_, alone) = cued_samples(&without, &samples, true, false);
+    let (_, washout) = cued_samples(&machine, &samples, false, false);
+    let w = |j: &Judgement| j.angular_velocity.rms.to_degrees();
+    assert!(
+        w(&passed) < 0.4 * w(&alone) && w(&passed) < w(&washout),
+        "passed {} °/s, plans alone {}, washout {}",
+        w(&passed),
+        w(&alone),
+        w(&washout)
+    );
+    // The force too is felt closer than by the plans alone (the tilt's gravity and the head's
+    // swing given with the rotation); the washout's, whose plain high-pass has no plan
+    // beside it chasing each sample held, is closer still on this drive (0.51 against 0.75
+    // m/s²), and previewed the plan's is (0.41).
+    assert!(
+        passed.specific_force.rms < 0.6 * alone.specific_force.rms,
+        "{} m/s² passed, {} the plans alone",
+        passed.specific_force.rms,
+        alone.specific_force.rms
+    );
+    let (_, previewed) = cued_samples(&machine, &samples, true, true);
+    assert!(
+        previewed.specific_force.rms < washout.specific_force.rms && w(&previewed) < w(&washout),
+        "previewed {} m/s², {} °/s; washout {}, {}",
+        previewed.specific_force.rms,
+        w(&previewed),
+        washout.specific_force.rms,
+        w(&washout)
+    );
+    assert_eq!(passed.unreachable, 0);
+    assert!(passed.peak_tilt <= machine.cueing.tilt_max + 1e-9);
+    let stats = run.mpc.as_ref().unwrap();
+    assert_eq!((stats.failed, stats.late, stats.fell_back_at), (0, 0, None));
+    let limited = limited_ticks(&run);
+    assert_eq!(limited, 0, "the limiter acted");
 }

@@ -639,7 +639,7 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
         let rounded = |v: f64| (v * 1e9).round() / 1e9;
         writeln!(
             out,
-            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)², tilt_rate_max_deg_s [{}]",
+            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)², tilt_rate_max_deg_s [{}], rotation_pass_hz {}",
             p.horizon,
             p.step,
             p.step_growth,
@@ -653,7 +653,8 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
                     || "none".to_owned(),
                     |r| rounded(r.to_degrees()).to_string()
                 ))
-                .join(", ")
+                .join(", "),
+            p.rotation_pass_hz
         )?;
     }
     let mut driven = [false; 6];

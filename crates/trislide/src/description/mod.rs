@@ -319,6 +319,7 @@ fn mpc_on(
         tilt_rate_max: t.tilt_rate_max_deg_s.map_or(d.tilt_rate_max, |r| {
             r.map(|v| (v != f64::INFINITY).then(|| v.to_radians()))
         }),
+        rotation_pass_hz: t.rotation_pass_hz.unwrap_or(d.rotation_pass_hz),
     };
     p.validate().map_err(|e| invalid(origin, e.to_string()))?;
     Ok(p)

@@ -234,6 +234,10 @@ pub(crate) struct MpcTable {
     /// Roll's and pitch's, °/s; `inf`: no bound.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tilt_rate_max_deg_s: Option<[f64; 2]>,
+    /// The high-pass's corner for the vehicle's roll and pitch passed beside the plan, Hz; 0:
+    /// none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotation_pass_hz: Option<f64>,
 }
 
 /// `[perception]`: the vestibular model and the rider's head (each key optional; defaults of

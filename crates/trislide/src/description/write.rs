@@ -240,6 +240,7 @@ fn mpc(p: &crate::drive::mpc::MpcParams) -> Option<MpcTable> {
             p.tilt_rate_max
                 .map(|v| v.map_or(f64::INFINITY, f64::to_degrees))
         }),
+        rotation_pass_hz: unless(p.rotation_pass_hz, d.rotation_pass_hz),
     })
 }
 

@@ -55,6 +55,23 @@
 //!
 //! The reference over the horizon is the vehicle's present motion held (no look-ahead), or
 //! with [`MpcCueing::set_preview`] the recorded future.
+//!
+//! **The vehicle's fast rotation, passed beside the plan** (`[mpc] rotation_pass_hz`, 0.5 Hz
+//! by default; 0: none). Plans made 50 times a second in steps of 0.2 s and longer cannot
+//! follow a vehicle that rolls and pitches at 1 to 3 Hz (a rough road, a rally stage), where
+//! the washout's 1 kHz high-pass does. So, tick by tick, the vehicle's roll and pitch rates are
+//! smoothed (first order, [`PASS_SMOOTHING_HZ`]: the packets' steps), put through a
+//! first-order high-pass at that corner and integrated into an angle that leaks back to level
+//! at the same corner (in all, the vehicle's angle through `ωs/(s+ωs) · s²/(s+ωc)²`), held
+//! within half of `tilt_max_deg`; the platform's roll and pitch are the plan's plus that
+//! angle. Each solve predicts the passed angle over the horizon (from its state now, the
+//! vehicle's rates held, or the recorded future's) and makes the plan knowing it: what it makes
+//! the rider feel is taken off the reference (so the plan does not cue it twice), the
+//! machine's limits are linearised about the plan's pose plus the passed angle and the exact
+//! check is of that pose, the speed and acceleration limits have the passed rotation's share
+//! taken off, and the tilt-rate bound applies to the plan's own rotation. The rider's tilt is
+//! the plan's within the octagon; at the tick, the passed angle is scaled down where the
+//! two together would go beyond `tilt_max_deg`.
 
 // Index loops over the parallel per-axis arrays read better than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
@@ -113,6 +130,13 @@ pub struct MpcParams {
     /// quadratic cost alone tilts fast into a stop or a lane change and comes back fast when it
     /// ends, and the bound keeps that tilt about as slow as the washout's.
     pub tilt_rate_max: [Option<Real>; 2],
+    /// The corner of the first-order high-pass through which the vehicle's own roll and
+    /// pitch rates go to the platform beside the plan, Hz (`rotation_pass_hz`, default 0.5;
+    /// 0: none). The plans, at 50 Hz in steps of 0.2 s and longer, do not follow a vehicle
+    /// that rolls and pitches at 1 to 3 Hz (a rough road, a rally stage); the passed rotation
+    /// does, as the washout's rotational channel does, and each plan is made knowing it (its
+    /// perceived motion in the reference, its angle in the limits).
+    pub rotation_pass_hz: Real,
 }
 
 impl Default for MpcParams {
@@ -129,6 +153,7 @@ impl Default for MpcParams {
             home_weight: [10.0, 10.0, 10.0, 1.0, 350.0, 1.0],
             iterations: 3,
             tilt_rate_max: [Some(5f64.to_radians()), Some(3f64.to_radians())],
+            rotation_pass_hz: 0.5,
         }
     }
 }
@@ -270,6 +295,12 @@ impl MpcParams {
                 format!("must be positive numbers of °/s, got {}", v.to_degrees()),
             );
         }
+        if !(self.rotation_pass_hz.is_finite() && (0.0..=20.0).contains(&self.rotation_pass_hz)) {
+            return bad(
+                "rotation_pass_hz",
+                format!("must be 0 (none) to 20 Hz, got {}", self.rotation_pass_hz),
+            );
+        }
         if !(1..=20).contains(&self.iterations) {
             return bad(
                 "iterations",
@@ -386,6 +417,17 @@ pub struct Request {
     pub reference: Vec<[Real; 6]>,
     /// The trajectory to linearise about (N + 1 poses): the previous plan, shifted.
     pub linearise_about: Vec<[Real; 6]>,
+    /// The vehicle's rotation passed beside the plan, predicted at each step boundary (N +
+    /// 1): roll and pitch (rad), then their rates (rad/s); the platform's pose is the plan's
+    /// plus these. Empty: none.
+    pub passed: Vec<[Real; 4]>,
+    /// The passed rotation's roll and pitch accelerations over each step (N), rad/s². Empty:
+    /// none.
+    pub passed_acceleration: Vec<[Real; 2]>,
+    /// How far the passed roll and pitch stray from their values at each step boundary over
+    /// the steps on either side (N + 1), rad: the limits at the boundary are kept by that
+    /// much more, as the plan's limits hold only at its boundaries. Empty: none.
+    pub passed_spread: Vec<[Real; 2]>,
 }
 
 /// What one solve gave.
@@ -624,6 +666,25 @@ type Limited = (Real, [Real; 2]);
 /// A vehicle sample: time (s), specific force (m/s²), angular velocity (rad/s).
 pub type Sample = (Real, [Real; 3], [Real; 3]);
 
+/// The passed rotation predicted over a horizon: per boundary `[roll, pitch, roll rate, pitch
+/// rate]`, per step the accelerations, per boundary the stray ([`Request::passed_spread`]).
+type PassPrediction = (Vec<[Real; 4]>, Vec<[Real; 2]>, Vec<[Real; 2]>);
+
+/// The rider's tilt at a pose (roll and pitch composed), rad.
+fn tilt_of(pose: &[Real; 6]) -> Real {
+    (pose[3].cos() * pose[4].cos()).clamp(-1.0, 1.0).acos()
+}
+
+/// A plan's pose with the passed rotation (roll, pitch, rad: `passed[0..2]`) added.
+fn with_passed(pose: &[Real; 6], passed: Option<&[Real; 4]>) -> [Real; 6] {
+    let mut total = *pose;
+    if let Some(o) = passed {
+        total[3] += o[0];
+        total[4] += o[1];
+    }
+    total
+}
+
 /// Travel margin kept inside each actuator's range by the linearised constraints, m.
 const TRAVEL_MARGIN: Real = 2e-3;
 /// Angle margin kept inside the leg tilt and cone limits, rad.
@@ -744,10 +805,10 @@ impl Planner {
         Some((at, gradient))
     }
 
-    /// Whether a pose is reachable (every limit, exactly) and within the rider's tilt.
-    fn acceptable(&self, pose: &[Real; 6]) -> bool {
-        let tilt = (pose[3].cos() * pose[4].cos()).clamp(-1.0, 1.0).acos();
-        tilt <= self.config.tilt_max + 1e-9
+    /// Whether a plan's pose is within the rider's tilt and the platform's pose there (the
+    /// plan's with the passed rotation) reachable (every limit, exactly).
+    fn acceptable(&self, plan: &[Real; 6], pose: &[Real; 6]) -> bool {
+        tilt_of(plan) <= self.config.tilt_max + 1e-9
             && crate::kinematics::is_reachable(&self.platform, &Pose::from_array(*pose))
     }
 
@@ -765,9 +826,9 @@ impl Planner {
             };
             iterations += its;
             let candidate = self.plan_of(request, &x);
-            if candidate.position.iter().all(|p| {
+            if candidate.position.iter().enumerate().all(|(k, p)| {
                 let pose: [Real; 6] = std::array::from_fn(|i| p[i]);
-                self.acceptable(&pose)
+                self.acceptable(&pose, &with_passed(&pose, request.passed.get(k)))
             }) {
                 plan = Some(candidate);
                 break;
@@ -994,22 +1055,44 @@ impl Planner {
             limit * SLEW_SHARE
         };
         for k in 0..=n {
+            // Linearised about the platform's pose: the plan's and the passed rotation.
             let centre = about[k.min(about.len() - 1)];
-            let (values, gradient) = self.linearised(&centre)?;
+            let passed = request.passed.get(k).copied().unwrap_or([0.0; 4]);
+            let (values, gradient) = self.linearised(&with_passed(&centre, Some(&passed)))?;
             if k >= 1 {
                 // Limits at the pose, linearised: g(p̄) + G (p − p̄) within [lo, hi].
+                // The passed rotation's stray between boundaries kept off too (where the two
+                // bounds leave room for it).
+                let spread = request.passed_spread.get(k).copied().unwrap_or([0.0; 2]);
                 for (m, (value, [lo, hi])) in values.iter().enumerate() {
                     let gp: Real = (0..6).map(|j| gradient[m][j] * centre[j]).sum();
                     let terms: Vec<(Term, Real)> =
                         (0..6).map(|j| (pos(k, j), gradient[m][j])).collect();
-                    both(&mut a, &mut b, &terms, lo - value + gp, hi - value + gp);
+                    let stray =
+                        (gradient[m][3] * spread[0]).abs() + (gradient[m][4] * spread[1]).abs();
+                    let stray = stray.min(0.5 * (hi - lo).max(0.0));
+                    both(
+                        &mut a,
+                        &mut b,
+                        &terms,
+                        lo + stray - value + gp,
+                        hi - stray - value + gp,
+                    );
                 }
-                // Actuator speeds.
+                // Actuator speeds, the passed rotation's rate's share taken off (the interval
+                // widened to take in rest, so that it stays feasible).
                 for m in 0..6 {
                     let terms: Vec<(Term, Real)> =
                         (0..6).map(|j| (vel(k, j), gradient[m][j])).collect();
                     let v = cfg.actuators[m][0] * SPEED_SHARE;
-                    both(&mut a, &mut b, &terms, -v, v);
+                    let shift = gradient[m][3] * passed[2] + gradient[m][4] * passed[3];
+                    both(
+                        &mut a,
+                        &mut b,
+                        &terms,
+                        (-v - shift).min(0.0),
+                        (v - shift).max(0.0),
+                    );
                 }
                 // The slew's speeds, and the turntable's; roll's and pitch's also within the
                 // tilt rate of the vehicle's own rate over the step that ends here (widened to
@@ -1017,16 +1100,25 @@ impl Planner {
                 let vehicle = request.reference[(k - 1).min(request.reference.len() - 1)];
                 for i in 0..d {
                     let v = slew(i, 0);
-                    let tilt = if matches!(i, 3 | 4) {
-                        p.tilt_rate_max[i - 3]
+                    let (tilt, pass) = if matches!(i, 3 | 4) {
+                        (p.tilt_rate_max[i - 3], passed[i - 1])
                     } else {
-                        None
+                        (None, 0.0)
                     };
-                    let [lo, hi] = tilt.map_or([-v, v], |tilt| {
+                    let [lo, hi] = tilt.map_or([-v - pass, v - pass], |tilt| {
                         let own = vehicle[i];
-                        [(own - tilt).min(0.0).max(-v), (own + tilt).max(0.0).min(v)]
+                        [
+                            (own - tilt).min(0.0).max(-v - pass),
+                            (own + tilt).max(0.0).min(v - pass),
+                        ]
                     });
-                    both(&mut a, &mut b, &[(vel(k, i), 1.0)], lo, hi);
+                    both(
+                        &mut a,
+                        &mut b,
+                        &[(vel(k, i), 1.0)],
+                        lo.min(0.0),
+                        hi.max(0.0),
+                    );
                 }
                 // The rider's tilt: an octagon inscribed in the circle of tilt_max.
                 for face in 0..8 {
@@ -1040,17 +1132,37 @@ impl Planner {
                 }
             }
             if k < n {
-                // Actuator accelerations (the Jacobian's rate left out: a share of the rating).
+                // Actuator accelerations (the Jacobian's rate left out: a share of the rating),
+                // the passed rotation's share taken off as for the speeds.
+                let pass = request
+                    .passed_acceleration
+                    .get(k)
+                    .copied()
+                    .unwrap_or([0.0; 2]);
                 for m in 0..6 {
                     let terms: Vec<(Term, Real)> = (0..6)
                         .map(|j| (Term::Var(acc(k, j)), gradient[m][j]))
                         .collect();
                     let v = cfg.actuators[m][1] * ACCELERATION_SHARE;
-                    both(&mut a, &mut b, &terms, -v, v);
+                    let shift = gradient[m][3] * pass[0] + gradient[m][4] * pass[1];
+                    both(
+                        &mut a,
+                        &mut b,
+                        &terms,
+                        (-v - shift).min(0.0),
+                        (v - shift).max(0.0),
+                    );
                 }
                 for i in 0..d {
                     let v = slew(i, 1);
-                    both(&mut a, &mut b, &[(Term::Var(acc(k, i)), 1.0)], -v, v);
+                    let shift = if matches!(i, 3 | 4) { pass[i - 3] } else { 0.0 };
+                    both(
+                        &mut a,
+                        &mut b,
+                        &[(Term::Var(acc(k, i)), 1.0)],
+                        (-v - shift).min(0.0),
+                        (v - shift).max(0.0),
+                    );
                 }
             }
         }
@@ -1154,6 +1266,78 @@ impl MpcStats {
     }
 }
 
+/// How far inside the rider's largest tilt the plan and the passed rotation stay at the tick,
+/// rad (the set-point generator's slew may carry a pose a little beyond its command).
+const PASS_TILT_MARGIN: Real = 0.1 * std::f64::consts::PI / 180.0;
+
+/// The corner of the first-order low-pass that smooths the vehicle's rates before they are
+/// passed (the packets' steps at 60 a second taken out), Hz.
+pub const PASS_SMOOTHING_HZ: Real = 8.0;
+
+/// The vehicle's roll and pitch rates passed beside the plan ([`MpcParams::rotation_pass_hz`]):
+/// smoothed (first order, [`PASS_SMOOTHING_HZ`]), through a first-order high-pass at the
+/// corner, integrated into an angle that leaks back to level at the same corner (so that a
+/// held rate or a held angle is not passed for ever) and is held within half the rider's
+/// largest tilt.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Pass {
+    smooth: [Real; 2],
+    low: [Real; 2],
+    /// The passed roll and pitch, rad.
+    angle: [Real; 2],
+    /// Their rates, rad/s.
+    rate: [Real; 2],
+    /// Their accelerations, rad/s².
+    acceleration: [Real; 2],
+}
+
+/// A [`Pass`]'s gains for one tick: the smoothing's, the high-pass's and the leak's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PassGains {
+    smooth: Real,
+    high: Real,
+    dt: Real,
+    limit: Real,
+}
+
+impl PassGains {
+    fn new(corner_hz: Real, dt: Real, tilt_max: Real) -> Self {
+        let tau = std::f64::consts::TAU;
+        Self {
+            smooth: 1.0 - (-dt * tau * PASS_SMOOTHING_HZ).exp(),
+            high: 1.0 - (-dt * tau * corner_hz).exp(),
+            dt,
+            limit: 0.5 * tilt_max,
+        }
+    }
+}
+
+impl Pass {
+    /// One tick with the vehicle's roll and pitch rates `w` (rad/s).
+    fn step(&mut self, w: [Real; 2], k: &PassGains) {
+        for i in 0..2 {
+            self.smooth[i] += k.smooth * (w[i] - self.smooth[i]);
+            self.low[i] += k.high * (self.smooth[i] - self.low[i]);
+            let high = self.smooth[i] - self.low[i];
+            let angle = ((self.angle[i] + high * k.dt) * (1.0 - k.high)).clamp(-k.limit, k.limit);
+            let rate = (angle - self.angle[i]) / k.dt;
+            self.acceleration[i] = (rate - self.rate[i]) / k.dt;
+            self.rate[i] = rate;
+            self.angle[i] = angle;
+        }
+    }
+
+    /// Adds `share` of it to a pose's roll (3) and pitch (4): positions, rates and
+    /// accelerations.
+    fn add_to(&self, p: &mut [Real; 7], v: &mut [Real; 7], a: &mut [Real; 7], share: Real) {
+        for i in 0..2 {
+            p[3 + i] += share * self.angle[i];
+            v[3 + i] += share * self.rate[i];
+            a[3 + i] += share * self.acceleration[i];
+        }
+    }
+}
+
 #[cfg(feature = "mpc")]
 enum Worker {
     Inline(Box<Planner>),
@@ -1188,6 +1372,12 @@ pub struct MpcCueing {
     fallen_back: bool,
     preview: Option<Vec<Sample>>,
     stats: MpcStats,
+    /// The vehicle's rotation passed beside the plan, and its gains per tick (none when
+    /// `rotation_pass_hz` is 0).
+    pass: Pass,
+    pass_gains: Option<PassGains>,
+    tilt_max: Real,
+    platform: Platform,
 }
 
 #[cfg(feature = "mpc")]
@@ -1222,6 +1412,8 @@ impl MpcCueing {
         let washout = Washout::new(cueing, period, turntable)?;
         let planner = Planner::new(platform.clone(), config)?;
         let params = config.params;
+        let pass_gains = (params.rotation_pass_hz > 0.0)
+            .then(|| PassGains::new(params.rotation_pass_hz, period, config.tilt_max));
         let worker = match solving {
             Solving::Inline => Worker::Inline(Box::new(planner)),
             Solving::Thread => {
@@ -1272,6 +1464,10 @@ impl MpcCueing {
                 seconds: Vec::with_capacity((params.rate * 3600.0) as usize),
                 ..MpcStats::default()
             },
+            pass: Pass::default(),
+            pass_gains,
+            tilt_max: config.tilt_max,
+            platform: platform.clone(),
         })
     }
 
@@ -1296,6 +1492,64 @@ impl MpcCueing {
         self.next_request = now;
         self.bad_in_a_row = 0;
         self.fallen_back = false;
+        self.pass = Pass::default();
+    }
+
+    /// The passed rotation predicted at `t0` plus each step boundary, from its state now
+    /// (`now`): the vehicle's rates held at `w` (or the recorded future's), tick by tick.
+    /// Per boundary `[roll, pitch, roll rate, pitch rate]`, and per step the accelerations.
+    fn predicted_pass(&self, now: Real, t0: Real, w: [Real; 2]) -> PassPrediction {
+        let Some(gains) = self.pass_gains else {
+            return (Vec::new(), Vec::new(), Vec::new());
+        };
+        let mut pass = self.pass;
+        let mut t = now;
+        let mut at = Vec::with_capacity(self.boundaries.len());
+        // Each step's smallest and largest roll and pitch.
+        let mut ranges: Vec<[[Real; 2]; 2]> = Vec::with_capacity(self.boundaries.len());
+        for b in &self.boundaries {
+            let mut range = [[pass.angle[0]; 2], [pass.angle[1]; 2]];
+            while t + 0.5 * gains.dt < t0 + b {
+                t += gains.dt;
+                let rates = match &self.preview {
+                    Some(samples) => {
+                        let (_, ws) = sample_at(samples, t);
+                        [ws[0], ws[1]]
+                    }
+                    None => w,
+                };
+                pass.step(rates, &gains);
+                if t >= t0 {
+                    for i in 0..2 {
+                        range[i][0] = range[i][0].min(pass.angle[i]);
+                        range[i][1] = range[i][1].max(pass.angle[i]);
+                    }
+                }
+            }
+            at.push([pass.angle[0], pass.angle[1], pass.rate[0], pass.rate[1]]);
+            ranges.push(range);
+        }
+        // `ranges[k]`: the step ending at boundary k (k ≥ 1).
+        let spread = (0..at.len())
+            .map(|k| {
+                std::array::from_fn(|i| {
+                    let o = at[k][i];
+                    let stray = |r: &[[Real; 2]; 2]| (r[i][1] - o).max(o - r[i][0]);
+                    let before = if k >= 1 { stray(&ranges[k]) } else { 0.0 };
+                    let after = ranges.get(k + 1).map_or(0.0, stray);
+                    before.max(after)
+                })
+            })
+            .collect();
+        let accelerations = at
+            .windows(2)
+            .zip(self.boundaries.windows(2))
+            .map(|(o, b)| {
+                let h = b[1] - b[0];
+                [(o[1][2] - o[0][2]) / h, (o[1][3] - o[0][3]) / h]
+            })
+            .collect();
+        (at, accelerations, spread)
     }
 
     fn reference(&self, t0: Real, f: &[Real; 3], w: &[Real; 3]) -> Vec<[Real; 6]> {
@@ -1359,6 +1613,9 @@ impl MpcCueing {
         let washout = self.washout.step(specific_force, angular_velocity);
         let (f, w) =
             crate::drive::cueing::finite_or_rest(specific_force, angular_velocity, self.gravity);
+        if let Some(gains) = &self.pass_gains {
+            self.pass.step([w[0], w[1]], gains);
+        }
         // Finished solves.
         if let Worker::Thread { outcomes, .. } = &self.worker {
             let mut got = Vec::new();
@@ -1383,8 +1640,12 @@ impl MpcCueing {
                 let (position, rate, acceleration) =
                     newest.map_or(([0.0; 7], [0.0; 7], [0.0; 7]), |p| p.at(t0));
                 let mut error = self.error;
-                let u_p =
-                    platform_signals(&self.head, self.gravity, &position, &rate, &acceleration);
+                // Over the solve period ahead, the plan's motion and the rotation passed now.
+                let (mut p, mut v, mut a) = (position, rate, acceleration);
+                if self.pass_gains.is_some() {
+                    self.pass.add_to(&mut p, &mut v, &mut a, 1.0);
+                }
+                let u_p = platform_signals(&self.head, self.gravity, &p, &v, &a);
                 let u_v = vehicle_signals(&f, &w, self.gravity);
                 let u: [Real; 6] = std::array::from_fn(|c| u_p[c] - u_v[c]);
                 self.ahead_channels.advance(&mut error, &u);
@@ -1396,13 +1657,38 @@ impl MpcCueing {
                         std::array::from_fn(|i| p[i])
                     })
                     .collect();
+                let (passed, passed_acceleration, passed_spread) =
+                    self.predicted_pass(now, t0, [w[0], w[1]]);
+                let mut reference = self.reference(t0, &f, &w);
+                // What the passed rotation makes the rider feel is not the plan's to give.
+                for (k, r) in reference.iter_mut().enumerate() {
+                    if let (Some(o), Some(o1), Some(acc)) =
+                        (passed.get(k), passed.get(k + 1), passed_acceleration.get(k))
+                    {
+                        let mut p = [0.0; 7];
+                        let mut v = [0.0; 7];
+                        let mut a = [0.0; 7];
+                        for i in 0..2 {
+                            p[3 + i] = 0.5 * (o[i] + o1[i]);
+                            v[3 + i] = 0.5 * (o[2 + i] + o1[2 + i]);
+                            a[3 + i] = acc[i];
+                        }
+                        let felt = platform_signals(&self.head, self.gravity, &p, &v, &a);
+                        for c in 0..6 {
+                            r[c] -= felt[c];
+                        }
+                    }
+                }
                 let request = Request {
                     t0,
                     position,
                     rate,
                     error,
-                    reference: self.reference(t0, &f, &w),
+                    reference,
                     linearise_about,
+                    passed,
+                    passed_acceleration,
+                    passed_spread,
                 };
                 self.stats.requested += 1;
                 match &mut self.worker {
@@ -1434,10 +1720,37 @@ impl MpcCueing {
         if self.fallen_back {
             return washout;
         }
-        let (p, v, a) = self
+        let (mut p, mut v, mut a) = self
             .plan
             .as_ref()
             .map_or(([0.0; 7], [0.0; 7], [0.0; 7]), |plan| plan.at(now));
+        if self.pass_gains.is_some() {
+            // The passed rotation, as much of it as keeps the pose reachable and the rider
+            // within the largest tilt (the plan knew it only as predicted).
+            let plan_pose: [Real; 6] = std::array::from_fn(|i| p[i]);
+            let fits = |share: Real| {
+                let mut q = plan_pose;
+                q[3] += share * self.pass.angle[0];
+                q[4] += share * self.pass.angle[1];
+                tilt_of(&q) <= self.tilt_max - PASS_TILT_MARGIN
+                    && crate::kinematics::is_reachable(&self.platform, &Pose::from_array(q))
+            };
+            let share = if fits(1.0) {
+                1.0
+            } else {
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..12 {
+                    let mid = 0.5 * (lo + hi);
+                    if fits(mid) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                lo
+            };
+            self.pass.add_to(&mut p, &mut v, &mut a, share);
+        }
         // The perceived error's state, advanced over the tick.
         let u_p = platform_signals(&self.head, self.gravity, &p, &v, &a);
         let u_v = vehicle_signals(&f, &w, self.gravity);
@@ -1465,5 +1778,79 @@ impl MpcCueing {
     #[must_use]
     pub fn fallen_back(&self) -> bool {
         self.fallen_back
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The passed angle of a vehicle angle `amplitude · sin(2π f t)`, ticked at 1 kHz: its
+    /// largest value over the last period of `seconds`.
+    fn passed_amplitude(corner_hz: Real, f: Real, amplitude: Real, seconds: Real) -> Real {
+        let dt = 1e-3;
+        let gains = PassGains::new(corner_hz, dt, 1.0);
+        let mut pass = Pass::default();
+        let w = std::f64::consts::TAU * f;
+        let mut peak: Real = 0.0;
+        for k in 0..(seconds / dt) as usize {
+            let t = k as Real * dt;
+            pass.step([amplitude * w * (w * t).cos(), 0.0], &gains);
+            if t > seconds - 1.0 / f {
+                peak = peak.max(pass.angle[0].abs());
+            }
+        }
+        peak
+    }
+
+    #[test]
+    fn the_passed_rotation_is_the_smoothed_double_high_pass_of_the_vehicles_angle() {
+        // angle / vehicle angle = ωs / (s + ωs) · s² / (s + ωc)² (the smoothing, the rate's
+        // high-pass, the angle's leak), in magnitude at s = iω.
+        let closed = |corner: Real, f: Real| {
+            let (w, ws, wc) = (
+                std::f64::consts::TAU * f,
+                std::f64::consts::TAU * PASS_SMOOTHING_HZ,
+                std::f64::consts::TAU * corner,
+            );
+            ws / (w * w + ws * ws).sqrt() * (w * w) / (w * w + wc * wc)
+        };
+        let amplitude = 2f64.to_radians();
+        for (corner, f) in [(0.5, 2.0), (0.5, 0.5), (0.5, 1.0), (1.0, 3.0), (0.25, 0.1)] {
+            let got = passed_amplitude(corner, f, amplitude, 40.0) / amplitude;
+            let want = closed(corner, f);
+            assert!(
+                (got - want).abs() < 0.01 * want.max(0.05),
+                "corner {corner} Hz, {f} Hz: {got} against {want}"
+            );
+        }
+        // At 2 Hz the rough road's rotation is passed nearly whole; slow tilts are not.
+        assert!(closed(0.5, 2.0) > 0.9 && closed(0.5, 0.1) < 0.04);
+    }
+
+    #[test]
+    fn a_held_rate_is_passed_for_a_moment_within_half_the_tilt_and_then_leaks_away() {
+        let dt = 1e-3;
+        let tilt_max = 15f64.to_radians();
+        let gains = PassGains::new(0.5, dt, tilt_max);
+        let mut pass = Pass::default();
+        let mut peak: Real = 0.0;
+        // 80 °/s of roll for 3 s (a vehicle rolling over), then none: the double high-pass
+        // of the angle's ramp, w t e^(-ωc t), would peak at w / (e ωc) = 9.4°, held at 7.5°.
+        for k in 0..8000 {
+            let w = if k < 3000 { 80f64.to_radians() } else { 0.0 };
+            pass.step([w, -w], &gains);
+            peak = peak.max(pass.angle[0].abs());
+            assert!(pass.angle.iter().all(|a| a.abs() <= 0.5 * tilt_max + 1e-12));
+        }
+        assert!(peak > 0.499 * tilt_max, "{}", peak.to_degrees());
+        assert!(
+            pass.angle.iter().all(|a| a.abs() < 0.01f64.to_radians()),
+            "{pass:?}"
+        );
+        assert!(
+            pass.rate.iter().all(|r| r.abs() < 0.01f64.to_radians()),
+            "{pass:?}"
+        );
     }
 }
