@@ -8,12 +8,14 @@
 //! one client cannot hold it. Heads over [`Limits::head`] bytes or
 //! [`MAX_HEADERS`] headers are refused (`431`), bodies over [`Limits::body`] bytes (`413`),
 //! bodies without a length (`411`: chunked request bodies are not taken), and a client silent
-//! for [`Limits::idle`] is closed. Every refusal is a JSON `{"error": ...}`, as the API's own.
+//! for [`Limits::idle`] is closed. Every refusal is a JSON `{"error": ...}`, as the API's own;
+//! beyond [`REFUSING`] refusals under way at once, a further connection is closed unanswered.
 
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::io::{self, Read, Write};
 use std::net::{IpAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
@@ -156,12 +158,25 @@ fn admit(open: &Arc<Mutex<Open>>, client: IpAddr, limits: &Limits) -> Result<Adm
     })
 }
 
+/// Most refusals (429, 503) answered at once, each on a thread for at most about two seconds.
+pub const REFUSING: usize = 64;
+
+/// Takes one off a count when dropped.
+struct Counted(Arc<AtomicUsize>);
+
+impl Drop for Counted {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
 /// Serves `handler` on `listener` until the process ends: a thread for each connection.
 ///
 /// # Errors
 /// When the listener itself fails.
 pub fn serve(listener: TcpListener, limits: Limits, handler: Arc<Handler>) -> io::Result<()> {
     let open = Arc::new(Mutex::new(Open::default()));
+    let refusing = Arc::new(AtomicUsize::new(0));
     for stream in listener.incoming() {
         let Ok(stream) = stream else {
             // A connection that went before it was accepted, or out of descriptors for a
@@ -175,23 +190,28 @@ pub fn serve(listener: TcpListener, limits: Limits, handler: Arc<Handler>) -> io
         match admit(&open, peer.ip(), &limits) {
             Ok(place) => {
                 let handler = handler.clone();
-                let spawned = std::thread::Builder::new()
+                // Where the system refuses the thread, the stream goes with the closure and
+                // the client sees its connection closed.
+                let _ = std::thread::Builder::new()
                     .name("trislide-http".into())
                     .spawn(move || {
                         let _place = place;
                         connection(stream, &limits, &*handler);
                     });
-                if spawned.is_err() {
-                    // The thread was refused (the system's limit): the stream went with the
-                    // closure, and the client sees its connection closed.
-                }
             }
             Err(refusal) => {
                 // Its request read (for a second at most) before the refusal is sent, so that
-                // the client reads the answer rather than a reset.
+                // the client reads the answer rather than a reset; beyond REFUSING refusals
+                // under way, a connection is closed unanswered (a flood gets no threads).
+                if refusing.fetch_add(1, Ordering::SeqCst) >= REFUSING {
+                    refusing.fetch_sub(1, Ordering::SeqCst);
+                    continue;
+                }
+                let refusing = refusing.clone();
                 let _ = std::thread::Builder::new()
                     .name("trislide-http-refusal".into())
                     .spawn(move || {
+                        let _counted = Counted(refusing);
                         let mut stream = stream;
                         let short = Limits {
                             idle: Duration::from_secs(1),
@@ -555,6 +575,42 @@ mod tests {
         std::thread::sleep(Duration::from_millis(200));
         let answer = exchange(address, b"GET / HTTP/1.1\r\n\r\n");
         assert!(answer.starts_with("HTTP/1.1 429 "), "{answer}");
+        drop(held);
+        std::thread::sleep(Duration::from_millis(200));
+        let answer = exchange(address, b"GET / HTTP/1.1\r\nConnection: close\r\n\r\n");
+        assert!(answer.starts_with("HTTP/1.1 200 "), "{answer}");
+    }
+
+    #[test]
+    fn a_flood_past_the_limit_gets_at_most_refusing_answers_and_no_more_threads() {
+        let address = start(limits());
+        let held: Vec<TcpStream> = (0..4)
+            .map(|_| {
+                let mut s = TcpStream::connect(address).unwrap();
+                s.write_all(b"POST / HTTP/1.1\r\nContent-Length: 10\r\n\r\n{")
+                    .unwrap();
+                s
+            })
+            .collect();
+        std::thread::sleep(Duration::from_millis(200));
+        // Silent connections: each refusal waits a second for its request.
+        let flood: Vec<TcpStream> = (0..REFUSING + 20)
+            .map(|_| TcpStream::connect(address).unwrap())
+            .collect();
+        let answered = flood
+            .into_iter()
+            .filter(|s| {
+                let mut s = s.try_clone().unwrap();
+                s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+                let mut answer = String::new();
+                let _ = s.read_to_string(&mut answer);
+                answer.starts_with("HTTP/1.1 429 ")
+            })
+            .count();
+        assert!(
+            (1..=REFUSING).contains(&answered),
+            "{answered} refusals answered"
+        );
         drop(held);
         std::thread::sleep(Duration::from_millis(200));
         let answer = exchange(address, b"GET / HTTP/1.1\r\nConnection: close\r\n\r\n");
