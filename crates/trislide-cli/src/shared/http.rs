@@ -561,10 +561,10 @@ mod tests {
         assert!(answer.starts_with("HTTP/1.1 200 OK"), "{answer}");
     }
 
-    #[test]
-    fn a_client_past_its_connections_is_refused_until_one_closes() {
-        let address = start(limits());
-        let held: Vec<TcpStream> = (0..4)
+    /// `n` connections from this address, each a request whose body is left hanging, read
+    /// by the server.
+    fn hold(address: std::net::SocketAddr, n: usize) -> Vec<TcpStream> {
+        let held = (0..n)
             .map(|_| {
                 let mut s = TcpStream::connect(address).unwrap();
                 s.write_all(b"POST / HTTP/1.1\r\nContent-Length: 10\r\n\r\n{")
@@ -573,6 +573,13 @@ mod tests {
             })
             .collect();
         std::thread::sleep(Duration::from_millis(200));
+        held
+    }
+
+    #[test]
+    fn a_client_past_its_connections_is_refused_until_one_closes() {
+        let address = start(limits());
+        let held = hold(address, 4);
         let answer = exchange(address, b"GET / HTTP/1.1\r\n\r\n");
         assert!(answer.starts_with("HTTP/1.1 429 "), "{answer}");
         drop(held);
@@ -584,15 +591,7 @@ mod tests {
     #[test]
     fn a_flood_past_the_limit_gets_at_most_refusing_answers_and_no_more_threads() {
         let address = start(limits());
-        let held: Vec<TcpStream> = (0..4)
-            .map(|_| {
-                let mut s = TcpStream::connect(address).unwrap();
-                s.write_all(b"POST / HTTP/1.1\r\nContent-Length: 10\r\n\r\n{")
-                    .unwrap();
-                s
-            })
-            .collect();
-        std::thread::sleep(Duration::from_millis(200));
+        let held = hold(address, 4);
         // Silent connections: each refusal waits a second for its request.
         let flood: Vec<TcpStream> = (0..REFUSING + 20)
             .map(|_| TcpStream::connect(address).unwrap())

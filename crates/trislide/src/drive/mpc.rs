@@ -1043,6 +1043,20 @@ impl Planner {
                 let negated: Vec<(Term, Real)> = terms.iter().map(|(t, c)| (*t, -c)).collect();
                 add_row(a, b, &negated, -lo);
             };
+        // Within ±limit of what the passed rotation takes (`shift`), widened to take in rest.
+        let shifted = |a: &mut Triplets,
+                       b: &mut Vec<Real>,
+                       terms: &[(Term, Real)],
+                       limit: Real,
+                       shift: Real| {
+            both(
+                a,
+                b,
+                terms,
+                (-limit - shift).min(0.0),
+                (limit - shift).max(0.0),
+            );
+        };
         let tilt_face = cfg.tilt_max * (std::f64::consts::PI / 8.0).cos();
         // The share of the slew's (or the turntable's) speed (0) or acceleration (1) limit
         // a plan may use on pose component `i`.
@@ -1086,13 +1100,7 @@ impl Planner {
                         (0..6).map(|j| (vel(k, j), gradient[m][j])).collect();
                     let v = cfg.actuators[m][0] * SPEED_SHARE;
                     let shift = gradient[m][3] * passed[2] + gradient[m][4] * passed[3];
-                    both(
-                        &mut a,
-                        &mut b,
-                        &terms,
-                        (-v - shift).min(0.0),
-                        (v - shift).max(0.0),
-                    );
+                    shifted(&mut a, &mut b, &terms, v, shift);
                 }
                 // The slew's speeds, and the turntable's; roll's and pitch's also within the
                 // tilt rate of the vehicle's own rate over the step that ends here (widened to
@@ -1145,24 +1153,12 @@ impl Planner {
                         .collect();
                     let v = cfg.actuators[m][1] * ACCELERATION_SHARE;
                     let shift = gradient[m][3] * pass[0] + gradient[m][4] * pass[1];
-                    both(
-                        &mut a,
-                        &mut b,
-                        &terms,
-                        (-v - shift).min(0.0),
-                        (v - shift).max(0.0),
-                    );
+                    shifted(&mut a, &mut b, &terms, v, shift);
                 }
                 for i in 0..d {
                     let v = slew(i, 1);
                     let shift = if matches!(i, 3 | 4) { pass[i - 3] } else { 0.0 };
-                    both(
-                        &mut a,
-                        &mut b,
-                        &[(Term::Var(acc(k, i)), 1.0)],
-                        (-v - shift).min(0.0),
-                        (v - shift).max(0.0),
-                    );
+                    shifted(&mut a, &mut b, &[(Term::Var(acc(k, i)), 1.0)], v, shift);
                 }
             }
         }
