@@ -161,10 +161,23 @@ fn admit(open: &Arc<Mutex<Open>>, client: IpAddr, limits: &Limits) -> Result<Adm
 /// Most refusals (429, 503) answered at once, each on a thread for at most about two seconds.
 pub const REFUSING: usize = 64;
 
-/// Takes one off a count when dropped.
-struct Counted(Arc<AtomicUsize>);
+/// One of at most so many things under way at once (refusals here, the live pages in
+/// `shared::web`), counted for as long as it lives.
+pub struct Slot(Arc<AtomicUsize>);
 
-impl Drop for Counted {
+impl Slot {
+    /// A place among at most `most` counted by `count`, or none when they are all taken.
+    #[must_use]
+    pub fn take(count: &Arc<AtomicUsize>, most: usize) -> Option<Self> {
+        if count.fetch_add(1, Ordering::SeqCst) >= most {
+            count.fetch_sub(1, Ordering::SeqCst);
+            return None;
+        }
+        Some(Self(count.clone()))
+    }
+}
+
+impl Drop for Slot {
     fn drop(&mut self) {
         self.0.fetch_sub(1, Ordering::SeqCst);
     }
@@ -203,15 +216,13 @@ pub fn serve(listener: TcpListener, limits: Limits, handler: Arc<Handler>) -> io
                 // Its request read (for a second at most) before the refusal is sent, so that
                 // the client reads the answer rather than a reset; beyond REFUSING refusals
                 // under way, a connection is closed unanswered (a flood gets no threads).
-                if refusing.fetch_add(1, Ordering::SeqCst) >= REFUSING {
-                    refusing.fetch_sub(1, Ordering::SeqCst);
+                let Some(slot) = Slot::take(&refusing, REFUSING) else {
                     continue;
-                }
-                let refusing = refusing.clone();
+                };
                 let _ = std::thread::Builder::new()
                     .name("trislide-http-refusal".into())
                     .spawn(move || {
-                        let _counted = Counted(refusing);
+                        let _slot = slot;
                         let mut stream = stream;
                         let short = Limits {
                             idle: Duration::from_secs(1),
@@ -223,8 +234,7 @@ pub fn serve(listener: TcpListener, limits: Limits, handler: Arc<Handler>) -> io
                             Err(ReadError::Refused(_, unread)) => unread,
                             _ => 0,
                         };
-                        let _ = write_response(&mut stream, &refusal, false, false);
-                        drain(&mut stream, unread);
+                        refuse_and_close(&mut stream, &refusal, unread);
                     });
             }
         }
@@ -254,8 +264,7 @@ fn connection(mut stream: TcpStream, limits: &Limits, handler: &Handler) {
             Ok(r) => r,
             Err(ReadError::Closed) => return,
             Err(ReadError::Refused(answer, unread)) => {
-                let _ = write_response(&mut stream, &answer, false, false);
-                drain(&mut stream, unread);
+                refuse_and_close(&mut stream, &answer, unread);
                 return;
             }
         };
@@ -278,10 +287,11 @@ fn connection(mut stream: TcpStream, limits: &Limits, handler: &Handler) {
     }
 }
 
-/// Reads a refused request's body (up to `unread` bytes, at most 16 MiB, for at most a
-/// second) before the connection closes, so that the client, still sending, reads the answer
-/// rather than a reset.
-fn drain(stream: &mut TcpStream, unread: usize) {
+/// Sends a refusal, then reads the refused request's body (up to `unread` bytes, at most 16
+/// MiB, for at most a second) before the connection closes, so that the client, still
+/// sending, reads the answer rather than a reset.
+fn refuse_and_close(stream: &mut TcpStream, refusal: &Response, unread: usize) {
+    let _ = write_response(stream, refusal, false, false);
     let _ = stream.shutdown(std::net::Shutdown::Write);
     let _ = stream.set_read_timeout(Some(Duration::from_secs(1)));
     let mut left = unread.min(16 << 20);
@@ -303,18 +313,14 @@ fn read_request(
 ) -> Result<(Request, bool), ReadError> {
     let refuse =
         |status: u16, message: String| ReadError::Refused(Response::error(status, message), 0);
+    let too_long = || refuse(431, format!("a request head over {} bytes", limits.head));
     // The head.
     let mut chunk = [0_u8; 8192];
     let (head_length, method, path, version, headers) = loop {
         let mut slots = [httparse::EMPTY_HEADER; MAX_HEADERS];
         let mut parsed = httparse::Request::new(&mut slots);
         match parsed.parse(buffer) {
-            Ok(httparse::Status::Complete(n)) if n > limits.head => {
-                return Err(refuse(
-                    431,
-                    format!("a request head over {} bytes", limits.head),
-                ));
-            }
+            Ok(httparse::Status::Complete(n)) if n > limits.head => return Err(too_long()),
             Ok(httparse::Status::Complete(n)) => {
                 let headers: Vec<(String, String)> = parsed
                     .headers
@@ -341,10 +347,7 @@ fn read_request(
             Err(e) => return Err(refuse(400, format!("not an HTTP/1.1 request: {e}"))),
         }
         if buffer.len() > limits.head {
-            return Err(refuse(
-                431,
-                format!("a request head over {} bytes", limits.head),
-            ));
+            return Err(too_long());
         }
         match stream.read(&mut chunk) {
             Ok(0) | Err(_) if buffer.is_empty() => return Err(ReadError::Closed),

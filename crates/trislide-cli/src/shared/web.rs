@@ -32,7 +32,7 @@
 //! under it is [`crate::shared::http`]'s, on the standard library's sockets: a thread for each
 //! connection, no async runtime.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::AtomicUsize;
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
@@ -143,16 +143,12 @@ impl Frames {
     /// drive has ended with no newer frame.
     fn newer_than(&self, seen: u64) -> Option<(u64, Arc<str>)> {
         let (lock, changed) = &*self.0;
-        let mut latest = lock.lock().unwrap_or_else(PoisonError::into_inner);
-        loop {
-            if latest.version > seen {
-                return Some((latest.version, latest.frame.clone()));
-            }
-            if latest.closed {
-                return None;
-            }
-            latest = changed.wait(latest).unwrap_or_else(PoisonError::into_inner);
-        }
+        let latest = changed
+            .wait_while(lock.lock().unwrap_or_else(PoisonError::into_inner), |l| {
+                l.version <= seen && !l.closed
+            })
+            .unwrap_or_else(PoisonError::into_inner);
+        (latest.version > seen).then(|| (latest.version, latest.frame.clone()))
     }
 }
 
@@ -438,12 +434,10 @@ impl Api {
         let Some(frames) = &self.live else {
             return error(404, "no live drive here: run trislide drive --view ADDR");
         };
-        if self.viewers.fetch_add(1, Ordering::SeqCst) >= LIVE_VIEWERS {
-            self.viewers.fetch_sub(1, Ordering::SeqCst);
+        let Some(viewer) = http::Slot::take(&self.viewers, LIVE_VIEWERS) else {
             return error(503, format!("{LIVE_VIEWERS} live pages are open already"));
-        }
+        };
         let accept = tungstenite::handshake::derive_accept_key(key.unwrap_or("").as_bytes());
-        let viewer = Viewer(self.viewers.clone());
         let frames = frames.clone();
         Handled::Upgrade(
             Response {
@@ -474,15 +468,6 @@ impl Api {
                 "no live drive here: run trislide drive --profile NAME --view ADDR",
             ),
         }
-    }
-}
-
-/// Counts a live page open for as long as it lives.
-struct Viewer(Arc<AtomicUsize>);
-
-impl Drop for Viewer {
-    fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::SeqCst);
     }
 }
 

@@ -1266,6 +1266,11 @@ impl MpcStats {
 /// rad (the set-point generator's slew may carry a pose a little beyond its command).
 const PASS_TILT_MARGIN: Real = 0.1 * std::f64::consts::PI / 180.0;
 
+/// The step of a passed rotation's prediction over a solve's horizon, s: the tick's own 1 ms
+/// would cost the loop's thread about a third of a millisecond a solve with a recorded
+/// future.
+const PASS_PREDICTION_STEP: Real = 0.005;
+
 /// The corner of the first-order low-pass that smooths the vehicle's rates before they are
 /// passed (the packets' steps at 60 a second taken out), Hz.
 pub const PASS_SMOOTHING_HZ: Real = 8.0;
@@ -1492,12 +1497,15 @@ impl MpcCueing {
     }
 
     /// The passed rotation predicted at `t0` plus each step boundary, from its state now
-    /// (`now`): the vehicle's rates held at `w` (or the recorded future's), tick by tick.
+    /// (`now`): the vehicle's rates held at `w` (or the recorded future's), in steps of
+    /// [`PASS_PREDICTION_STEP`].
     /// Per boundary `[roll, pitch, roll rate, pitch rate]`, and per step the accelerations.
     fn predicted_pass(&self, now: Real, t0: Real, w: [Real; 2]) -> PassPrediction {
-        let Some(gains) = self.pass_gains else {
+        if self.pass_gains.is_none() {
             return (Vec::new(), Vec::new(), Vec::new());
-        };
+        }
+        let corner = self.params.rotation_pass_hz;
+        let full = PassGains::new(corner, PASS_PREDICTION_STEP, self.tilt_max);
         let mut pass = self.pass;
         let mut t = now;
         let mut at = Vec::with_capacity(self.boundaries.len());
@@ -1505,8 +1513,15 @@ impl MpcCueing {
         let mut ranges: Vec<[[Real; 2]; 2]> = Vec::with_capacity(self.boundaries.len());
         for b in &self.boundaries {
             let mut range = [[pass.angle[0]; 2], [pass.angle[1]; 2]];
-            while t + 0.5 * gains.dt < t0 + b {
-                t += gains.dt;
+            // Steps of PASS_PREDICTION_STEP, the last one shorter to end at the boundary.
+            while t0 + b - t > 1e-9 {
+                let h = (t0 + b - t).min(PASS_PREDICTION_STEP);
+                let gains = if h < PASS_PREDICTION_STEP - 1e-12 {
+                    PassGains::new(corner, h, self.tilt_max)
+                } else {
+                    full
+                };
+                t += h;
                 let rates = match &self.preview {
                     Some(samples) => {
                         let (_, ws) = sample_at(samples, t);
@@ -1638,9 +1653,7 @@ impl MpcCueing {
                 let mut error = self.error;
                 // Over the solve period ahead, the plan's motion and the rotation passed now.
                 let (mut p, mut v, mut a) = (position, rate, acceleration);
-                if self.pass_gains.is_some() {
-                    self.pass.add_to(&mut p, &mut v, &mut a, 1.0);
-                }
+                self.pass.add_to(&mut p, &mut v, &mut a, 1.0);
                 let u_p = platform_signals(&self.head, self.gravity, &p, &v, &a);
                 let u_v = vehicle_signals(&f, &w, self.gravity);
                 let u: [Real; 6] = std::array::from_fn(|c| u_p[c] - u_v[c]);
@@ -1661,14 +1674,15 @@ impl MpcCueing {
                     if let (Some(o), Some(o1), Some(acc)) =
                         (passed.get(k), passed.get(k + 1), passed_acceleration.get(k))
                     {
-                        let mut p = [0.0; 7];
-                        let mut v = [0.0; 7];
-                        let mut a = [0.0; 7];
-                        for i in 0..2 {
-                            p[3 + i] = 0.5 * (o[i] + o1[i]);
-                            v[3 + i] = 0.5 * (o[2 + i] + o1[2 + i]);
-                            a[3 + i] = acc[i];
-                        }
+                        // Over the step: the mean of its ends, its acceleration.
+                        let over = Pass {
+                            angle: [0.5 * (o[0] + o1[0]), 0.5 * (o[1] + o1[1])],
+                            rate: [0.5 * (o[2] + o1[2]), 0.5 * (o[3] + o1[3])],
+                            acceleration: *acc,
+                            ..Pass::default()
+                        };
+                        let (mut p, mut v, mut a) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+                        over.add_to(&mut p, &mut v, &mut a, 1.0);
                         let felt = platform_signals(&self.head, self.gravity, &p, &v, &a);
                         for c in 0..6 {
                             r[c] -= felt[c];
@@ -1725,9 +1739,8 @@ impl MpcCueing {
             // within the largest tilt (the plan knew it only as predicted).
             let plan_pose: [Real; 6] = std::array::from_fn(|i| p[i]);
             let fits = |share: Real| {
-                let mut q = plan_pose;
-                q[3] += share * self.pass.angle[0];
-                q[4] += share * self.pass.angle[1];
+                let [roll, pitch] = self.pass.angle.map(|a| share * a);
+                let q = with_passed(&plan_pose, Some(&[roll, pitch, 0.0, 0.0]));
                 tilt_of(&q) <= self.tilt_max - PASS_TILT_MARGIN
                     && crate::kinematics::is_reachable(&self.platform, &Pose::from_array(q))
             };
