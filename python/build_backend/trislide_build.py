@@ -56,12 +56,33 @@ def _crates_in_tree(cargo: str) -> int | None:
     return len({line.split(" (")[0] for line in done.stdout.splitlines() if line.strip()})
 
 
-def _release_without_debug_info() -> None:
-    """The wheel's two builds without the workspace's line tables (kept there for profiling):
-    the command 11 MB instead of 55, the extension 4 MB instead of 26, in the same time. Both
-    builds see the same setting, so they still share their crates; a
-    ``CARGO_PROFILE_RELEASE_DEBUG`` given is kept."""
+def _cores() -> int:
+    """The processors this build may run on (its affinity, where the system says)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+FEW_CORES = 4
+"""At most this many processors, the wheel's crates are each compiled as one codegen unit."""
+
+
+def _release_profile_for_the_wheel() -> None:
+    """The release profile the wheel's two builds use, by Cargo's environment variables (both
+    builds see the same, so they still share their crates; a ``CARGO_PROFILE_RELEASE_*`` given
+    is kept):
+
+    - without the workspace's line tables (kept there for profiling): the command 11 MB
+      instead of 55, the extension 4 MB instead of 26, in the same time;
+    - on a machine of at most ``FEW_CORES`` processors, one codegen unit a crate instead of
+      Cargo's 16: the 16 parts of a crate are optimised apart and then again together
+      (ThinLTO), about twice the work of one, which pays only where there are cores to run the
+      parts side by side. On two cores the command's build takes some 95 s instead of 122, and
+      the code is at least as fast (one unit inlines across the whole crate)."""
     os.environ.setdefault("CARGO_PROFILE_RELEASE_DEBUG", "false")
+    if _cores() <= FEW_CORES:
+        os.environ.setdefault("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "1")
 
 
 def _build_command() -> bool:
@@ -145,7 +166,7 @@ def _with_progress(build, with_command: bool):
 
 
 def build_wheel(wheel_directory, config_settings=None, metadata_directory=None):
-    _release_without_debug_info()
+    _release_profile_for_the_wheel()
     with_command = _build_command()
     return _with_progress(
         lambda: maturin.build_wheel(wheel_directory, config_settings, metadata_directory),
@@ -153,7 +174,7 @@ def build_wheel(wheel_directory, config_settings=None, metadata_directory=None):
 
 
 def build_editable(wheel_directory, config_settings=None, metadata_directory=None):
-    _release_without_debug_info()
+    _release_profile_for_the_wheel()
     with_command = _build_command()
     return _with_progress(
         lambda: maturin.build_editable(wheel_directory, config_settings, metadata_directory),
