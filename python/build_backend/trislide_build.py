@@ -68,7 +68,7 @@ FEW_CORES = 4
 """At most this many processors, the wheel's crates are each compiled as one codegen unit."""
 
 
-def _release_profile_for_the_wheel() -> None:
+def _release_profile_for_the_wheel(cores: int | None = None) -> None:
     """The release profile the wheel's two builds use, by Cargo's environment variables (both
     builds see the same, so they still share their crates; a ``CARGO_PROFILE_RELEASE_*`` given
     is kept):
@@ -79,9 +79,11 @@ def _release_profile_for_the_wheel() -> None:
       Cargo's 16: the 16 parts of a crate are optimised apart and then again together
       (ThinLTO), about twice the work of one, which pays only where there are cores to run the
       parts side by side. On two cores the command's build takes some 95 s instead of 122, and
-      the code is at least as fast (one unit inlines across the whole crate)."""
+      the code is at least as fast (one unit inlines across the whole crate).
+
+    ``cores``: the processors to decide for (by default this machine's)."""
     os.environ.setdefault("CARGO_PROFILE_RELEASE_DEBUG", "false")
-    if _cores() <= FEW_CORES:
+    if (cores if cores is not None else _cores()) <= FEW_CORES:
         os.environ.setdefault("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "1")
 
 

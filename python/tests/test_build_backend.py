@@ -1,5 +1,7 @@
 """The build backend's progress lines: on the terminal pip runs in, past pip's capture of the
-build's output, and nowhere when there is no terminal or they are turned off."""
+build's output, and nowhere when there is no terminal or they are turned off. And the release
+profile it gives both builds: no debug information, one codegen unit a crate on few cores, a
+setting the user gave kept."""
 
 import os
 import pathlib
@@ -75,3 +77,43 @@ def test_without_a_terminal_there_is_no_progress_and_no_error():
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "no tty"
     assert done.stderr == ""
+
+
+@pytest.fixture
+def backend(monkeypatch):
+    """The build backend's module, imported with a stand-in for maturin (which lives only in
+    pip's isolated build environment), the two profile variables unset."""
+    import types
+
+    stand_in = types.ModuleType("maturin")
+    for hook in ("build_sdist", "get_requires_for_build_editable", "get_requires_for_build_sdist",
+                 "get_requires_for_build_wheel"):
+        setattr(stand_in, hook, lambda *args, **kwargs: None)
+    monkeypatch.setitem(sys.modules, "maturin", stand_in)
+    monkeypatch.syspath_prepend(str(BACKEND))
+    monkeypatch.delitem(sys.modules, "trislide_build", raising=False)
+    for variable in ("CARGO_PROFILE_RELEASE_DEBUG", "CARGO_PROFILE_RELEASE_CODEGEN_UNITS"):
+        monkeypatch.delenv(variable, raising=False)
+    import trislide_build
+
+    return trislide_build
+
+
+def test_on_few_cores_the_wheel_is_built_one_codegen_unit_a_crate(backend):
+    backend._release_profile_for_the_wheel(cores=2)
+    assert os.environ["CARGO_PROFILE_RELEASE_CODEGEN_UNITS"] == "1"
+    assert os.environ["CARGO_PROFILE_RELEASE_DEBUG"] == "false"
+
+
+def test_on_many_cores_cargo_keeps_its_codegen_units(backend):
+    backend._release_profile_for_the_wheel(cores=backend.FEW_CORES + 1)
+    assert "CARGO_PROFILE_RELEASE_CODEGEN_UNITS" not in os.environ
+    assert os.environ["CARGO_PROFILE_RELEASE_DEBUG"] == "false"
+
+
+def test_a_profile_setting_given_is_kept(backend, monkeypatch):
+    monkeypatch.setenv("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "8")
+    monkeypatch.setenv("CARGO_PROFILE_RELEASE_DEBUG", "line-tables-only")
+    backend._release_profile_for_the_wheel(cores=2)
+    assert os.environ["CARGO_PROFILE_RELEASE_CODEGEN_UNITS"] == "8"
+    assert os.environ["CARGO_PROFILE_RELEASE_DEBUG"] == "line-tables-only"
