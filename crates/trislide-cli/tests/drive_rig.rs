@@ -474,7 +474,7 @@ fn addresses_names_rates_and_the_check() {
     let predictive = temp("predictive.toml");
     std::fs::write(
         &predictive,
-        "game = \"lfs\"\n[cueing]\nkind = \"mpc\"\n[mpc]\nhorizon_s = 2.4\ntilt_rate_max_deg_s = [inf, 2.5]\nrotation_pass_hz = 1.0\n",
+        "game = \"lfs\"\n[cueing]\nkind = \"mpc\"\n[mpc]\nhorizon_s = 2.4\ntilt_rate_max_deg_s = [inf, 2.5]\nrotation_pass_hz = 1.0\nreference_decay_s = [inf, 2.0, inf, inf, inf, inf]\n",
     )
     .unwrap();
     let predictive = predictive.to_str().unwrap();
@@ -487,7 +487,7 @@ fn addresses_names_rates_and_the_check() {
     // ln(1 + 2.4 · 0.35 / 0.2) / ln 1.35 = 5.49: five growing steps; the roll unbounded.
     assert!(
         stdout.contains(
-            "angular_velocity_weight [0.2, 0.4, 1.0] per (°/s)², tilt_rate_max_deg_s [none, 2.5], rotation_pass_hz 1"
+            "angular_velocity_weight [0.2, 0.4, 1.0] per (°/s)², tilt_rate_max_deg_s [none, 2.5], rotation_pass_hz 1, reference_decay_s [inf, 2.0, inf, inf, inf, inf]"
         ),
         "{stdout}"
     );

@@ -289,6 +289,19 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
     let written = m.to_toml();
     assert!(written.contains("rotation_pass_hz = 0.0"), "{written}");
     assert_eq!(Machine::from_toml_str(&written).unwrap().mpc, m.mpc);
+    // A decaying reference: written back, and read back the same.
+    let m = Machine::from_toml_str(&format!(
+        "{base}\n[mpc]\nreference_decay_s = [inf, 1.5, inf, 2.0, inf, inf]\n"
+    ))
+    .unwrap();
+    let held = f64::INFINITY;
+    assert_eq!(m.mpc.reference_decay, [held, 1.5, held, 2.0, held, held]);
+    let written = m.to_toml();
+    assert!(
+        written.contains("reference_decay_s = [inf, 1.5, inf, 2.0, inf, inf]"),
+        "{written}"
+    );
+    assert_eq!(Machine::from_toml_str(&written).unwrap().mpc, m.mpc);
     // At the defaults, no [mpc] table is written.
     assert!(!Machine::paper_optimum().to_toml().contains("[mpc]"));
     for (table, key) in [
@@ -317,6 +330,19 @@ fn the_mpc_table_reads_writes_and_names_its_keys() {
         ("rotation_pass_hz = -0.5", "mpc.rotation_pass_hz"),
         ("rotation_pass_hz = nan", "mpc.rotation_pass_hz"),
         ("rotation_pass_hz = 25.0", "mpc.rotation_pass_hz"),
+        (
+            "reference_decay_s = [inf, 0.0, inf, inf, inf, inf]",
+            "mpc.reference_decay_s",
+        ),
+        (
+            "reference_decay_s = [inf, -2.0, inf, inf, inf, inf]",
+            "mpc.reference_decay_s",
+        ),
+        (
+            "reference_decay_s = [nan, 2.0, inf, inf, inf, inf]",
+            "mpc.reference_decay_s",
+        ),
+        ("reference_decay_s = 2.0", "reference_decay_s"),
         ("step_growth = 0.9", "mpc.step_growth"),
         ("step_growth = nan", "mpc.step_growth"),
         (
@@ -622,6 +648,7 @@ fn solves_that_cannot_keep_up_fall_back_to_the_washout_within_the_limits() {
 /// (`MPC_HORIZON`, `MPC_STEP`, `MPC_GROWTH`, `MPC_W` per (°/s)²: one or `x,y,z`,
 /// `MPC_HOME` and `MPC_INPUT`: one or six, `MPC_F`: three,
 /// `MPC_TILT_RATE`: roll's and pitch's in °/s, `MPC_PASS`: `rotation_pass_hz`,
+/// `MPC_DECAY`: `reference_decay_s`,
 /// `MPC_SCENARIOS`, and
 /// `MPC_RUNS` of `washout,mpc,preview`), for tuning by hand.
 #[test]
@@ -681,11 +708,15 @@ fn compare() {
         if let Some(v) = env("MPC_PASS") {
             machine.mpc.rotation_pass_hz = v;
         }
-        // A built-in scenario, or a rough road (`rocking`).
-        let samples = if name == "rocking" {
-            rocking(2.0, 2f64.to_radians())
-        } else {
-            scenario(name).unwrap()
+        if let Some(v) = six("MPC_DECAY") {
+            machine.mpc.reference_decay = v;
+        }
+        // A built-in scenario, a rough road (`rocking`), or a lateral drive (`lane`, `slalom`).
+        let samples = match name {
+            "rocking" => rocking(2.0, 2f64.to_radians()),
+            "lane" => lateral("lane change"),
+            "slalom" => lateral("slalom"),
+            _ => scenario(name).unwrap(),
         };
         let runs = std::env::var("MPC_RUNS").unwrap_or_else(|_| "washout,mpc,preview".into());
         let runs = [
@@ -702,14 +733,34 @@ fn compare() {
             let seconds = started.elapsed().as_secs_f64();
             let s = run.mpc.clone().unwrap_or_default();
             eprintln!(
-                "{name} mpc={mpc} preview={preview}: f {:.3} m/s², w {:.3} °/s, tilt {:.2}°, unreachable {}, {seconds:.1} s, median {:.1} ms, failed {}",
+                "{name} mpc={mpc} preview={preview}: f {:.3} m/s², w {:.3} °/s, tilt {:.2}°, unreachable {}, {seconds:.1} s, median {:.1} ms, failed {}, surge {:.0} to {:.0} mm",
                 j.specific_force.rms,
                 j.angular_velocity.rms.to_degrees(),
                 j.peak_tilt.to_degrees(),
                 j.unreachable,
                 s.quantile(0.5) * 1e3,
-                s.failed
+                s.failed,
+                run.points
+                    .iter()
+                    .map(|p| p.pose.x)
+                    .fold(f64::INFINITY, f64::min)
+                    * 1e3,
+                run.points
+                    .iter()
+                    .map(|p| p.pose.x)
+                    .fold(f64::NEG_INFINITY, f64::max)
+                    * 1e3,
             );
+            // `MPC_TRACE`: the surge every half second, mm (the set-points at 1 kHz).
+            if std::env::var("MPC_TRACE").is_ok() {
+                let trace: Vec<String> = run
+                    .points
+                    .iter()
+                    .step_by(500)
+                    .map(|p| format!("{:.0}", p.pose.x * 1e3))
+                    .collect();
+                eprintln!("  surge every 0.5 s: {}", trace.join(" "));
+            }
         }
     }
 }
@@ -797,4 +848,48 @@ fn a_vehicle_rocking_fast_is_followed_by_the_passed_rotation() {
     assert_eq!((stats.failed, stats.late, stats.fell_back_at), (0, 0, None));
     let limited = limited_ticks(&run);
     assert_eq!(limited, 0, "the limiter acted");
+}
+
+/// In real time, a lateral force the plan expects to die away in a tenth of a second is
+/// hardly cued by tilt; decaying a channel the vehicle does not use changes nothing; and the
+/// previewed run, which has the recorded future, is not decayed.
+#[test]
+fn a_decaying_reference_is_a_turn_the_plan_expects_to_end() {
+    let held = Machine::paper_optimum();
+    let mut brief = held.clone();
+    brief.mpc.reference_decay[1] = 0.1;
+    let mut longitudinal = held.clone();
+    longitudinal.mpc.reference_decay[0] = 0.1;
+    let peak_roll = |run: &CueRun| {
+        run.points
+            .iter()
+            .map(|p| p.pose.roll.abs())
+            .fold(0.0, f64::max)
+    };
+    let (held_run, held_felt) = cued_on(&held, "cornering", true, false);
+    let (brief_run, brief_felt) = cued_on(&brief, "cornering", true, false);
+    assert!(
+        peak_roll(&brief_run) < 0.5 * peak_roll(&held_run),
+        "roll {:.2}° against {:.2}° held",
+        peak_roll(&brief_run).to_degrees(),
+        peak_roll(&held_run).to_degrees()
+    );
+    assert!(brief_felt.specific_force.rms > held_felt.specific_force.rms);
+    // Cornering has no longitudinal force: its decay is of nothing.
+    let (_, longitudinal_felt) = cued_on(&longitudinal, "cornering", true, false);
+    assert_eq!(
+        longitudinal_felt.specific_force.rms,
+        held_felt.specific_force.rms
+    );
+    // Previewed, the decay is not applied.
+    let (_, held_previewed) = cued_on(&held, "cornering", true, true);
+    let (_, brief_previewed) = cued_on(&brief, "cornering", true, true);
+    assert_eq!(
+        brief_previewed.specific_force.rms,
+        held_previewed.specific_force.rms
+    );
+    assert_eq!(
+        brief_previewed.angular_velocity.rms,
+        held_previewed.angular_velocity.rms
+    );
 }

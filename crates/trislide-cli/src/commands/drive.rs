@@ -639,7 +639,7 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
         let rounded = |v: f64| (v * 1e9).round() / 1e9;
         writeln!(
             out,
-            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)², tilt_rate_max_deg_s [{}], rotation_pass_hz {}",
+            "mpc: horizon_s {}, step_s {}, step_growth {} ({} steps), rate_hz {}, specific_force_weight {:?}, angular_velocity_weight {:?} per (°/s)², tilt_rate_max_deg_s [{}], rotation_pass_hz {}, reference_decay_s {:?}",
             p.horizon,
             p.step,
             p.step_growth,
@@ -654,7 +654,8 @@ fn check(r: &Resolved, outputs: &[crate::shared::controllers::PreparedOutput]) -
                     |r| rounded(r.to_degrees()).to_string()
                 ))
                 .join(", "),
-            p.rotation_pass_hz
+            p.rotation_pass_hz,
+            p.reference_decay
         )?;
     }
     let mut driven = [false; 6];

@@ -320,6 +320,7 @@ fn mpc_on(
             r.map(|v| (v != f64::INFINITY).then(|| v.to_radians()))
         }),
         rotation_pass_hz: t.rotation_pass_hz.unwrap_or(d.rotation_pass_hz),
+        reference_decay: t.reference_decay_s.unwrap_or(d.reference_decay),
     };
     p.validate().map_err(|e| invalid(origin, e.to_string()))?;
     Ok(p)

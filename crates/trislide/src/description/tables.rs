@@ -238,6 +238,10 @@ pub(crate) struct MpcTable {
     /// none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rotation_pass_hz: Option<f64>,
+    /// In real time, the time constants of the held reference's decay to rest per perceived
+    /// channel, s; `inf`: held.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_decay_s: Option<[f64; 6]>,
 }
 
 /// `[perception]`: the vestibular model and the rider's head (each key optional; defaults of

@@ -241,6 +241,7 @@ fn mpc(p: &crate::drive::mpc::MpcParams) -> Option<MpcTable> {
                 .map(|v| v.map_or(f64::INFINITY, f64::to_degrees))
         }),
         rotation_pass_hz: unless(p.rotation_pass_hz, d.rotation_pass_hz),
+        reference_decay_s: (p.reference_decay != d.reference_decay).then_some(p.reference_decay),
     })
 }
 

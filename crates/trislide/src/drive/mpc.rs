@@ -53,8 +53,11 @@
 //! ([`Solving::Inline`]) the solves run on the caller's thread at the same simulated times, so
 //! a run is reproducible; live ([`Solving::Thread`]) on a thread of their own.
 //!
-//! The reference over the horizon is the vehicle's present motion held (no look-ahead), or
-//! with [`MpcCueing::set_preview`] the recorded future.
+//! The reference over the horizon is the vehicle's present motion held (no look-ahead), each
+//! perceived channel (specific force along x, y, z, angular velocity about x, y, z) either
+//! held for the whole horizon or, with `[mpc] reference_decay_s`, taken to die away to rest
+//! from the plan's start, `e^(-t/τ)` at each step's middle (by default every channel held);
+//! or with [`MpcCueing::set_preview`] the recorded future.
 //!
 //! **The vehicle's fast rotation, passed beside the plan** (`[mpc] rotation_pass_hz`, 0.5 Hz
 //! by default; 0: none). Plans made 50 times a second in steps of 0.2 s and longer cannot
@@ -137,6 +140,14 @@ pub struct MpcParams {
     /// does, as the washout's rotational channel does, and each plan is made knowing it (its
     /// perceived motion in the reference, its angle in the limits).
     pub rotation_pass_hz: Real,
+    /// In real time, the time constants with which the vehicle's present motion, the
+    /// reference over the horizon, is taken to die away to rest, s, per perceived channel:
+    /// specific force along x, y, z, angular velocity about x, y, z (`reference_decay_s`;
+    /// `inf`: held for the whole horizon; default: all held). A held stop or turn is one
+    /// the plan expects to last; a decaying one, one it expects to end (BENCHMARKS.md: the
+    /// lateral force's in 2 s with roll's rate unbounded). The recorded future of
+    /// `--preview` is not decayed.
+    pub reference_decay: [Real; 6],
 }
 
 impl Default for MpcParams {
@@ -154,6 +165,7 @@ impl Default for MpcParams {
             iterations: 3,
             tilt_rate_max: [Some(5f64.to_radians()), Some(3f64.to_radians())],
             rotation_pass_hz: 0.5,
+            reference_decay: [Real::INFINITY; 6],
         }
     }
 }
@@ -299,6 +311,12 @@ impl MpcParams {
             return bad(
                 "rotation_pass_hz",
                 format!("must be 0 (none) to 20 Hz, got {}", self.rotation_pass_hz),
+            );
+        }
+        if let Some(v) = self.reference_decay.iter().find(|v| !(**v > 0.0)) {
+            return bad(
+                "reference_decay_s",
+                format!("must be positive numbers of seconds (inf: held), got {v}"),
             );
         }
         if !(1..=20).contains(&self.iterations) {
@@ -1573,7 +1591,22 @@ impl MpcCueing {
                     vehicle_signals(&fs, &ws, self.gravity)
                 })
                 .collect(),
-            None => vec![vehicle_signals(f, w, self.gravity); n],
+            None => {
+                let held = vehicle_signals(f, w, self.gravity);
+                let tau = self.params.reference_decay;
+                (0..n)
+                    .map(|k| {
+                        let mid = 0.5 * (self.boundaries[k] + self.boundaries[k + 1]);
+                        std::array::from_fn(|c| {
+                            if tau[c].is_finite() {
+                                held[c] * (-mid / tau[c]).exp()
+                            } else {
+                                held[c]
+                            }
+                        })
+                    })
+                    .collect()
+            }
         }
     }
 
