@@ -464,6 +464,27 @@ fn the_predictive_cueing_keeps_a_rough_stage_within_the_ratings_without_the_limi
     let out = cue(&path, &["--cueing", "mpc"]);
     assert_eq!(out["mpc"]["failed"], 0, "{out}");
     assert_eq!(out["unreachable_setpoints"], 0);
+    assert!(out["peak_tilt_deg"].as_f64().unwrap() <= 15.0, "{out}");
+    // Roll's rate unbounded: the plans and the passed roll turn fast into the stage's
+    // corners, and the rider's tilt still stops at 15° (the slew, which follows the
+    // command's rates, carried it to 15.15° when the passed roll's rate could change faster
+    // than the slew's acceleration).
+    let fast = temp("fast-roll.toml");
+    let base = String::from_utf8(trislide(&["describe", "--toml"]).stdout).unwrap();
+    std::fs::write(
+        &fast,
+        format!(
+            "{base}\n[mpc]\ntilt_rate_max_deg_s = [inf, 3.0]\nreference_decay_s = [inf, 2.0, inf, 0.3, 0.3, inf]\n"
+        ),
+    )
+    .unwrap();
+    let fast_out = cue(&path, &["--cueing", "mpc", "-p", fast.to_str().unwrap()]);
+    assert_eq!(fast_out["unreachable_setpoints"], 0, "{fast_out}");
+    assert!(
+        fast_out["peak_tilt_deg"].as_f64().unwrap() <= 15.0,
+        "{fast_out}"
+    );
+    let _ = std::fs::remove_file(&fast);
     for key in [
         "ticks_workspace_limited",
         "ticks_speed_limited",

@@ -855,7 +855,8 @@ fn a_vehicle_rocking_fast_is_followed_by_the_passed_rotation() {
 /// previewed run, which has the recorded future, is not decayed.
 #[test]
 fn a_decaying_reference_is_a_turn_the_plan_expects_to_end() {
-    let held = Machine::paper_optimum();
+    let mut held = Machine::paper_optimum();
+    held.mpc.reference_decay = [f64::INFINITY; 6];
     let mut brief = held.clone();
     brief.mpc.reference_decay[1] = 0.1;
     let mut longitudinal = held.clone();

@@ -24,8 +24,9 @@
 //! generator's own pose-space slew limits; roll's and pitch's rates within `[mpc]
 //! tilt_rate_max_deg_s` of the vehicle's own rate about that axis (the interval widened to
 //! take in rest, so that it always meets the slew's: a tilt is rotation the vehicle does not
-//! have, and pitch's is held to the washout's 3°/s by default and roll's to 5°/s, as the
-//! quadratic cost alone would tilt into a held stop or turn fast and come back fast); the
+//! have, and pitch's is held to the washout's 3°/s by default, as the quadratic cost alone
+//! would tilt into a held stop fast and come back fast; roll's is unbounded by default, the
+//! held lateral force taken to die away instead); the
 //! rider's tilt within `[cueing] tilt_max_deg` (an octagon inscribed in that circle of roll
 //! and pitch); and the plan ends at rest. Each plan's poses are then checked exactly by the
 //! IK: when one is not reachable the problem is
@@ -56,7 +57,8 @@
 //! The reference over the horizon is the vehicle's present motion held (no look-ahead), each
 //! perceived channel (specific force along x, y, z, angular velocity about x, y, z) either
 //! held for the whole horizon or, with `[mpc] reference_decay_s`, taken to die away to rest
-//! from the plan's start, `e^(-t/τ)` at each step's middle (by default every channel held);
+//! from the plan's start, `e^(-t/τ)` at each step's middle (by default the lateral force in
+//! 2 s and the roll and pitch rates in 0.3 s, the rest held);
 //! or with [`MpcCueing::set_preview`] the recorded future.
 //!
 //! **The vehicle's fast rotation, passed beside the plan** (`[mpc] rotation_pass_hz`, 0.5 Hz
@@ -66,7 +68,10 @@
 //! smoothed (first order, [`PASS_SMOOTHING_HZ`]: the packets' steps), put through a
 //! first-order high-pass at that corner and integrated into an angle that leaks back to level
 //! at the same corner (in all, the vehicle's angle through `ωs/(s+ωs) · s²/(s+ωc)²`), held
-//! within half of `tilt_max_deg`; the platform's roll and pitch are the plan's plus that
+//! within half of `tilt_max_deg`, its rates changing at most at half
+//! the slew's roll and pitch acceleration (the set-point generator's slew, which follows
+//! the command's rates, would otherwise fall behind a rally stage's jolts, catch up faster
+//! than its command and run past it); the platform's roll and pitch are the plan's plus that
 //! angle. Each solve predicts the passed angle over the horizon (from its state now, the
 //! vehicle's rates held, or the recorded future's) and makes the plan knowing it: what it makes
 //! the rider feel is taken off the reference (so the plan does not cue it twice), the
@@ -74,7 +79,9 @@
 //! check is of that pose, the speed and acceleration limits have the passed rotation's share
 //! taken off, and the tilt-rate bound applies to the plan's own rotation. The rider's tilt is
 //! the plan's within the octagon; at the tick, the passed angle is scaled down where the
-//! two together would go beyond `tilt_max_deg`.
+//! two together would go beyond `tilt_max_deg` less the distance their outward rate needs to
+//! stop at the pass's acceleration, and where it is scaled down the rates leaving the tilt's
+//! circle are taken off, so that the command's rates say what its pose does.
 
 // Index loops over the parallel per-axis arrays read better than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
@@ -128,10 +135,12 @@ pub struct MpcParams {
     /// The largest tilt rate about x (roll) and y (pitch), rad/s: how fast the platform may
     /// rotate beyond the vehicle's own rate about that axis (`tilt_rate_max_deg_s = [roll,
     /// pitch]`, °/s in the file; `None` (`inf` in the file): no bound but the slew's; default
-    /// 5°/s and 3°/s, pitch's the washout's `[cueing] tilt_rate_max_deg_s`). A tilt is
-    /// rotation the vehicle does not have, felt by the canals; under the held reference the
-    /// quadratic cost alone tilts fast into a stop or a lane change and comes back fast when it
-    /// ends, and the bound keeps that tilt about as slow as the washout's.
+    /// none for roll and 3°/s for pitch, the washout's `[cueing] tilt_rate_max_deg_s`). A
+    /// tilt is rotation the vehicle does not have, felt by the canals; under the held
+    /// reference the quadratic cost alone tilts fast into a stop and comes back fast when it
+    /// ends, and the bound keeps that tilt about as slow as the washout's. Roll needs none
+    /// while the lateral force is taken to die away (`reference_decay`): a lane change is then
+    /// not a turn the plan expects to last.
     pub tilt_rate_max: [Option<Real>; 2],
     /// The corner of the first-order high-pass through which the vehicle's own roll and
     /// pitch rates go to the platform beside the plan, Hz (`rotation_pass_hz`, default 0.5;
@@ -143,10 +152,13 @@ pub struct MpcParams {
     /// In real time, the time constants with which the vehicle's present motion, the
     /// reference over the horizon, is taken to die away to rest, s, per perceived channel:
     /// specific force along x, y, z, angular velocity about x, y, z (`reference_decay_s`;
-    /// `inf`: held for the whole horizon; default: all held). A held stop or turn is one
-    /// the plan expects to last; a decaying one, one it expects to end (BENCHMARKS.md: the
-    /// lateral force's in 2 s with roll's rate unbounded). The recorded future of
-    /// `--preview` is not decayed.
+    /// `inf`: held for the whole horizon; default inf, 2, inf, 0.3, 0.3, inf: the lateral
+    /// force dies away in 2 s, the roll and pitch rates in 0.3 s, the rest held). A held stop
+    /// or turn is one the plan expects to last, a decaying one one it expects to end: held,
+    /// a long acceleration is tilted into; decaying in 2 s, a lane change's or a slalom's
+    /// lateral force is not rolled into as if it were a long turn's; a rough road's roll and
+    /// pitch rates, held over the horizon, would be chased by the plans (BENCHMARKS.md). The
+    /// recorded future of `--preview` is not decayed.
     pub reference_decay: [Real; 6],
 }
 
@@ -163,9 +175,16 @@ impl Default for MpcParams {
             input_weight: [1e-3; 6],
             home_weight: [10.0, 10.0, 10.0, 1.0, 350.0, 1.0],
             iterations: 3,
-            tilt_rate_max: [Some(5f64.to_radians()), Some(3f64.to_radians())],
+            tilt_rate_max: [None, Some(3f64.to_radians())],
             rotation_pass_hz: 0.5,
-            reference_decay: [Real::INFINITY; 6],
+            reference_decay: [
+                Real::INFINITY,
+                2.0,
+                Real::INFINITY,
+                0.3,
+                0.3,
+                Real::INFINITY,
+            ],
         }
     }
 }
@@ -313,7 +332,11 @@ impl MpcParams {
                 format!("must be 0 (none) to 20 Hz, got {}", self.rotation_pass_hz),
             );
         }
-        if let Some(v) = self.reference_decay.iter().find(|v| !(**v > 0.0)) {
+        if let Some(v) = self
+            .reference_decay
+            .iter()
+            .find(|v| v.is_nan() || **v <= 0.0)
+        {
             return bad(
                 "reference_decay_s",
                 format!("must be positive numbers of seconds (inf: held), got {v}"),
@@ -691,6 +714,26 @@ type PassPrediction = (Vec<[Real; 4]>, Vec<[Real; 2]>, Vec<[Real; 2]>);
 /// The rider's tilt at a pose (roll and pitch composed), rad.
 fn tilt_of(pose: &[Real; 6]) -> Real {
     (pose[3].cos() * pose[4].cos()).clamp(-1.0, 1.0).acos()
+}
+
+/// Where the passed rotation was scaled down to keep the rider within the largest tilt (the
+/// pose's tilt at least `from`, rad), the roll and pitch rate and acceleration leaving that
+/// circle taken off, so that the command's rates say what its pose does: held at the tilt,
+/// not running on past it (the set-point generator follows a command's rates).
+fn hold_at_the_tilt(p: &[Real; 7], v: &mut [Real; 7], a: &mut [Real; 7], from: Real) {
+    let pose: [Real; 6] = std::array::from_fn(|i| p[i]);
+    let radius = p[3].hypot(p[4]);
+    if tilt_of(&pose) < from || radius == 0.0 {
+        return;
+    }
+    let n = [p[3] / radius, p[4] / radius];
+    for x in [v, a] {
+        let outward = x[3] * n[0] + x[4] * n[1];
+        if outward > 0.0 {
+            x[3] -= outward * n[0];
+            x[4] -= outward * n[1];
+        }
+    }
 }
 
 /// A plan's pose with the passed rotation (roll, pitch, rad: `passed[0..2]`) added.
@@ -1284,6 +1327,11 @@ impl MpcStats {
 /// rad (the set-point generator's slew may carry a pose a little beyond its command).
 const PASS_TILT_MARGIN: Real = 0.1 * std::f64::consts::PI / 180.0;
 
+/// The share of the slew's roll and pitch acceleration the passed rotation may use: the
+/// plans use the rest, and the slew follows the two together without lagging (a lagging
+/// slew catches up faster than its command and runs past it).
+const PASS_ACCELERATION_SHARE: Real = 0.5;
+
 /// The step of a passed rotation's prediction over a solve's horizon, s: the tick's own 1 ms
 /// would cost the loop's thread about a third of a millisecond a solve with a recorded
 /// future.
@@ -1317,6 +1365,8 @@ struct PassGains {
     high: Real,
     dt: Real,
     limit: Real,
+    /// The largest change of the passed rates, rad/s² (none: infinite).
+    acceleration_max: Real,
 }
 
 impl PassGains {
@@ -1327,6 +1377,15 @@ impl PassGains {
             high: 1.0 - (-dt * tau * corner_hz).exp(),
             dt,
             limit: 0.5 * tilt_max,
+            acceleration_max: Real::INFINITY,
+        }
+    }
+
+    /// The same, the passed rates changing at most at `acceleration_max`, rad/s².
+    fn accelerating_at_most(self, acceleration_max: Real) -> Self {
+        Self {
+            acceleration_max,
+            ..self
         }
     }
 }
@@ -1338,7 +1397,11 @@ impl Pass {
             self.smooth[i] += k.smooth * (w[i] - self.smooth[i]);
             self.low[i] += k.high * (self.smooth[i] - self.low[i]);
             let high = self.smooth[i] - self.low[i];
-            let angle = ((self.angle[i] + high * k.dt) * (1.0 - k.high)).clamp(-k.limit, k.limit);
+            let free = (self.angle[i] + high * k.dt) * (1.0 - k.high);
+            let step = k.acceleration_max * k.dt;
+            let rate =
+                ((free - self.angle[i]) / k.dt).clamp(self.rate[i] - step, self.rate[i] + step);
+            let angle = (self.angle[i] + rate * k.dt).clamp(-k.limit, k.limit);
             let rate = (angle - self.angle[i]) / k.dt;
             self.acceleration[i] = (rate - self.rate[i]) / k.dt;
             self.rate[i] = rate;
@@ -1396,6 +1459,9 @@ pub struct MpcCueing {
     pass: Pass,
     pass_gains: Option<PassGains>,
     tilt_max: Real,
+    /// The slew's smaller acceleration limit of roll and pitch, rad/s²: how fast a tilt
+    /// running outwards can be stopped.
+    tilt_braking: Real,
     platform: Platform,
 }
 
@@ -1431,8 +1497,12 @@ impl MpcCueing {
         let washout = Washout::new(cueing, period, turntable)?;
         let planner = Planner::new(platform.clone(), config)?;
         let params = config.params;
-        let pass_gains = (params.rotation_pass_hz > 0.0)
-            .then(|| PassGains::new(params.rotation_pass_hz, period, config.tilt_max));
+        let pass_acceleration_max =
+            PASS_ACCELERATION_SHARE * config.slew[3][1].min(config.slew[4][1]);
+        let pass_gains = (params.rotation_pass_hz > 0.0).then(|| {
+            PassGains::new(params.rotation_pass_hz, period, config.tilt_max)
+                .accelerating_at_most(pass_acceleration_max)
+        });
         let worker = match solving {
             Solving::Inline => Worker::Inline(Box::new(planner)),
             Solving::Thread => {
@@ -1486,6 +1556,7 @@ impl MpcCueing {
             pass: Pass::default(),
             pass_gains,
             tilt_max: config.tilt_max,
+            tilt_braking: config.slew[3][1].min(config.slew[4][1]),
             platform: platform.clone(),
         })
     }
@@ -1523,7 +1594,8 @@ impl MpcCueing {
             return (Vec::new(), Vec::new(), Vec::new());
         }
         let corner = self.params.rotation_pass_hz;
-        let full = PassGains::new(corner, PASS_PREDICTION_STEP, self.tilt_max);
+        let full = PassGains::new(corner, PASS_PREDICTION_STEP, self.tilt_max)
+            .accelerating_at_most(PASS_ACCELERATION_SHARE * self.tilt_braking);
         let mut pass = self.pass;
         let mut t = now;
         let mut at = Vec::with_capacity(self.boundaries.len());
@@ -1536,6 +1608,7 @@ impl MpcCueing {
                 let h = (t0 + b - t).min(PASS_PREDICTION_STEP);
                 let gains = if h < PASS_PREDICTION_STEP - 1e-12 {
                     PassGains::new(corner, h, self.tilt_max)
+                        .accelerating_at_most(PASS_ACCELERATION_SHARE * self.tilt_braking)
                 } else {
                     full
                 };
@@ -1769,12 +1842,25 @@ impl MpcCueing {
             .map_or(([0.0; 7], [0.0; 7], [0.0; 7]), |plan| plan.at(now));
         if self.pass_gains.is_some() {
             // The passed rotation, as much of it as keeps the pose reachable and the rider
-            // within the largest tilt (the plan knew it only as predicted).
+            // within the largest tilt (the plan knew it only as predicted), the tilt's
+            // distance to stop at the slew's acceleration included: the set-point generator
+            // follows the command's rates, and a tilt held at once from a fast outward rate
+            // would run on past the limit.
             let plan_pose: [Real; 6] = std::array::from_fn(|i| p[i]);
             let fits = |share: Real| {
                 let [roll, pitch] = self.pass.angle.map(|a| share * a);
                 let q = with_passed(&plan_pose, Some(&[roll, pitch, 0.0, 0.0]));
-                tilt_of(&q) <= self.tilt_max - PASS_TILT_MARGIN
+                let radius = q[3].hypot(q[4]);
+                let outward = if radius > 0.0 {
+                    ((v[3] + share * self.pass.rate[0]) * q[3]
+                        + (v[4] + share * self.pass.rate[1]) * q[4])
+                        / radius
+                } else {
+                    0.0
+                };
+                let stopping =
+                    outward.max(0.0).powi(2) / (2.0 * PASS_ACCELERATION_SHARE * self.tilt_braking);
+                tilt_of(&q) + stopping <= self.tilt_max - PASS_TILT_MARGIN
                     && crate::kinematics::is_reachable(&self.platform, &Pose::from_array(q))
             };
             let share = if fits(1.0) {
@@ -1792,6 +1878,9 @@ impl MpcCueing {
                 lo
             };
             self.pass.add_to(&mut p, &mut v, &mut a, share);
+            if share < 1.0 {
+                hold_at_the_tilt(&p, &mut v, &mut a, self.tilt_max - 2.0 * PASS_TILT_MARGIN);
+            }
         }
         // The perceived error's state, advanced over the tick.
         let u_p = platform_signals(&self.head, self.gravity, &p, &v, &a);
@@ -1894,5 +1983,34 @@ mod tests {
             pass.rate.iter().all(|r| r.abs() < 0.01f64.to_radians()),
             "{pass:?}"
         );
+    }
+
+    #[test]
+    fn a_passed_rate_changes_at_most_at_its_acceleration() {
+        let dt = 1e-3;
+        let a_max = 12.5;
+        let free = PassGains::new(0.5, dt, 15f64.to_radians());
+        let gains = free.accelerating_at_most(a_max);
+        let (mut limited, mut unlimited) = (Pass::default(), Pass::default());
+        let mut fastest: Real = 0.0;
+        // A rally stage's roll rate jumping by 60 °/s between two packets and back.
+        for k in 0..8000 {
+            let w = if (100..300).contains(&k) {
+                60f64.to_radians()
+            } else {
+                0.0
+            };
+            limited.step([w, -w], &gains);
+            unlimited.step([w, -w], &free);
+            assert!(
+                limited.acceleration.iter().all(|a| a.abs() <= a_max + 1e-9),
+                "{limited:?}"
+            );
+            fastest = fastest.max(unlimited.acceleration[0].abs());
+        }
+        // Without the bound the same jump would change the rate faster.
+        assert!(fastest > 2.0 * a_max, "{fastest}");
+        // And the limited one still passes the rotation, and leaks back to level.
+        assert!(limited.angle[0].abs() < 0.05f64.to_radians(), "{limited:?}");
     }
 }
