@@ -73,7 +73,8 @@
 //! the command's rates, would otherwise fall behind a rally stage's jolts, catch up faster
 //! than its command and run past it); the platform's roll and pitch are the plan's plus that
 //! angle. Each solve predicts the passed angle over the horizon (from its state now, the
-//! vehicle's rates held, or the recorded future's) and makes the plan knowing it: what it makes
+//! vehicle's rates as the reference has them: held, or dying away from the plan's start by
+//! `reference_decay_s`; or the recorded future's) and makes the plan knowing it: what it makes
 //! the rider feel is taken off the reference (so the plan does not cue it twice), the
 //! machine's limits are linearised about the plan's pose plus the passed angle and the exact
 //! check is of that pose, the speed and acceleration limits have the passed rotation's share
@@ -1586,7 +1587,8 @@ impl MpcCueing {
     }
 
     /// The passed rotation predicted at `t0` plus each step boundary, from its state now
-    /// (`now`): the vehicle's rates held at `w` (or the recorded future's), in steps of
+    /// (`now`): the vehicle's rates `w` held until `t0` and then as the reference has them
+    /// (held, or dying away by `reference_decay`; or the recorded future's), in steps of
     /// [`PASS_PREDICTION_STEP`].
     /// Per boundary `[roll, pitch, roll rate, pitch rate]`, and per step the accelerations.
     fn predicted_pass(&self, now: Real, t0: Real, w: [Real; 2]) -> PassPrediction {
@@ -1618,7 +1620,15 @@ impl MpcCueing {
                         let (_, ws) = sample_at(samples, t);
                         [ws[0], ws[1]]
                     }
-                    None => w,
+                    // As the reference has them: held, or dying away from the plan's start.
+                    None => std::array::from_fn(|i| {
+                        let tau = self.params.reference_decay[3 + i];
+                        if tau.is_finite() {
+                            w[i] * (-(t - t0).max(0.0) / tau).exp()
+                        } else {
+                            w[i]
+                        }
+                    }),
                 };
                 pass.step(rates, &gains);
                 if t >= t0 {
