@@ -81,8 +81,7 @@
 //! taken off, and the tilt-rate bound applies to the plan's own rotation. The rider's tilt is
 //! the plan's within the octagon; at the tick, the passed angle is scaled down where the
 //! two together would go beyond `tilt_max_deg` less the distance their outward rate needs to
-//! stop at the pass's acceleration, and where it is scaled down the rates leaving the tilt's
-//! circle are taken off, so that the command's rates say what its pose does.
+//! stop at the pass's acceleration.
 
 // Index loops over the parallel per-axis arrays read better than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
@@ -717,23 +716,13 @@ fn tilt_of(pose: &[Real; 6]) -> Real {
     (pose[3].cos() * pose[4].cos()).clamp(-1.0, 1.0).acos()
 }
 
-/// Where the passed rotation was scaled down to keep the rider within the largest tilt (the
-/// pose's tilt at least `from`, rad), the roll and pitch rate and acceleration leaving that
-/// circle taken off, so that the command's rates say what its pose does: held at the tilt,
-/// not running on past it (the set-point generator follows a command's rates).
-fn hold_at_the_tilt(p: &[Real; 7], v: &mut [Real; 7], a: &mut [Real; 7], from: Real) {
-    let pose: [Real; 6] = std::array::from_fn(|i| p[i]);
-    let radius = p[3].hypot(p[4]);
-    if tilt_of(&pose) < from || radius == 0.0 {
-        return;
-    }
-    let n = [p[3] / radius, p[4] / radius];
-    for x in [v, a] {
-        let outward = x[3] * n[0] + x[4] * n[1];
-        if outward > 0.0 {
-            x[3] -= outward * n[0];
-            x[4] -= outward * n[1];
-        }
+/// What is left at `t` s after the plan's start (none before it) of a present motion that
+/// dies away with time constant `tau`, s (`inf`: held): `e^(-t/τ)`.
+fn left_of(tau: Real, t: Real) -> Real {
+    if tau.is_finite() {
+        (-t.max(0.0) / tau).exp()
+    } else {
+        1.0
     }
 }
 
@@ -1366,27 +1355,19 @@ struct PassGains {
     high: Real,
     dt: Real,
     limit: Real,
-    /// The largest change of the passed rates, rad/s² (none: infinite).
+    /// The largest change of the passed rates, rad/s².
     acceleration_max: Real,
 }
 
 impl PassGains {
-    fn new(corner_hz: Real, dt: Real, tilt_max: Real) -> Self {
+    fn new(corner_hz: Real, dt: Real, tilt_max: Real, acceleration_max: Real) -> Self {
         let tau = std::f64::consts::TAU;
         Self {
             smooth: 1.0 - (-dt * tau * PASS_SMOOTHING_HZ).exp(),
             high: 1.0 - (-dt * tau * corner_hz).exp(),
             dt,
             limit: 0.5 * tilt_max,
-            acceleration_max: Real::INFINITY,
-        }
-    }
-
-    /// The same, the passed rates changing at most at `acceleration_max`, rad/s².
-    fn accelerating_at_most(self, acceleration_max: Real) -> Self {
-        Self {
             acceleration_max,
-            ..self
         }
     }
 }
@@ -1460,9 +1441,9 @@ pub struct MpcCueing {
     pass: Pass,
     pass_gains: Option<PassGains>,
     tilt_max: Real,
-    /// The slew's smaller acceleration limit of roll and pitch, rad/s²: how fast a tilt
-    /// running outwards can be stopped.
-    tilt_braking: Real,
+    /// The passed rotation's largest acceleration, rad/s²: [`PASS_ACCELERATION_SHARE`] of
+    /// the slew's smaller roll and pitch acceleration limit.
+    pass_acceleration: Real,
     platform: Platform,
 }
 
@@ -1498,11 +1479,14 @@ impl MpcCueing {
         let washout = Washout::new(cueing, period, turntable)?;
         let planner = Planner::new(platform.clone(), config)?;
         let params = config.params;
-        let pass_acceleration_max =
-            PASS_ACCELERATION_SHARE * config.slew[3][1].min(config.slew[4][1]);
+        let pass_acceleration = PASS_ACCELERATION_SHARE * config.slew[3][1].min(config.slew[4][1]);
         let pass_gains = (params.rotation_pass_hz > 0.0).then(|| {
-            PassGains::new(params.rotation_pass_hz, period, config.tilt_max)
-                .accelerating_at_most(pass_acceleration_max)
+            PassGains::new(
+                params.rotation_pass_hz,
+                period,
+                config.tilt_max,
+                pass_acceleration,
+            )
         });
         let worker = match solving {
             Solving::Inline => Worker::Inline(Box::new(planner)),
@@ -1557,7 +1541,7 @@ impl MpcCueing {
             pass: Pass::default(),
             pass_gains,
             tilt_max: config.tilt_max,
-            tilt_braking: config.slew[3][1].min(config.slew[4][1]),
+            pass_acceleration,
             platform: platform.clone(),
         })
     }
@@ -1595,9 +1579,15 @@ impl MpcCueing {
         if self.pass_gains.is_none() {
             return (Vec::new(), Vec::new(), Vec::new());
         }
-        let corner = self.params.rotation_pass_hz;
-        let full = PassGains::new(corner, PASS_PREDICTION_STEP, self.tilt_max)
-            .accelerating_at_most(PASS_ACCELERATION_SHARE * self.tilt_braking);
+        let gains_over = |h: Real| {
+            PassGains::new(
+                self.params.rotation_pass_hz,
+                h,
+                self.tilt_max,
+                self.pass_acceleration,
+            )
+        };
+        let full = gains_over(PASS_PREDICTION_STEP);
         let mut pass = self.pass;
         let mut t = now;
         let mut at = Vec::with_capacity(self.boundaries.len());
@@ -1609,8 +1599,7 @@ impl MpcCueing {
             while t0 + b - t > 1e-9 {
                 let h = (t0 + b - t).min(PASS_PREDICTION_STEP);
                 let gains = if h < PASS_PREDICTION_STEP - 1e-12 {
-                    PassGains::new(corner, h, self.tilt_max)
-                        .accelerating_at_most(PASS_ACCELERATION_SHARE * self.tilt_braking)
+                    gains_over(h)
                 } else {
                     full
                 };
@@ -1622,12 +1611,7 @@ impl MpcCueing {
                     }
                     // As the reference has them: held, or dying away from the plan's start.
                     None => std::array::from_fn(|i| {
-                        let tau = self.params.reference_decay[3 + i];
-                        if tau.is_finite() {
-                            w[i] * (-(t - t0).max(0.0) / tau).exp()
-                        } else {
-                            w[i]
-                        }
+                        w[i] * left_of(self.params.reference_decay[3 + i], t - t0)
                     }),
                 };
                 pass.step(rates, &gains);
@@ -1676,16 +1660,11 @@ impl MpcCueing {
                 .collect(),
             None => {
                 let held = vehicle_signals(f, w, self.gravity);
-                let tau = self.params.reference_decay;
                 (0..n)
                     .map(|k| {
                         let mid = 0.5 * (self.boundaries[k] + self.boundaries[k + 1]);
                         std::array::from_fn(|c| {
-                            if tau[c].is_finite() {
-                                held[c] * (-mid / tau[c]).exp()
-                            } else {
-                                held[c]
-                            }
+                            held[c] * left_of(self.params.reference_decay[c], mid)
                         })
                     })
                     .collect()
@@ -1868,8 +1847,7 @@ impl MpcCueing {
                 } else {
                     0.0
                 };
-                let stopping =
-                    outward.max(0.0).powi(2) / (2.0 * PASS_ACCELERATION_SHARE * self.tilt_braking);
+                let stopping = outward.max(0.0).powi(2) / (2.0 * self.pass_acceleration);
                 tilt_of(&q) + stopping <= self.tilt_max - PASS_TILT_MARGIN
                     && crate::kinematics::is_reachable(&self.platform, &Pose::from_array(q))
             };
@@ -1888,9 +1866,6 @@ impl MpcCueing {
                 lo
             };
             self.pass.add_to(&mut p, &mut v, &mut a, share);
-            if share < 1.0 {
-                hold_at_the_tilt(&p, &mut v, &mut a, self.tilt_max - 2.0 * PASS_TILT_MARGIN);
-            }
         }
         // The perceived error's state, advanced over the tick.
         let u_p = platform_signals(&self.head, self.gravity, &p, &v, &a);
@@ -1930,7 +1905,7 @@ mod tests {
     /// largest value over the last period of `seconds`.
     fn passed_amplitude(corner_hz: Real, f: Real, amplitude: Real, seconds: Real) -> Real {
         let dt = 1e-3;
-        let gains = PassGains::new(corner_hz, dt, 1.0);
+        let gains = PassGains::new(corner_hz, dt, 1.0, Real::INFINITY);
         let mut pass = Pass::default();
         let w = std::f64::consts::TAU * f;
         let mut peak: Real = 0.0;
@@ -1973,7 +1948,7 @@ mod tests {
     fn a_held_rate_is_passed_for_a_moment_within_half_the_tilt_and_then_leaks_away() {
         let dt = 1e-3;
         let tilt_max = 15f64.to_radians();
-        let gains = PassGains::new(0.5, dt, tilt_max);
+        let gains = PassGains::new(0.5, dt, tilt_max, Real::INFINITY);
         let mut pass = Pass::default();
         let mut peak: Real = 0.0;
         // 80 °/s of roll for 3 s (a vehicle rolling over), then none: the double high-pass
@@ -1999,8 +1974,8 @@ mod tests {
     fn a_passed_rate_changes_at_most_at_its_acceleration() {
         let dt = 1e-3;
         let a_max = 12.5;
-        let free = PassGains::new(0.5, dt, 15f64.to_radians());
-        let gains = free.accelerating_at_most(a_max);
+        let free = PassGains::new(0.5, dt, 15f64.to_radians(), Real::INFINITY);
+        let gains = PassGains::new(0.5, dt, 15f64.to_radians(), a_max);
         let (mut limited, mut unlimited) = (Pass::default(), Pass::default());
         let mut fastest: Real = 0.0;
         // A rally stage's roll rate jumping by 60 °/s between two packets and back.
