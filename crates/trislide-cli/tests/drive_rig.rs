@@ -511,4 +511,25 @@ fn addresses_names_rates_and_the_check() {
         "{stderr}"
     );
     let _ = std::fs::remove_file(bad);
+    // A serial port too slow for its frames is refused by the check as by a run, before
+    // any port is opened (this path need not exist): two ODrive axes' lines, 58 bytes at
+    // most, 250 a second need 145 000 baud.
+    let slow = temp("slow.toml");
+    std::fs::write(
+        &slow,
+        "game = \"lfs\"\n[[output]]\nto = \"serial:/dev/nonexistent-trislide@115200\"\nformat = \"odrive\"\nmm_per_turn = 5.0\nrate_hz = 250\nchannels = [\"d1\", \"d2\"]\n",
+    )
+    .unwrap();
+    for extra in [&["--check"][..], &["--duration", "1"][..]] {
+        let mut args = vec!["drive", "--rig", slow.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = trislide(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{extra:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("need 145000 baud, more than the port's 115200"),
+            "{extra:?}: {stderr}"
+        );
+    }
+    let _ = std::fs::remove_file(slow);
 }

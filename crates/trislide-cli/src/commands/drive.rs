@@ -778,6 +778,9 @@ pub fn run(machine: &Machine, platform_given: bool, args: &DriveArgs) -> Result<
         } else {
             specs
         };
+        for output in &prepared {
+            output.check_bandwidth(options.period)?;
+        }
         write!(io::stdout().lock(), "{}", check(&r, &prepared)?)?;
         return Ok(0);
     }

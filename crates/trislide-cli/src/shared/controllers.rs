@@ -292,11 +292,8 @@ impl PreparedOutput {
     /// A destination that is not `udp:HOST:PORT` or `serial:PATH[@BAUD]`, a port that does
     /// not open, or one too slow for the frames.
     pub fn open(self, tick_period: f64) -> Result<Output> {
-        let default_baud = match self.format {
-            SetPointFormat::Controller(Format::Smc3) => Format::SMC3_BAUD,
-            _ => 115_200,
-        };
-        let sink = parse_sink(&self.spec.to, default_baud).map_err(|e| {
+        self.check_bandwidth(tick_period)?;
+        let sink = parse_sink(&self.spec.to, self.default_baud()).map_err(|e| {
             if self.what.starts_with("--output") {
                 e
             } else {
@@ -313,38 +310,75 @@ impl PreparedOutput {
             stop: self.stop,
             next_frame: 0.0,
         };
-        check_bandwidth(&output, tick_period)?;
         Ok(output)
     }
-}
 
-/// The largest frame an output gets, bytes: every channel at full scale, at its longest.
-fn largest_frame(output: &Output) -> usize {
-    match &output.format {
-        SetPointFormat::TrislideV1 => crate::shared::packets::OUTPUT_SIZE,
-        SetPointFormat::Controller(Format::Template(t)) => t.frame_of(&[t.full_scale(); 6]).len(),
-        SetPointFormat::Controller(Format::Smc3) => 15,
-        // Lines of "p 5 -123.45678 -123.45678 0\n" at most, for plausible turns.
-        SetPointFormat::Controller(Format::ODrive { .. }) => output.channels.len().max(1) * 29,
+    /// The baud rate of a serial port given without one.
+    fn default_baud(&self) -> u32 {
+        match self.format {
+            SetPointFormat::Controller(Format::Smc3) => Format::SMC3_BAUD,
+            _ => 115_200,
+        }
     }
-}
 
-/// Checks that a serial port carries a frame a period (10 bits a byte on the line).
-fn check_bandwidth(output: &Output, tick_period: f64) -> Result<()> {
-    let period = output.period.unwrap_or(tick_period);
-    let bytes = largest_frame(output);
-    if let Sink::Serial(_, baud) = &output.sink {
+    /// The largest frame it gets, bytes: every channel at full scale, at its longest.
+    fn largest_frame(&self) -> usize {
+        match &self.format {
+            SetPointFormat::TrislideV1 => crate::shared::packets::OUTPUT_SIZE,
+            SetPointFormat::Controller(Format::Template(t)) => {
+                t.frame_of(&[t.full_scale(); 6]).len()
+            }
+            SetPointFormat::Controller(Format::Smc3) => 15,
+            // Lines of "p 5 -123.45678 -123.45678 0\n" at most, for plausible turns.
+            SetPointFormat::Controller(Format::ODrive { .. }) => self.channels.len().max(1) * 29,
+        }
+    }
+
+    /// Checks, without opening anything, that a serial port carries a frame a period (10
+    /// bits a byte on the line), so that `drive --check` refuses what a run would.
+    ///
+    /// # Errors
+    /// A serial port too slow for the frames, or a baud rate that is not one.
+    pub fn check_bandwidth(&self, tick_period: f64) -> Result<()> {
+        let Some(rest) = self.spec.to.strip_prefix("serial:") else {
+            return Ok(());
+        };
+        let (_, baud) = serial_path_and_baud(&self.spec.to, rest, self.default_baud())?;
+        let period = self.period.unwrap_or(tick_period);
+        let bytes = self.largest_frame();
         let needed = bytes as f64 * 10.0 / period;
-        if needed > f64::from(*baud) {
+        if needed > f64::from(baud) {
             bail!(
                 "--output {}: {bytes}-byte {} frames at {:.0} Hz need {needed:.0} baud, more than the port's {baud}: set --output-rate",
-                output.name,
-                output.format.name(),
+                self.spec.to,
+                self.format.name(),
                 1.0 / period
             );
         }
+        Ok(())
     }
-    Ok(())
+}
+
+/// `PATH[@BAUD]` of `serial:PATH[@BAUD]` (`spec`, for messages): the path and the baud rate.
+fn serial_path_and_baud<'a>(
+    spec: &str,
+    rest: &'a str,
+    default_baud: u32,
+) -> Result<(&'a str, u32)> {
+    let (path, baud) = match rest.rsplit_once('@') {
+        Some((path, baud)) => (
+            path,
+            baud.parse::<u32>()
+                .ok()
+                .filter(|b| *b > 0)
+                .ok_or_else(|| anyhow!("--output {spec}: '{baud}' is not a baud rate"))?,
+        ),
+        None => (rest, default_baud),
+    };
+    if path.is_empty() {
+        bail!("--output {spec}: no serial port path");
+    }
+    Ok((path, baud))
 }
 
 fn parse_sink(spec: &str, default_baud: u32) -> Result<Sink> {
@@ -353,19 +387,7 @@ fn parse_sink(spec: &str, default_baud: u32) -> Result<Sink> {
         return Ok(Sink::Udp(addr));
     }
     if let Some(rest) = spec.strip_prefix("serial:") {
-        let (path, baud) = match rest.rsplit_once('@') {
-            Some((path, baud)) => (
-                path,
-                baud.parse::<u32>()
-                    .ok()
-                    .filter(|b| *b > 0)
-                    .ok_or_else(|| anyhow!("--output {spec}: '{baud}' is not a baud rate"))?,
-            ),
-            None => (rest, default_baud),
-        };
-        if path.is_empty() {
-            bail!("--output {spec}: no serial port path");
-        }
+        let (path, baud) = serial_path_and_baud(spec, rest, default_baud)?;
         let port = serialport::new(path, baud)
             .timeout(Duration::from_millis(5))
             .open()
